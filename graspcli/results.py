@@ -1,0 +1,112 @@
+"""The result tree every analyzer returns: groups of named arrays with units, and attributes.
+
+One type for every analyzer, so HDF5, JSON, the terminal report and ``diff`` share one walker.
+A :class:`Group` holds attributes (str, int, float, bool) and children (groups or
+:class:`Array`); an :class:`Array` holds data plus its ``units``: one string for the whole
+array, or an array of strings of the same shape when the entries mix units (a stiffness
+matrix on (x, y, ζ) has N/m, N/rad and N·m/rad entries).
+
+>>> g = Group(attrs={"verdict": "stable"})
+>>> _ = g.add("eigenvalues", [3.0, 1.0], units="mixed")
+>>> g["eigenvalues"].data.tolist(), g.attrs["verdict"]
+([3.0, 1.0], 'stable')
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Iterator, Union
+
+import numpy as np
+
+Scalar = Union[str, int, float, bool]
+
+
+@dataclass
+class Array:
+    """A named numeric array with units (SI) and an optional one-line description."""
+
+    data: np.ndarray
+    units: Union[str, np.ndarray] = ""
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        self.data = np.asarray(self.data)
+        if not isinstance(self.units, str):
+            self.units = np.asarray(self.units, dtype=str)
+            if self.units.shape != self.data.shape:
+                raise ValueError(f"units shape {self.units.shape} != data shape {self.data.shape}")
+
+
+@dataclass
+class Group:
+    """A node of the result tree."""
+
+    attrs: dict[str, Scalar] = field(default_factory=dict)
+    children: dict[str, Union["Group", Array]] = field(default_factory=dict)
+    description: str = ""
+
+    def add(self, name: str, data, units: Union[str, np.ndarray] = "", description: str = "") -> Array:
+        """Add (or replace) an array child and return it."""
+        arr = Array(data, units, description)
+        self.children[name] = arr
+        return arr
+
+    def group(self, name: str, description: str = "", **attrs: Scalar) -> "Group":
+        """The child group ``name``, created when missing; ``attrs`` are merged in."""
+        node = self.children.get(name)
+        if node is None:
+            node = Group(description=description)
+            self.children[name] = node
+        if not isinstance(node, Group):
+            raise TypeError(f"{name} is an array, not a group")
+        node.attrs.update(attrs)
+        return node
+
+    def __getitem__(self, path: str) -> Union["Group", Array]:
+        node: Union[Group, Array] = self
+        for part in path.strip("/").split("/"):
+            if not isinstance(node, Group):
+                raise KeyError(path)
+            node = node.children[part]
+        return node
+
+    def __contains__(self, path: str) -> bool:
+        try:
+            self[path]
+        except KeyError:
+            return False
+        return True
+
+    def walk(self, prefix: str = "") -> Iterator[tuple[str, Union["Group", Array]]]:
+        """Yield ``(path, node)`` depth-first, children in insertion order, self first."""
+        yield prefix or "/", self
+        for name, child in self.children.items():
+            path = f"{prefix}/{name}"
+            if isinstance(child, Group):
+                yield from child.walk(path)
+            else:
+                yield path, child
+
+
+# Units of the planar object displacement ε = (x, y, ζ) and of what is built on it.
+POSE_UNITS = np.array(["m", "m", "rad"])
+WRENCH_UNITS = np.array(["N", "N", "N·m"])
+
+
+def stiffness_units(row_units=POSE_UNITS, col_units=POSE_UNITS, energy: str = "J") -> np.ndarray:
+    """Units of the Hessian of an energy over coordinates with the given units.
+
+    >>> stiffness_units().tolist()[0], stiffness_units().tolist()[2]
+    (['N/m', 'N/m', 'N/rad'], ['N/rad', 'N/rad', 'N·m/rad'])
+    """
+    def entry(a: str, b: str) -> str:
+        if a == "m" and b == "m":
+            return "N/m"
+        if {a, b} == {"m", "rad"}:
+            return "N/rad"
+        if a == "rad" and b == "rad":
+            return "N·m/rad"
+        return f"{energy}/({a}·{b})"
+
+    return np.array([[entry(a, b) for b in col_units] for a in row_units])
