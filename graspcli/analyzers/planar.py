@@ -342,3 +342,28 @@ def definiteness_verdict(eigenvalues: np.ndarray, rtol: float) -> tuple[str, flo
     if np.any(lam < -tol):
         return "unstable", tol
     return "not guaranteed", tol
+
+
+# --------------------------------------------------------------------------------------------
+# Grasp level (paper Sec. 5): what both planar analyzers compute from the finger reductions.
+
+def object_wrench(mass: float, object_pose: np.ndarray, gravity: np.ndarray) -> np.ndarray:
+    """G_o = (−m_o R_b^o g, 0) (eq. 4 with U_o = −m_o gᵀ p_o): N, N, N·m."""
+    R = object_pose[..., :2, :2]
+    f = -mass * np.einsum("...ji,j->...i", R, np.asarray(gravity, float)[:2])
+    return np.concatenate([f, np.zeros(f.shape[:-1] + (1,))], axis=-1)
+
+
+def weighted_stiffness(H: np.ndarray, weights) -> np.ndarray:
+    """H_M = Mᵀ H M for ε = M ε' (eq. 69); ``weights`` is the diagonal of M or M itself."""
+    M = np.asarray(weights, float)
+    if M.ndim == 1:
+        M = np.diag(M)
+    return np.swapaxes(M, -1, -2) @ H @ M
+
+
+def equilibrium_scale(fingers: list[FingerInputs]) -> tuple[float, float]:
+    """Force (N) and moment (N·m) scales against which the grasp wrench is called zero."""
+    force = max(float(np.max(np.linalg.norm(fi.w[..., :2], axis=-1))) for fi in fingers)
+    reach = max(float(np.max(np.linalg.norm(fi.tip_in_object[..., :2, 2], axis=-1))) for fi in fingers)
+    return force, force * max(reach, 1e-12)

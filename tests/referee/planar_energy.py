@@ -51,6 +51,9 @@ __all__ = [
     "referee_finger",
     "referee_planar",
     "RefereeError",
+    "envelope_gradient",
+    "fd_jacobian",
+    "referee_planar_envelope",
 ]
 
 
@@ -328,8 +331,6 @@ class FingerProblem:
             raise RefereeError(f"{name}: chain does not close at the initial state "
                                f"(max |A_Lf^b - A_Lo^b A_r(pi)| = {err:.3e})")
         self.qc = finger_precompression(finger, self.g)
-        # constant pieces
-        self._left_const = [("c", se2_inv(np.asarray(finger["tip"], dtype=float)))]
         self._Rpi = A_r(math.pi)
 
     # -- energy -----------------------------------------------------------
@@ -342,8 +343,12 @@ class FingerProblem:
         return U + Ug, dU + dUg, d2U + d2Ug
 
     # -- constraint -------------------------------------------------------
-    def _items(self, eps):
-        """Chain for E with variables y; eps enters as constants."""
+    def _items(self, eps, eps_as_vars: bool = False):
+        """Chain for E with variables y (indices 0..ny-1).
+
+        eps enters as constants, or with eps_as_vars as the variables
+        ny, ny+1, ny+2 (exp factors of x, y translation and zeta rotation).
+        """
         N, na = self.N, self.na
         x, y, zeta = (float(a) for a in eps)
         items = []
@@ -360,17 +365,19 @@ class FingerProblem:
             items.append(("c", se2_inv(np.asarray(jt["fixed"], dtype=float))))
         items.append(("c", se2_inv(np.asarray(self.finger["base"], dtype=float))))
         # A_o^b(eps) A_Lo^o A_C(alpha_o) A_r(pi)
-        A_obe = self.A_ob @ A_t(x, y) @ A_r(zeta)
-        items.append(("c", A_obe @ self.A_Lo_o))
+        if eps_as_vars:
+            ny = self.ny
+            items.append(("c", self.A_ob))
+            items.append(("v", ny, (1.0, 0.0, 0.0), 1.0))
+            items.append(("v", ny + 1, (0.0, 1.0, 0.0), 1.0))
+            items.append(("v", ny + 2, (0.0, 0.0, 1.0), 1.0))
+            items.append(("c", self.A_Lo_o))
+        else:
+            A_obe = self.A_ob @ A_t(x, y) @ A_r(zeta)
+            items.append(("c", A_obe @ self.A_Lo_o))
         items.append(("v", 0, _contact_twist(self.ko), +1.0))
         items.append(("c", self._Rpi))
         return items
-
-    @staticmethod
-    def _lin(M):
-        """Residual components (p_x, p_y, sin theta) -- linear in the matrix."""
-        return np.array([M[..., 0, 2], M[..., 1, 2], M[..., 1, 0]]) if M.ndim == 2 else \
-            np.stack([M[..., 0, 2], M[..., 1, 2], M[..., 1, 0]], axis=-1)
 
     def constraint_derivs(self, yv: np.ndarray, items):
         E, dE, d2E = _chain_eval(items, yv, self.ny, order=2)
@@ -437,6 +444,19 @@ class FingerProblem:
 
     def reduced_energy(self, eps) -> float:
         return self.solve(eps)[0]
+
+    def envelope_gradient(self, eps) -> np.ndarray:
+        """dU_i*/d eps by the envelope theorem: -lambda^T dc/d eps at the optimum.
+
+        An independent route to G (and, differenced, to H) used to cross-check
+        the energy finite differences; not used by referee_finger/referee_planar.
+        """
+        _, yv, lam, _ = self.solve(eps)
+        items = self._items(eps, eps_as_vars=True)
+        t = np.concatenate([yv, np.asarray(eps, dtype=float)])
+        E, dE, _ = _chain_eval(items, t, self.ny + 3, order=1)
+        ce = np.stack([dE[self.ny:, 0, 2], dE[self.ny:, 1, 2], dE[self.ny:, 1, 0]], axis=0)
+        return -ce.T @ lam
 
 
 def _object_energy(grasp: dict, eps) -> float:
@@ -529,3 +549,48 @@ def referee_planar(grasp: dict, contact: str, h_trans: float = 1e-5,
         return _object_energy(grasp, eps) + sum(p.reduced_energy(eps) for p in probs)
 
     return fd_gradient_hessian(U, (h_trans, h_trans, h_rot), full_output=full_output)
+
+
+# ---------------------------------------------------------------------------
+# Independent cross-check route: envelope-theorem gradient, differenced once
+# ---------------------------------------------------------------------------
+
+def _object_gradient(grasp: dict, eps) -> np.ndarray:
+    """d/d eps of U_o = -m_o g^T p_o^b(eps) (exact)."""
+    m = float(grasp.get("object_mass", 0.0))
+    if m == 0.0:
+        return np.zeros(3)
+    g = np.asarray(grasp.get("gravity", (0.0, 0.0)), dtype=float)
+    R = np.asarray(grasp["object_pose"], dtype=float)[:2, :2]
+    # p_o^b = p_o + R (x, y): independent of zeta
+    return np.concatenate([-m * (R.T @ g), [0.0]])
+
+
+def envelope_gradient(grasp: dict, contact: str, eps, problems=None) -> np.ndarray:
+    """dU/d eps at eps by the envelope theorem (sum of -lambda_i^T dc_i/d eps)."""
+    probs = _problems(grasp, contact) if problems is None else problems
+    return _object_gradient(grasp, eps) + sum(p.envelope_gradient(eps) for p in probs)
+
+
+def fd_jacobian(gfun: Callable[[np.ndarray], np.ndarray], steps) -> np.ndarray:
+    """Richardson-extrapolated central-difference Jacobian (not symmetrised)."""
+    steps = np.asarray(steps, dtype=float)
+    n = len(steps)
+
+    def once(hs):
+        Jm = np.zeros((n, n))
+        for k in range(n):
+            e = np.zeros(n)
+            e[k] = hs[k]
+            Jm[:, k] = (gfun(e) - gfun(-e)) / (2.0 * hs[k])
+        return Jm
+
+    return (4.0 * once(steps / 2.0) - once(steps)) / 3.0
+
+
+def referee_planar_envelope(grasp: dict, contact: str, h_trans: float = 1e-5,
+                            h_rot: float = 1e-4):
+    """Cross-check (G, H_unsymmetrised): envelope gradient at 0 and its FD Jacobian."""
+    probs = _problems(grasp, contact)
+    gfun = lambda e: envelope_gradient(grasp, contact, e, problems=probs)  # noqa: E731
+    return gfun(np.zeros(3)), fd_jacobian(gfun, (h_trans, h_trans, h_rot))

@@ -1,0 +1,152 @@
+"""Result trees of the planar analyzers: one layout for sliding and rolling (README "Output").
+
+Turns finger reductions into ``/sliding`` or ``/rolling`` groups with units on every array;
+no numbers are computed here beyond unit bookkeeping.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from graspcli.analyzers import planar as pl
+from graspcli.results import POSE_UNITS, WRENCH_UNITS, Group, stiffness_units
+
+EIGVEC_UNITS = "1 (unit vectors over x m, y m, ζ rad)"
+EIGVAL_UNITS = "mixed: N/m, N/rad, N·m/rad (eigenvalues of a mixed-unit matrix, as in the paper)"
+
+
+def joint_units(finger) -> tuple[np.ndarray, np.ndarray]:
+    """Units of joint displacements and joint torques/forces for each joint."""
+    q = np.array(["m" if j.kind == "prismatic" else "rad" for j in finger.joints])
+    tau = np.array(["N" if j.kind == "prismatic" else "N·m" for j in finger.joints])
+    return q, tau
+
+
+def ratio_units(num: np.ndarray, den: np.ndarray) -> np.ndarray:
+    """Units of ∂num/∂den as an array of strings (simplified where the units cancel)."""
+    out = np.empty((len(num), len(den)), dtype=object)
+    for i, a in enumerate(num):
+        for k, b in enumerate(den):
+            out[i, k] = "1" if a == b else f"{a}/{b}"
+    return out.astype(str)
+
+
+def add_eigen(group: Group, H: np.ndarray, rtol: float, units_h=None) -> tuple[str, float]:
+    """Add eigenvalues (descending), unit eigenvectors (columns) and the definiteness verdict."""
+    lam, V = pl.sorted_eigh(H)
+    verdict, tol = pl.definiteness_verdict(lam, rtol)
+    group.add("stiffness", H, units_h if units_h is not None else stiffness_units())
+    group.add("eigenvalues", lam, EIGVAL_UNITS, "descending")
+    group.add("eigenvectors", V, EIGVEC_UNITS, "column k belongs to eigenvalue k")
+    group.attrs.update(verdict=verdict, stable=verdict == "stable", eigen_tolerance=tol)
+    return verdict, tol
+
+
+def finger_group(parent: Group, finger, fi: pl.FingerInputs, red: pl.FingerReduction, contact: str,
+                 rtol: float) -> Group:
+    """``fingers/<name>``: wrench, stiffness, contact wrench, joint torque, kinematics, conditions."""
+    q_u, tau_u = joint_units(finger)
+    g = parent.group(finger.name, f"finger {finger.name!r} ({fi.n_joints} joints)")
+    g.add("wrench", red.G, WRENCH_UNITS, "G_i: wrench of this finger on the object centre, object frame (eq. 39/53)")
+    g.add("stiffness", red.H, stiffness_units(), "H_i (eq. 40/54)")
+    g.add("contact_wrench", fi.w, WRENCH_UNITS, "w = (f_x, f_y, n) in Σ_Lf; f_x < 0 pushes (eq. 30)")
+    g.add("joint_torque", np.einsum("...ji,...j->...i", fi.J, fi.w), tau_u, "τ = Jᵀ w (eq. 36)")
+    g.add("jacobian", fi.J, _jacobian_units(q_u), "J in Σ_Lf (eq. 23)")
+    g.add("Q", red.Q, "∂t/∂ε: m/m, m/rad (contact), joint units per ε unit",
+          "Q_i = [∂αᵀ/∂ε, ∂βᵀ/∂ε] (eq. 37/51)")
+    if "E_q" in red.info:
+        g.add("E_q", red.info["E_q"], "1", "redundant-joint basis (eq. 21): unit rows of I − Jᵀ(JJᵀ)⁻¹J")
+        g.add("C", red.info["C"], "inverse Jacobian units", "C = Jᵀ(JJᵀ)⁻¹ (eq. 27)")
+        g.add("D", red.info["D"], "1", "D = E_qᵀ(E_q E_qᵀ)⁻¹ (eq. 27)")
+    cond = g.group("conditions", "stability of the contact position and the redundant joints "
+                   + ("(eq. 34)" if contact == "sliding" else "(eq. 46)"))
+    verdicts = []
+    for name, M in pl.stability_conditions(red).items():
+        if M.shape[-1] == 0:
+            continue
+        lam = np.linalg.eigvalsh(M)[..., ::-1]
+        verdict, _ = pl.definiteness_verdict(lam, rtol)
+        verdicts.append(verdict)
+        units = {"U_aa": "N/m", "schur": "N·m/rad (revolute joints; N/m prismatic)",
+                 "U_tt": "mixed"}[name]
+        desc = {"U_aa": "U_αα: must be positive definite (eq. 34a / 46a)",
+                "schur": "U_ββ − U_βα U_αα⁻¹ U_αβ: must be positive definite (eq. 34b / 46b); depends on E_q",
+                "U_tt": "internal stiffness over the freedom left to a finger with < 3 joints"}[name]
+        cond.add(name, M, units, desc)
+        cond.add(f"{name}_eigenvalues", lam, units, "descending")
+        cond.attrs[f"{name}_verdict"] = verdict
+    overall = "stable" if all(v == "stable" for v in verdicts) else (
+        "unstable" if any(v == "unstable" for v in verdicts) else "not guaranteed")
+    cond.attrs["verdict"] = overall
+    g.attrs["conditions_verdict"] = overall
+    return g
+
+
+def _jacobian_units(q_u: np.ndarray) -> np.ndarray:
+    rows = []
+    for r in ("m", "m", "rad"):
+        rows.append([("1" if r == q else f"{r}/{q}") for q in q_u])
+    return np.array(rows)
+
+
+def effect_units(finger, n: int) -> np.ndarray:
+    """Units of b_s,j = ∂q_j/∂ε, one row per joint."""
+    q_u, _ = joint_units(finger)
+    return ratio_units(q_u, POSE_UNITS)
+
+
+def planar_setup(spec, options: dict, contact: str):
+    """Finger inputs, reductions and the grasp wrench; checks the spec suits ``contact``.
+
+    Raises SpecError when a sliding analysis meets a tangential force (eq. 35 forbids it) or
+    when the grasp is not in wrench equilibrium (unless ``allow_unbalanced``).
+    """
+    from graspcli.errors import SpecError
+
+    grasp = spec.planar
+    if contact == "sliding":
+        for f in grasp.fingers:
+            if f.contact.tangential_force != 0.0:
+                raise SpecError("frictionless sliding contact carries no tangential force (eq. 35); set it "
+                                "to 0 or run only the rolling analyzer", file=spec.source,
+                                path=f"{f.contact.path}.tangential_force")
+    inputs = [pl.finger_inputs(f, grasp.object_pose, spec.gravity) for f in grasp.fingers]
+    reds = [pl.reduce_finger(fi, contact) for fi in inputs]
+    G_o = pl.object_wrench(spec.object.mass, grasp.object_pose, spec.gravity)
+    G = G_o + sum(r.G for r in reds)
+    f_scale, m_scale = pl.equilibrium_scale(inputs)
+    rtol = options.get("equilibrium_rtol", 1e-6)
+    balanced = bool(np.all(np.abs(G[:2]) <= rtol * f_scale) and abs(G[2]) <= rtol * m_scale)
+    if not balanced and not options.get("allow_unbalanced", False):
+        raise SpecError(
+            f"the grasp is not in wrench equilibrium: G = ({G[0]:.4g} N, {G[1]:.4g} N, {G[2]:.4g} N·m) "
+            f"(tolerance {rtol:g} of the largest contact force); adjust the forces or set "
+            f"analyses.{contact}.allow_unbalanced: true", file=spec.source, path="planar.fingers")
+    return inputs, reds, G_o, G, balanced
+
+
+def grasp_result(spec, options: dict, contact: str, inputs, reds, G_o, G, balanced) -> Group:
+    """The grasp-level part of ``/sliding`` or ``/rolling``: G, H, eigen-results, verdict."""
+    rtol = options.get("eigen_rtol", 1e-9)
+    root = Group(description=("frictionless sliding contact (paper Sec. 3)" if contact == "sliding"
+                              else "pure rolling contact (paper Sec. 4)"))
+    root.attrs.update(contact=contact, units_displacement="x m, y m, ζ rad (object frame)")
+    grasp = root.group("grasp", "the whole grasp (Sec. 5)")
+    grasp.add("wrench", G, WRENCH_UNITS, "G = G_o + Σ G_i (eq. 56a); zero in equilibrium")
+    grasp.add("object_wrench", G_o, WRENCH_UNITS, "G_o: weight of the object (eq. 4)")
+    H = sum(r.H for r in reds)
+    verdict, tol = add_eigen(grasp, H, rtol)
+    grasp.attrs["equilibrium"] = balanced
+    if "weights" in options:
+        wg = grasp.group("weighted", "H_M = Mᵀ H M for ε = M ε' (eq. 69)")
+        wg.add("M", np.diag(options["weights"]), "m, m, rad per unit of ε'")
+        add_eigen(wg, pl.weighted_stiffness(H, options["weights"]), rtol,
+                  units_h="J per (unit of ε')²")
+    root.attrs.update(verdict=verdict, stable=verdict == "stable", eigen_tolerance=tol, equilibrium=balanced)
+    fingers = root.group("fingers", "per finger")
+    for finger, fi, red in zip(spec.planar.fingers, inputs, reds):
+        finger_group(fingers, finger, fi, red, contact, rtol)
+    bad = [f.name for f, red in zip(spec.planar.fingers, reds)
+           if fingers[f.name].attrs["conditions_verdict"] != "stable"]
+    root.attrs["fingers_conditions_verdict"] = "stable" if not bad else "violated by " + ", ".join(bad)
+    return root

@@ -1,0 +1,189 @@
+"""The ``graspcli`` command line: parse options, call the stages, map errors to exit codes.
+
+Nothing here computes. Output goes through an injected :class:`Environment` (two rich
+consoles), so tests drive the real commands and read what a terminal or a script would see.
+Exit codes (:class:`graspcli.errors.ExitStatus`): 0 success — an unstable verdict is a result —,
+2 invalid input, 3 numerical failure, 1 anything else.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import click
+from rich.console import Console
+
+from graspcli import __version__
+from graspcli.errors import ExitStatus, GraspcliError, SpecError
+
+EPILOG = """\b
+Examples:
+  graspcli analyze specs/example1.yaml               report in the terminal
+  graspcli analyze specs/example1.yaml -o ex1.h5     also write every matrix to HDF5
+  graspcli analyze specs/example1.yaml --analyzer rolling --format json | jq .rolling.attrs
+  cat grasp.yaml | graspcli analyze -                read the spec from stdin
+  graspcli validate specs/*.yaml                     check specs without analyzing
+  graspcli report ex1.h5                             re-render a stored result
+  graspcli schema > grasp-spec.schema.json           the spec format (JSON Schema)
+
+Exit status: 0 done (whatever the verdict), 2 invalid input, 3 numerical failure, 1 other.
+Units: SI throughout (m, rad, N, N·m, kg).
+"""
+
+
+@dataclass
+class Environment:
+    """Where the commands write: standard output and standard error as rich consoles."""
+
+    stdout: Console = field(default_factory=lambda: Console(highlight=False))
+    stderr: Console = field(default_factory=lambda: Console(stderr=True, highlight=False))
+
+
+def _env() -> Environment:
+    ctx = click.get_current_context()
+    if ctx.obj is None:
+        ctx.obj = Environment()
+    return ctx.obj
+
+
+@click.group(epilog=EPILOG, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.version_option(__version__, "--version", prog_name="graspcli")
+def cli() -> None:
+    """Grasp-stability analysis of YAML grasp specifications.
+
+    A spec describes a grasp (fingers as chains of revolute/prismatic joints, contacts with
+    local curvatures, joint springs, forces, masses); the analyzers decide whether it is
+    stable and say why: grasp wrench, stiffness matrix, eigenvalues, per-finger conditions
+    and the effect of each parameter.
+    """
+
+
+ANALYZER_HELP = "Run only this analyzer (repeatable): sliding, rolling. Default: those the spec names."
+
+
+@cli.command()
+@click.argument("spec", metavar="SPEC")
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path),
+              help="Write the full result to this HDF5 file (atomically: no partial file on failure).")
+@click.option("--analyzer", "analyzers", multiple=True, metavar="NAME", help=ANALYZER_HELP)
+@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True,
+              help="text: a report for people; json: the whole result tree on stdout, full precision.")
+def analyze(spec: str, output: Path | None, analyzers: tuple[str, ...], fmt: str) -> None:
+    """Analyze the grasp in SPEC (a YAML file, or - for stdin) and report the verdicts.
+
+    \b
+    Every matrix is written to -o OUT.h5 with its units; see README "Output" for the layout.
+    """
+    from graspcli import pipeline
+    from graspcli.spec import load_spec
+
+    env = _env()
+    if output is not None:
+        _check_writable(output)
+    model = load_spec(spec)
+    root = pipeline.analyze(model, analyzers)
+    root.children["provenance"] = pipeline.provenance(model)
+    if output is not None:
+        from graspcli.io.hdf5 import write_result
+
+        write_result(root, output)
+    _emit(root, fmt, env)
+    if output is not None and fmt == "text":
+        env.stderr.print(f"wrote {output}")
+
+
+@cli.command()
+@click.argument("specs", nargs=-1, required=True, metavar="SPEC...")
+def validate(specs: tuple[str, ...]) -> None:
+    """Check spec files (schema and semantic checks) without analyzing them.
+
+    Prints one line per file; exits 2 when any is invalid.
+    """
+    from graspcli.spec import load_spec
+
+    env = _env()
+    bad = 0
+    for s in specs:
+        try:
+            load_spec(s)
+            env.stdout.print(f"ok       {s}")
+        except SpecError as exc:
+            bad += 1
+            env.stdout.print(f"invalid  {exc}", markup=False)
+    if bad:
+        raise SystemExit(int(ExitStatus.INVALID_INPUT))
+
+
+@cli.command()
+def schema() -> None:
+    """Print the spec format as JSON Schema (draft-07), for editors and validators."""
+    from graspcli.spec.schema import schema_json
+
+    click.echo(schema_json(), nl=False)
+
+
+@cli.command()
+@click.argument("result", type=click.Path(dir_okay=False, path_type=Path), metavar="RESULT.h5")
+@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True,
+              help="text report or the JSON tree.")
+def report(result: Path, fmt: str) -> None:
+    """Re-render a result file written by `graspcli analyze -o`."""
+    from graspcli.io.hdf5 import read_result
+
+    _emit(read_result(result), fmt, _env())
+
+
+def _emit(root, fmt: str, env: Environment) -> None:
+    if fmt == "json":
+        from graspcli.io.jsonio import result_to_json
+
+        env.stdout.file.write(result_to_json(root) + "\n")
+        env.stdout.file.flush()
+    else:
+        from graspcli.report import render_report
+
+        render_report(root, env.stdout)
+
+
+def _check_writable(output: Path) -> None:
+    parent = output.parent if str(output.parent) else Path(".")
+    if not parent.is_dir():
+        raise SpecError(f"cannot write the result: folder {str(parent)!r} does not exist", file=str(output))
+    if output.is_dir():
+        raise SpecError("cannot write the result: is a directory", file=str(output))
+
+
+def main(argv: list[str] | None = None, env: Environment | None = None) -> None:
+    """Entry point: run the CLI and exit with the status of :class:`ExitStatus`."""
+    sys.exit(run(argv, env))
+
+
+def run(argv: list[str] | None = None, env: Environment | None = None) -> int:
+    """Run the CLI and return the exit status instead of exiting (for tests and embedding)."""
+    env = env or Environment()
+    try:
+        cli.main(args=argv, prog_name="graspcli", standalone_mode=False, obj=env)
+    except GraspcliError as exc:
+        env.stderr.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
+        return int(exc.exit_status)
+    except click.exceptions.Abort:
+        env.stderr.print("aborted")
+        return 130
+    except click.ClickException as exc:
+        exc.show(file=env.stderr.file)
+        return int(ExitStatus.INVALID_INPUT) if exc.exit_code == 2 else exc.exit_code
+    except KeyboardInterrupt:
+        env.stderr.print("interrupted")
+        return 130
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else 0
+    except Exception as exc:  # a bug: say so in one line; the traceback only on request
+        if os.environ.get("GRASPCLI_DEBUG"):
+            raise
+        env.stderr.print(f"internal error: {type(exc).__name__}: {exc} (set GRASPCLI_DEBUG=1 for the traceback)",
+                         markup=False)
+        return int(ExitStatus.ERROR)
+    return int(ExitStatus.OK)

@@ -1,0 +1,60 @@
+"""Spec → result tree: runs the requested analyzers and assembles the root of a result file.
+
+Root layout (README "Output"): attributes ``graspcli_version``, ``format_version``, ``name``;
+``spec`` (the spec text, attribute ``sha256``); one group per analyzer; ``provenance`` (the
+only part that changes from run to run: time, host, input path, command line).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import platform
+import sys
+
+import h5py
+import numpy as np
+
+from graspcli import FORMAT_VERSION, __version__
+from graspcli.analyzers import ANALYZERS
+from graspcli.errors import SpecError
+from graspcli.results import Group
+from graspcli.spec.model import GraspSpec
+
+
+def selected_analyses(spec: GraspSpec, names: tuple[str, ...] = ()) -> dict[str, dict]:
+    """The analyzers to run: ``names`` when given (options from the spec), else the spec's."""
+    if not names:
+        return dict(spec.analyses)
+    out = {}
+    for name in names:
+        if name not in ANALYZERS:
+            raise SpecError(f"unknown analyzer {name!r} (available: {', '.join(ANALYZERS)})")
+        if name in ("sliding", "rolling") and spec.planar is None:
+            raise SpecError(f"the {name} analyzer needs a 'planar' section", file=spec.source, path="planar")
+        out[name] = dict(spec.analyses.get(name, {}))
+    return out
+
+
+def analyze(spec: GraspSpec, names: tuple[str, ...] = ()) -> Group:
+    """Run the analyzers on ``spec`` and return the root result tree (without provenance)."""
+    root = Group(attrs={"graspcli_version": __version__, "format_version": FORMAT_VERSION, "name": spec.name})
+    if spec.description:
+        root.attrs["description"] = spec.description.strip()
+    root.add("spec", np.array(spec.text), "", "the spec text as read").description = "the spec text as read"
+    root.attrs["spec_sha256"] = spec.sha256
+    for name, options in selected_analyses(spec, names).items():
+        root.children[name] = ANALYZERS[name](spec, options)
+    return root
+
+
+def provenance(spec: GraspSpec, argv: list[str] | None = None) -> Group:
+    """Everything that changes from run to run, and nothing else."""
+    return Group(attrs={
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "host": platform.node(),
+        "input_path": spec.source,
+        "command": " ".join(argv if argv is not None else sys.argv),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "h5py": h5py.__version__,
+    }, description="run metadata (ignored by diff)")

@@ -1,0 +1,151 @@
+"""Numbers written as simple expressions with an optional unit, read without ``eval``.
+
+Grammar (whitespace ignored)::
+
+    quantity := expr [unit]
+    expr     := term (('+' | '-') term)*
+    term     := factor (('*' | '/') factor)*
+    factor   := ('+' | '-') factor | number | 'pi' | 'sqrt' '(' expr ')' | '(' expr ')'
+
+Units are converted to SI: angles ``rad``, ``deg``; lengths ``m``, ``cm``, ``mm``. A field
+that expects neither accepts no unit.
+
+>>> parse_quantity("-5*pi/6", "angle") == -5 * 3.141592653589793 / 6
+True
+>>> parse_quantity("30 deg", "angle")
+0.5235987755982988
+>>> round(parse_quantity("(1+sqrt(3))*20 mm", "length"), 12)
+0.054641016151
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+UNITS = {
+    "angle": {"rad": 1.0, "deg": math.pi / 180.0},
+    "length": {"m": 1.0, "cm": 0.01, "mm": 0.001},
+}
+
+_TOKEN = re.compile(r"\s*(?:(\d+\.?\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?)|([A-Za-z_]+)|(.))")
+
+
+class ExpressionError(ValueError):
+    """A string that is not a valid quantity; the message says what was expected."""
+
+
+def _tokens(text: str) -> list[tuple[str, str]]:
+    out = []
+    pos = 0
+    text = text.strip()
+    while pos < len(text):
+        m = _TOKEN.match(text, pos)
+        if m is None:  # only trailing whitespace is left
+            break
+        num, name, op = m.groups()
+        if num is not None:
+            out.append(("num", num))
+        elif name is not None:
+            out.append(("name", name))
+        elif op is not None:
+            if op not in "+-*/()":
+                raise ExpressionError(f"unexpected character {op!r} in {text!r}")
+            out.append(("op", op))
+        pos = m.end()
+    return out
+
+
+class _Parser:
+    def __init__(self, tokens: list[tuple[str, str]], text: str):
+        self.toks = tokens
+        self.i = 0
+        self.text = text
+
+    def peek(self):
+        return self.toks[self.i] if self.i < len(self.toks) else (None, None)
+
+    def take(self):
+        tok = self.peek()
+        self.i += 1
+        return tok
+
+    def expect(self, value: str) -> None:
+        kind, val = self.take()
+        if val != value:
+            raise ExpressionError(f"expected {value!r} in {self.text!r}")
+
+    def expr(self) -> float:
+        v = self.term()
+        while self.peek() in (("op", "+"), ("op", "-")):
+            _, op = self.take()
+            v = v + self.term() if op == "+" else v - self.term()
+        return v
+
+    def term(self) -> float:
+        v = self.factor()
+        while self.peek() in (("op", "*"), ("op", "/")):
+            _, op = self.take()
+            rhs = self.factor()
+            if op == "/" and rhs == 0:
+                raise ExpressionError(f"division by zero in {self.text!r}")
+            v = v * rhs if op == "*" else v / rhs
+        return v
+
+    def factor(self) -> float:
+        kind, val = self.take()
+        if kind == "op" and val in "+-":
+            f = self.factor()
+            return f if val == "+" else -f
+        if kind == "num":
+            return float(val)
+        if kind == "name" and val == "pi":
+            return math.pi
+        if kind == "name" and val == "sqrt":
+            self.expect("(")
+            v = self.expr()
+            self.expect(")")
+            if v < 0:
+                raise ExpressionError(f"sqrt of a negative number in {self.text!r}")
+            return math.sqrt(v)
+        if kind == "op" and val == "(":
+            v = self.expr()
+            self.expect(")")
+            return v
+        if kind is None:
+            raise ExpressionError(f"incomplete expression {self.text!r}")
+        raise ExpressionError(f"unexpected {val!r} in {self.text!r} (allowed: numbers, + - * / ( ), pi, sqrt)")
+
+
+def parse_quantity(value, kind: str | None = None) -> float:
+    """A number, or a string expression with an optional unit of ``kind``, in SI units.
+
+    ``kind`` is "angle", "length" or None (no unit allowed). Raises ExpressionError.
+    """
+    if isinstance(value, bool):
+        raise ExpressionError(f"expected a number, got {value!r}")
+    if isinstance(value, (int, float)):
+        v = float(value)
+    elif isinstance(value, str):
+        toks = _tokens(value)
+        factor = 1.0
+        allowed = UNITS.get(kind or "", {})
+        if toks and toks[-1][0] == "name" and toks[-1][1] not in ("pi",):
+            unit = toks[-1][1]
+            if unit not in allowed:
+                hint = f" (allowed units: {', '.join(allowed)})" if allowed else " (this field takes no unit: SI)"
+                raise ExpressionError(f"unknown unit {unit!r} in {value!r}{hint}")
+            factor = allowed[unit]
+            toks = toks[:-1]
+        if not toks:
+            raise ExpressionError(f"expected a number or expression, got {value!r}")
+        p = _Parser(toks, value)
+        v = p.expr()
+        if p.i != len(toks):
+            raise ExpressionError(f"unexpected {toks[p.i][1]!r} in {value!r}")
+        v *= factor
+    else:
+        raise ExpressionError(f"expected a number or an expression string, got {type(value).__name__}")
+    if not math.isfinite(v):
+        raise ExpressionError(f"expected a finite number, got {value!r}")
+    return v

@@ -1,0 +1,110 @@
+"""Safe YAML reading with the line and column of every value.
+
+Only YAML's plain data types are constructed (mapping, sequence, str, int, float, bool,
+null); any other tag — the ones that would build Python objects included — is an error.
+Duplicate keys are errors (YAML would silently keep the last), and the number of nodes
+is capped so alias expansion ("billion laughs") cannot exhaust memory.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import yaml
+
+from graspcli.errors import SpecError
+
+MAX_BYTES = 5_000_000
+MAX_NODES = 200_000
+
+_SAFE_TAGS = {
+    "tag:yaml.org,2002:map", "tag:yaml.org,2002:seq", "tag:yaml.org,2002:str",
+    "tag:yaml.org,2002:int", "tag:yaml.org,2002:float", "tag:yaml.org,2002:bool",
+    "tag:yaml.org,2002:null",
+}
+
+
+@dataclass
+class Document:
+    """Plain data read from YAML, with positions: field path → (line, column), 1-based."""
+
+    data: object
+    positions: dict[str, tuple[int, int]] = field(default_factory=dict)
+
+    def position(self, path: str) -> tuple[int | None, int | None]:
+        """The position of ``path``, or of its nearest ancestor that has one."""
+        while True:
+            if path in self.positions:
+                return self.positions[path]
+            if not path:
+                return None, None
+            cut = max(path.rfind("."), path.rfind("["))
+            path = path[:cut] if cut > 0 else ""
+
+
+def join_path(parent: str, key) -> str:
+    """Field path in the spec's notation: ``fingers[1].joints[2].stiffness``."""
+    if isinstance(key, int):
+        return f"{parent}[{key}]"
+    return f"{parent}.{key}" if parent else str(key)
+
+
+def parse_yaml(text: str, file: str) -> Document:
+    """Parse ``text`` into a :class:`Document`; raise SpecError naming file, line and column."""
+    if len(text.encode("utf-8", "surrogatepass")) > MAX_BYTES:
+        raise SpecError(f"spec is larger than {MAX_BYTES // 1_000_000} MB", file=file)
+    loader = yaml.SafeLoader(text)
+    try:
+        node = loader.get_single_node()
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        problem = exc.problem or str(exc)
+        raise SpecError(f"malformed YAML: {problem}", file=file,
+                        line=mark.line + 1 if mark else None,
+                        column=mark.column + 1 if mark else None) from None
+    except yaml.YAMLError as exc:
+        raise SpecError(f"malformed YAML: {exc}", file=file) from None
+    finally:
+        loader.dispose()
+    if node is None:
+        raise SpecError("the spec is empty (expected a YAML mapping)", file=file)
+    doc = Document(data=None)
+    counter = [0]
+    doc.data = _build(node, "", doc, loader, file, counter)
+    return doc
+
+
+def _build(node, path: str, doc: Document, loader, file: str, counter: list[int]):
+    counter[0] += 1
+    if counter[0] > MAX_NODES:
+        raise SpecError(f"spec has more than {MAX_NODES} values (alias expansion?)", file=file)
+    line, col = node.start_mark.line + 1, node.start_mark.column + 1
+    doc.positions.setdefault(path, (line, col))
+    if node.tag not in _SAFE_TAGS:
+        raise SpecError(f"YAML tag {node.tag!r} is not allowed (specs hold plain data only)",
+                        file=file, path=path or None, line=line, column=col)
+    if isinstance(node, yaml.MappingNode):
+        loader.flatten_mapping(node)
+        out: dict = {}
+        for knode, vnode in node.value:
+            if not isinstance(knode, yaml.ScalarNode) or knode.tag not in _SAFE_TAGS:
+                raise SpecError("mapping keys must be plain strings", file=file, path=path or None,
+                                line=knode.start_mark.line + 1, column=knode.start_mark.column + 1)
+            key = loader.construct_object(knode)
+            if not isinstance(key, str):
+                key = str(key)
+            child = join_path(path, key)
+            if key in out:
+                raise SpecError(f"duplicate key {key!r}", file=file, path=child,
+                                line=knode.start_mark.line + 1, column=knode.start_mark.column + 1)
+            doc.positions[child] = (knode.start_mark.line + 1, knode.start_mark.column + 1)
+            out[key] = _build(vnode, child, doc, loader, file, counter)
+        return out
+    if isinstance(node, yaml.SequenceNode):
+        return [_build(v, join_path(path, i), doc, loader, file, counter) for i, v in enumerate(node.value)]
+    value = loader.construct_object(node)
+    if isinstance(value, float) and not math.isfinite(value):
+        raise SpecError(f"expected a finite number, got {node.value}", file=file,
+                        path=path or None, line=line, column=col)
+    return value
