@@ -23,7 +23,7 @@ EPILOG = """\b
 Examples:
   graspcli analyze specs/example1.yaml               report in the terminal
   graspcli analyze specs/example1.yaml -o ex1.h5     also write every matrix to HDF5
-  graspcli analyze specs/example1.yaml --analyzer rolling --format json | jq .rolling.attrs
+  graspcli analyze specs/example1.yaml --analyzer rolling --format json | jq .rolling.attrs.verdict
   cat grasp.yaml | graspcli analyze -                read the spec from stdin
   graspcli validate specs/*.yaml                     check specs without analyzing
   graspcli report ex1.h5                             re-render a stored result
@@ -122,7 +122,9 @@ def schema() -> None:
     """Print the spec format as JSON Schema (draft-07), for editors and validators."""
     from graspcli.spec.schema import schema_json
 
-    click.echo(schema_json(), nl=False)
+    out = _env().stdout.file
+    out.write(schema_json())
+    out.flush()
 
 
 @cli.command()

@@ -39,7 +39,7 @@ def analyze(spec: GraspSpec, names: tuple[str, ...] = ()) -> Group:
     """Run the analyzers on ``spec`` and return the root result tree (without provenance)."""
     root = Group(attrs={"graspcli_version": __version__, "format_version": FORMAT_VERSION, "name": spec.name})
     if spec.description:
-        root.attrs["description"] = spec.description.strip()
+        root.description = spec.description.strip()
     root.add("spec", np.array(spec.text), "", "the spec text as read").description = "the spec text as read"
     root.attrs["spec_sha256"] = spec.sha256
     for name, options in selected_analyses(spec, names).items():

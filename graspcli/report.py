@@ -1,0 +1,330 @@
+"""The human-readable report of a result tree, rendered with rich.
+
+Generic over the tree, so a new analyzer needs no report code: a header (the root's name,
+graspcli and format version, description, the first digits of the spec's sha256 and any
+other root attrs), then one section per top-level group (``provenance`` and ``spec`` are
+left out) with its attrs (``verdict`` first and coloured: green stable, red unstable,
+yellow anything else), its arrays as tables or, when larger than 12 on a side or more
+than 2-D, a one-line summary, and its sub-groups indented beneath it.
+
+Numbers are in engineering notation (:func:`eng`): 4 significant digits, an exponent that
+is a multiple of 3 written ``e3``, ``e-6`` and left out when 0; complex numbers as
+``a+bj``; integers and booleans as they are. The same text comes out on a terminal (with
+colour) and on a plain file or pipe (without).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Union
+
+import numpy as np
+from rich import box
+from rich.console import Console, RenderableType
+from rich.console import Group as Stack
+from rich.padding import Padding
+from rich.rule import Rule
+from rich.table import Table
+from rich.text import Text
+
+from graspcli.results import Array, Group
+
+__all__ = ["render_report", "eng"]
+
+#: Arrays with a side longer than this (or more than 2 dimensions) are summarised.
+MAX_SIDE = 12
+#: Top-level children left out of the report (the spec shows as its sha256 only).
+SKIPPED = ("provenance", "spec")
+_INDENT = 2
+
+
+def eng(x: Union[float, complex], digits: int = 4) -> str:
+    """``x`` in engineering notation with ``digits`` significant digits.
+
+    >>> eng(1550.0), eng(1.23e-4), eng(12.3456), eng(-2.5e-9), eng(0.0)
+    ('1.550e3', '123.0e-6', '12.35', '-2.500e-9', '0')
+    >>> eng(1e3 - 2.5e-3j), eng(float("nan")), eng(float("-inf"))
+    ('1.000e3-2.500e-3j', 'nan', '-inf')
+    """
+    if digits < 1:
+        raise ValueError(f"digits must be >= 1, got {digits}")
+    if isinstance(x, (complex, np.complexfloating)):
+        z = complex(x)
+        sign = "-" if z.imag < 0 else "+"
+        return f"{eng(z.real, digits)}{sign}{eng(abs(z.imag), digits)}j"
+    x = float(x)
+    if math.isnan(x):
+        return "nan"
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    if x == 0:
+        return "0"
+    # Let the %e formatting do the rounding, so 999.96 becomes 1.000e3 and not 1000.0.
+    mantissa, exponent = f"{abs(x):.{digits - 1}e}".split("e")
+    exp = int(exponent)
+    exp3 = exp - exp % 3
+    shift = exp - exp3
+    figures = mantissa.replace(".", "").ljust(shift + 1, "0")
+    whole, frac = figures[: shift + 1], figures[shift + 1 :]
+    text = whole + ("." + frac if frac else "")
+    return ("-" if x < 0 else "") + text + (f"e{exp3}" if exp3 else "")
+
+
+def render_report(root: Group, console: Console) -> None:
+    """Print the report of the result tree ``root`` on ``console``."""
+    for renderable in _header(root):
+        console.print(renderable)
+    for renderable in _children(root, top=True):
+        console.print(renderable)
+
+
+# --- layout ----------------------------------------------------------------------------
+
+
+def _header(root: Group) -> list[RenderableType]:
+    """``name (graspcli X, format N)``, the root description, other root attrs, spec sha256."""
+    out: list[RenderableType] = []
+    attrs = dict(root.attrs)
+    title = Text(_fmt(attrs.pop("name", "")), style="bold")
+    version = attrs.pop("version", attrs.pop("graspcli_version", None))
+    details = [f"graspcli {_fmt(version)}"] if version is not None else []
+    if "format_version" in attrs:
+        details.append(f"format {_fmt(attrs.pop('format_version'))}")
+    if details:
+        title.append(f"{' ' if title else ''}({', '.join(details)})")
+    if title:
+        out.append(title)
+    if root.description:
+        out.append(Text(root.description, style="dim"))
+    sha = _spec_sha256(root, attrs)
+    if sha:
+        out.append(Text(f"spec sha256 {sha[:12]}…" if len(sha) > 12 else f"spec sha256 {sha}"))
+    if attrs:
+        out.append(_attr_grid(attrs))
+    return out
+
+
+def _spec_sha256(root: Group, attrs: dict) -> str:
+    """The spec's digest, from the root attr ``spec_sha256`` (taken out of ``attrs``) or the
+    attrs of a ``spec`` group."""
+    sha = attrs.pop("spec_sha256", "")
+    spec = root.children.get("spec")
+    if not sha and isinstance(spec, Group):
+        sha = next((v for k, v in spec.attrs.items() if "sha256" in k and isinstance(v, str)), "")
+    return str(sha)
+
+
+def _children(group: Group, top: bool = False) -> list[RenderableType]:
+    """The children of ``group`` in order; consecutive 0-d arrays share one table."""
+    out: list[RenderableType] = []
+    scalars: list[tuple[str, Array]] = []
+
+    def flush() -> None:
+        if scalars:
+            out.append(Text())
+            out.append(_scalar_table(scalars))
+            scalars.clear()
+
+    items = list(group.children.items())
+    if top:
+        # Root-level arrays first: after a section they would read as part of it.
+        items = sorted(items, key=lambda item: isinstance(item[1], Group))
+    for name, child in items:
+        if top and name in SKIPPED:
+            continue
+        if isinstance(child, Array) and np.ndim(child.data) == 0:
+            scalars.append((name, child))
+            continue
+        flush()
+        out.append(Text())  # a blank line between blocks keeps tables apart
+        if isinstance(child, Array):
+            out.append(_array(name, child))
+        elif top:
+            out.append(Rule(_heading(name, child.description), style="bold"))
+            out.extend(_body(child))
+        else:
+            out.append(_heading(name, child.description))
+            out.append(Padding(Stack(*_body(child)), (0, 0, 0, _INDENT), expand=False))
+    flush()
+    return out
+
+
+def _body(group: Group) -> list[RenderableType]:
+    out: list[RenderableType] = []
+    if "verdict" in group.attrs:
+        verdict = _fmt(group.attrs["verdict"])
+        out.append(Text.assemble(("verdict: ", "bold"), (verdict, f"bold {_verdict_colour(verdict)}")))
+    attrs = {k: v for k, v in group.attrs.items() if k != "verdict"}
+    if attrs:
+        out.append(_attr_grid(attrs))
+    out.extend(_children(group))
+    return out or [Text("(empty)", style="dim")]
+
+
+def _verdict_colour(verdict: str) -> str:
+    text = verdict.strip().lower()
+    if text.startswith(("stable", "asymptotically stable")):
+        return "green"
+    if text.startswith("unstable"):
+        return "red"
+    return "yellow"
+
+
+def _heading(name: str, description: str) -> Text:
+    text = Text(name, style="bold")
+    if description:
+        text.append(f" — {description}", style="dim")
+    return text
+
+
+def _attr_grid(attrs: dict) -> Table:
+    grid = Table.grid(padding=(0, 2))
+    grid.add_column(style="cyan")
+    grid.add_column()
+    for key, value in attrs.items():
+        text = _fmt(value)
+        # Per-part verdicts (``U_aa_verdict``) get the verdict colours too, without the emphasis.
+        style = _verdict_colour(text) if key.endswith("_verdict") and isinstance(value, str) else ""
+        grid.add_row(Text(key), Text(text, style=style))
+    return grid
+
+
+# --- arrays ----------------------------------------------------------------------------
+
+
+def _table() -> Table:
+    return Table(box=box.SIMPLE_HEAD, show_edge=False, pad_edge=False)
+
+
+def _scalar_table(scalars: list[tuple[str, Array]]) -> Table:
+    with_units = any(_units_text(a.units) for _, a in scalars)
+    with_description = any(a.description for _, a in scalars)
+    table = _table()
+    table.add_column(Text("name"), style="cyan")
+    table.add_column(Text("value"), justify="right")
+    if with_units:
+        table.add_column(Text("units"))
+    if with_description:
+        table.add_column(Text("description"), style="dim")
+    for name, array in scalars:
+        row = [Text(name), Text(_fmt(array.data[()]))]
+        if with_units:
+            row.append(Text(_units_text(array.units)))
+        if with_description:
+            row.append(Text(array.description))
+        table.add_row(*row)
+    return table
+
+
+def _array(name: str, array: Array) -> RenderableType:
+    data = array.data
+    if data.size == 0:
+        return _line(name, array, f": empty, shape {data.shape}")
+    if data.ndim > 2 or max(data.shape) > MAX_SIDE:
+        return _line(name, array, f": {_summary(data)}")
+    layout, units = _units_layout(array.units, data.shape)
+    justify = "left" if data.dtype.kind == "U" else "right"
+    table = _table()
+    if data.ndim == 1:
+        table.add_column(Text("#"), style="dim", justify="right")
+        table.add_column(Text("value"), justify=justify)
+        if layout != "all":
+            table.add_column(Text("units"))
+        for i, value in enumerate(data):
+            row = [Text(str(i)), Text(_fmt(value))]
+            if layout != "all":
+                row.append(Text(str(units[i])))
+            table.add_row(*row)
+    else:
+        rows, cols = data.shape
+        table.add_column(Text(""), style="dim", justify="right")
+        for j in range(cols):
+            header = f"{j} [{units[j]}]" if layout == "col" and units[j] else str(j)
+            table.add_column(Text(header), justify=justify)
+        if layout == "row":
+            table.add_column(Text("units"))
+        for i in range(rows):
+            cells = [Text(str(i))]
+            for j in range(cols):
+                cell = _fmt(data[i, j])
+                if layout == "entry" and units[i][j]:
+                    cell += f" {units[i][j]}"
+                cells.append(Text(cell))
+            if layout == "row":
+                cells.append(Text(str(units[i])))
+            table.add_row(*cells)
+    # Title above rather than as the table's title: rich wraps a title to the table width.
+    return Stack(_line(name, array, units=units if layout == "all" else ""), table)
+
+
+def _units_layout(units: Union[str, np.ndarray], shape: tuple) -> tuple[str, object]:
+    """Where to show units: ``("all", str)``, ``("col"|"row", list)`` or ``("entry", array)``."""
+    if isinstance(units, str):
+        return "all", units
+    units = np.asarray(units, dtype=str)
+    if units.size == 0 or np.all(units == units.flat[0]):
+        return "all", str(units.flat[0]) if units.size else ""
+    if len(shape) == 2:
+        if np.all(units == units[0:1, :]):
+            return "col", [str(u) for u in units[0]]
+        if np.all(units == units[:, 0:1]):
+            return "row", [str(u) for u in units[:, 0]]
+    return "entry", units.tolist()
+
+
+def _summary(data: np.ndarray) -> str:
+    parts = [f"shape {data.shape}", str(data.dtype) if data.dtype.kind != "U" else "str"]
+    kind = data.dtype.kind
+    if kind == "b":
+        parts.append(f"{int(np.count_nonzero(data))} true")
+    elif kind in "iu":
+        parts += [f"min {int(data.min())}", f"max {int(data.max())}"]
+    elif kind in "fc":
+        values = np.abs(data) if kind == "c" else data
+        label = "|z|" if kind == "c" else ""
+        nan = np.isnan(values)
+        if nan.all():
+            parts.append("all nan")
+        else:
+            finite = values[~nan]
+            parts += [f"min{label} {eng(finite.min())}", f"max{label} {eng(finite.max())}"]
+            if nan.any():
+                parts.append(f"{int(nan.sum())} nan")
+    return ", ".join(parts)
+
+
+def _line(name: str, array: Array, what: str = "", units: Union[str, None] = None) -> Text:
+    """``name [units]<what> — description``; ``units`` defaults to a digest of the array's."""
+    text = Text(name, style="bold")
+    units = _units_text(array.units, limit=4) if units is None else units
+    if units:
+        text.append(f" [{units}]")
+    text.append(what)
+    if array.description:
+        text.append(f" — {array.description}", style="dim")
+    return text
+
+
+def _units_text(units: Union[str, np.ndarray], limit: int = 1) -> str:
+    if isinstance(units, str):
+        return units
+    distinct = list(dict.fromkeys(str(u) for u in np.asarray(units).ravel()))
+    if len(distinct) <= limit:
+        return ", ".join(distinct)
+    return (", ".join(distinct[:limit]) + ", …") if limit > 1 else "mixed"
+
+
+def _fmt(value: object) -> str:
+    """One value as report text: bools and ints as such, floats and complex via :func:`eng`."""
+    if isinstance(value, np.ndarray):
+        value = value.item() if value.ndim == 0 else value
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, (float, complex)):
+        return eng(value)
+    return str(value)
+
