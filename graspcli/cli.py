@@ -71,7 +71,9 @@ ANALYZER_HELP = "Run only this analyzer (repeatable): sliding, rolling. Default:
 @click.option("--analyzer", "analyzers", multiple=True, metavar="NAME", help=ANALYZER_HELP)
 @click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True,
               help="text: a report for people; json: the whole result tree on stdout, full precision.")
-def analyze(spec: str, output: Path | None, analyzers: tuple[str, ...], fmt: str) -> None:
+@click.option("--detail", is_flag=True, help="Report every matrix (per finger: J, E_q, C, D, Q, conditions, "
+              "parameter effects), not just the verdicts and the grasp matrices.")
+def analyze(spec: str, output: Path | None, analyzers: tuple[str, ...], fmt: str, detail: bool) -> None:
     """Analyze the grasp in SPEC (a YAML file, or - for stdin) and report the verdicts.
 
     \b
@@ -90,7 +92,7 @@ def analyze(spec: str, output: Path | None, analyzers: tuple[str, ...], fmt: str
         from graspcli.io.hdf5 import write_result
 
         write_result(root, output)
-    _emit(root, fmt, env)
+    _emit(root, fmt, env, detail)
     if output is not None and fmt == "text":
         env.stderr.print(f"wrote {output}")
 
@@ -131,23 +133,24 @@ def schema() -> None:
 @click.argument("result", type=click.Path(dir_okay=False, path_type=Path), metavar="RESULT.h5")
 @click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True,
               help="text report or the JSON tree.")
-def report(result: Path, fmt: str) -> None:
+@click.option("--detail", is_flag=True, help="Report every matrix, not just the verdicts and grasp matrices.")
+def report(result: Path, fmt: str, detail: bool) -> None:
     """Re-render a result file written by `graspcli analyze -o`."""
     from graspcli.io.hdf5 import read_result
 
-    _emit(read_result(result), fmt, _env())
+    _emit(read_result(result), fmt, _env(), detail)
 
 
-def _emit(root, fmt: str, env: Environment) -> None:
+def _emit(root, fmt: str, env: Environment, detail: bool = False) -> None:
     if fmt == "json":
         from graspcli.io.jsonio import result_to_json
 
         env.stdout.file.write(result_to_json(root) + "\n")
         env.stdout.file.flush()
     else:
-        from graspcli.report import render_report
+        from graspcli.report import render_report, render_summary
 
-        render_report(root, env.stdout)
+        (render_report if detail else render_summary)(root, env.stdout)
 
 
 def _check_writable(output: Path) -> None:

@@ -1,7 +1,7 @@
 """Spec → result tree: runs the requested analyzers and assembles the root of a result file.
 
 Root layout (README "Output"): attributes ``graspcli_version``, ``format_version``, ``name``;
-``spec`` (the spec text, attribute ``sha256``); one group per analyzer; ``provenance`` (the
+``spec`` (group: dataset ``text``, attribute ``sha256``); one group per analyzer; ``provenance`` (the
 only part that changes from run to run: time, host, input path, command line).
 """
 
@@ -40,8 +40,8 @@ def analyze(spec: GraspSpec, names: tuple[str, ...] = ()) -> Group:
     root = Group(attrs={"graspcli_version": __version__, "format_version": FORMAT_VERSION, "name": spec.name})
     if spec.description:
         root.description = spec.description.strip()
-    root.add("spec", np.array(spec.text), "", "the spec text as read").description = "the spec text as read"
     root.attrs["spec_sha256"] = spec.sha256
+    root.group("spec", "the spec as read", sha256=spec.sha256).add("text", np.array(spec.text), "", "YAML text")
     for name, options in selected_analyses(spec, names).items():
         root.children[name] = ANALYZERS[name](spec, options)
     return root

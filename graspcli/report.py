@@ -78,6 +78,64 @@ def render_report(root: Group, console: Console) -> None:
         console.print(renderable)
 
 
+def render_summary(root: Group, console: Console) -> None:
+    """Print the short report: per analyzer its verdicts, the arrays it names in its
+    ``summary`` attribute (comma-separated paths), and one row per member of each group it
+    names in ``summary_tables`` (e.g. one row per finger with its condition verdicts)."""
+    for renderable in _header(root):
+        console.print(renderable)
+    for name, child in root.children.items():
+        if name in SKIPPED or not isinstance(child, Group):
+            continue
+        console.print(Text())
+        console.print(Rule(_heading(name, child.description), style="bold"))
+        for renderable in _summary_body(child):
+            console.print(renderable)
+    console.print(Text())
+    console.print(Text("Every matrix with its units: -o OUT.h5 or --format json; all of them here: --detail.",
+                       style="dim"))
+
+
+def _summary_body(group: Group) -> list[RenderableType]:
+    out: list[RenderableType] = []
+    attrs = group.attrs
+    if "verdict" in attrs:
+        verdict = _fmt(attrs["verdict"])
+        out.append(Text.assemble(("verdict: ", "bold"), (verdict, f"bold {_verdict_colour(verdict)}")))
+    keys = [k.strip() for k in str(attrs.get("summary_attrs", "")).split(",") if k.strip()]
+    shown = {k: attrs[k] for k in keys if k in attrs}
+    if shown:
+        out.append(_attr_grid(shown))
+    for path in (p.strip() for p in str(attrs.get("summary", "")).split(",")):
+        if path and path in group and isinstance(group[path], Array):
+            out.append(Text())
+            out.append(_array(path.split("/", 1)[-1], group[path]))
+    for path in (p.strip() for p in str(attrs.get("summary_tables", "")).split(",")):
+        if path and path in group and isinstance(group[path], Group):
+            out.append(Text())
+            out.append(_members_table(path, group[path]))
+    return out
+
+
+def _members_table(name: str, group: Group) -> RenderableType:
+    """One row per child group, one column per attribute they carry."""
+    members = [(n, g) for n, g in group.children.items() if isinstance(g, Group)]
+    keys = list(dict.fromkeys(k for _, g in members for k in g.attrs))
+    table = _table()
+    table.add_column(Text(name), style="cyan")
+    for k in keys:
+        table.add_column(Text(k))
+    for n, g in members:
+        cells = [Text(n)]
+        for k in keys:
+            v = g.attrs.get(k, "")
+            text = _fmt(v)
+            style = _verdict_colour(text) if k.endswith("verdict") and isinstance(v, str) else ""
+            cells.append(Text(text, style=style))
+        table.add_row(*cells)
+    return table
+
+
 # --- layout ----------------------------------------------------------------------------
 
 
@@ -230,23 +288,28 @@ def _array(name: str, array: Array) -> RenderableType:
         table.add_column(Text("value"), justify=justify)
         if layout != "all":
             table.add_column(Text("units"))
-        for i, value in enumerate(data):
-            row = [Text(str(i)), Text(_fmt(value))]
+        row_names = _axis_labels(array, 0, data.shape[0])
+        shown = _chopped(data)
+        for i, value in enumerate(shown):
+            row = [Text(row_names[i]), Text(_fmt(value))]
             if layout != "all":
                 row.append(Text(str(units[i])))
             table.add_row(*row)
     else:
         rows, cols = data.shape
+        row_names = _axis_labels(array, 0, rows)
+        col_names = _axis_labels(array, 1, cols)
+        shown = _chopped(data)
         table.add_column(Text(""), style="dim", justify="right")
         for j in range(cols):
-            header = f"{j} [{units[j]}]" if layout == "col" and units[j] else str(j)
+            header = f"{col_names[j]} [{units[j]}]" if layout == "col" and units[j] else col_names[j]
             table.add_column(Text(header), justify=justify)
         if layout == "row":
             table.add_column(Text("units"))
         for i in range(rows):
-            cells = [Text(str(i))]
+            cells = [Text(row_names[i])]
             for j in range(cols):
-                cell = _fmt(data[i, j])
+                cell = _fmt(shown[i, j])
                 if layout == "entry" and units[i][j]:
                     cell += f" {units[i][j]}"
                 cells.append(Text(cell))
@@ -255,6 +318,27 @@ def _array(name: str, array: Array) -> RenderableType:
             table.add_row(*cells)
     # Title above rather than as the table's title: rich wraps a title to the table width.
     return Stack(_line(name, array, units=units if layout == "all" else ""), table)
+
+
+def _axis_labels(array: Array, axis: int, n: int) -> list[str]:
+    names = array.labels[axis] if array.labels is not None else None
+    return list(names) if names is not None else [str(i) for i in range(n)]
+
+
+#: Entries smaller than this fraction of an array's largest entry are shown as 0: they are
+#: round-off (1e-15 relative), and printing them as numbers hides the structure of a matrix.
+CHOP_RTOL = 1e-12
+
+
+def _chopped(data: np.ndarray) -> np.ndarray:
+    """For display only: round-off entries of a float array set to zero."""
+    if data.dtype.kind not in "fc" or data.size == 0:
+        return data
+    finite = np.abs(data[np.isfinite(data)])
+    if finite.size == 0:
+        return data
+    small = np.abs(data) <= CHOP_RTOL * finite.max()
+    return np.where(small, 0, data)
 
 
 def _units_layout(units: Union[str, np.ndarray], shape: tuple) -> tuple[str, object]:

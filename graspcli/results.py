@@ -29,9 +29,18 @@ class Array:
     data: np.ndarray
     units: Union[str, np.ndarray] = ""
     description: str = ""
+    #: optional names of the entries along each axis, e.g. (("x", "y", "ζ"), ("x", "y", "ζ"));
+    #: None, or one entry per axis that is None or a tuple of that axis's length
+    labels: tuple | None = None
 
     def __post_init__(self) -> None:
         self.data = np.asarray(self.data)
+        if self.labels is not None:
+            labels = tuple(None if a is None else tuple(str(x) for x in a) for a in self.labels)
+            if len(labels) != self.data.ndim or any(
+                    a is not None and len(a) != n for a, n in zip(labels, self.data.shape)):
+                raise ValueError(f"labels {labels} do not fit data of shape {self.data.shape}")
+            self.labels = labels if any(a is not None for a in labels) else None
         if not isinstance(self.units, str):
             self.units = np.asarray(self.units, dtype=str)
             if self.units.shape != self.data.shape:
@@ -46,9 +55,10 @@ class Group:
     children: dict[str, Union["Group", Array]] = field(default_factory=dict)
     description: str = ""
 
-    def add(self, name: str, data, units: Union[str, np.ndarray] = "", description: str = "") -> Array:
+    def add(self, name: str, data, units: Union[str, np.ndarray] = "", description: str = "",
+            labels: tuple | None = None) -> Array:
         """Add (or replace) an array child and return it."""
-        arr = Array(data, units, description)
+        arr = Array(data, units, description, labels)
         self.children[name] = arr
         return arr
 
@@ -88,6 +98,9 @@ class Group:
             else:
                 yield path, child
 
+
+#: Names of the planar object displacement coordinates, for labelling rows and columns.
+POSE_LABELS = ("x", "y", "ζ")
 
 # Units of the planar object displacement ε = (x, y, ζ) and of what is built on it.
 POSE_UNITS = np.array(["m", "m", "rad"])

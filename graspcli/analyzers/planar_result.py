@@ -9,10 +9,14 @@ from __future__ import annotations
 import numpy as np
 
 from graspcli.analyzers import planar as pl
-from graspcli.results import POSE_UNITS, WRENCH_UNITS, Group, stiffness_units
+from graspcli.results import POSE_LABELS, POSE_UNITS, WRENCH_UNITS, Group, stiffness_units
+
+POSE2 = (POSE_LABELS, POSE_LABELS)
+EIG_LABELS = ("λ1", "λ2", "λ3")
+WRENCH_LABELS = (("f_x", "f_y", "m"),)
 
 EIGVEC_UNITS = "1 (unit vectors over x m, y m, ζ rad)"
-EIGVAL_UNITS = "mixed: N/m, N/rad, N·m/rad (eigenvalues of a mixed-unit matrix, as in the paper)"
+EIGVAL_UNITS = "mixed (N/m, N/rad, N·m/rad), as in the paper"
 
 
 def joint_units(finger) -> tuple[np.ndarray, np.ndarray]:
@@ -35,9 +39,9 @@ def add_eigen(group: Group, H: np.ndarray, rtol: float, units_h=None) -> tuple[s
     """Add eigenvalues (descending), unit eigenvectors (columns) and the definiteness verdict."""
     lam, V = pl.sorted_eigh(H)
     verdict, tol = pl.definiteness_verdict(lam, rtol)
-    group.add("stiffness", H, units_h if units_h is not None else stiffness_units())
-    group.add("eigenvalues", lam, EIGVAL_UNITS, "descending")
-    group.add("eigenvectors", V, EIGVEC_UNITS, "column k belongs to eigenvalue k")
+    group.add("stiffness", H, units_h if units_h is not None else stiffness_units(), labels=POSE2)
+    group.add("eigenvalues", lam, EIGVAL_UNITS, "descending", labels=(EIG_LABELS,))
+    group.add("eigenvectors", V, EIGVEC_UNITS, "column k belongs to eigenvalue k", labels=(POSE_LABELS, EIG_LABELS))
     group.attrs.update(verdict=verdict, stable=verdict == "stable", eigen_tolerance=tol)
     return verdict, tol
 
@@ -47,11 +51,15 @@ def finger_group(parent: Group, finger, fi: pl.FingerInputs, red: pl.FingerReduc
     """``fingers/<name>``: wrench, stiffness, contact wrench, joint torque, kinematics, conditions."""
     q_u, tau_u = joint_units(finger)
     g = parent.group(finger.name, f"finger {finger.name!r} ({fi.n_joints} joints)")
-    g.add("wrench", red.G, WRENCH_UNITS, "G_i: wrench of this finger on the object centre, object frame (eq. 39/53)")
-    g.add("stiffness", red.H, stiffness_units(), "H_i (eq. 40/54)")
-    g.add("contact_wrench", fi.w, WRENCH_UNITS, "w = (f_x, f_y, n) in Σ_Lf; f_x < 0 pushes (eq. 30)")
-    g.add("joint_torque", np.einsum("...ji,...j->...i", fi.J, fi.w), tau_u, "τ = Jᵀ w (eq. 36)")
-    g.add("jacobian", fi.J, _jacobian_units(q_u), "J in Σ_Lf (eq. 23)")
+    joints = joint_labels(fi)
+    g.attrs["joints"] = fi.n_joints
+    g.add("wrench", red.G, WRENCH_UNITS, "G_i: gradient of this finger's energy over ε, object frame (eq. 39/53)",
+          labels=(POSE_LABELS,))
+    g.add("stiffness", red.H, stiffness_units(), "H_i (eq. 40/54)", labels=POSE2)
+    g.add("contact_wrench", fi.w, WRENCH_UNITS, "w = (f_x, f_y, n) in Σ_Lf; f_x < 0 pushes (eq. 30)",
+          labels=(("f_x", "f_y", "n"),))
+    g.add("joint_torque", np.einsum("...ji,...j->...i", fi.J, fi.w), tau_u, "τ = Jᵀ w (eq. 36)", labels=(joints,))
+    g.add("jacobian", fi.J, _jacobian_units(q_u), "J in Σ_Lf (eq. 23)", labels=(("v_x", "v_y", "ω"), joints))
     g.add("Q", red.Q, "∂t/∂ε: m/m, m/rad (contact), joint units per ε unit",
           "Q_i = [∂αᵀ/∂ε, ∂βᵀ/∂ε] (eq. 37/51)")
     if "E_q" in red.info:
@@ -75,6 +83,7 @@ def finger_group(parent: Group, finger, fi: pl.FingerInputs, red: pl.FingerReduc
         cond.add(name, M, units, desc)
         cond.add(f"{name}_eigenvalues", lam, units, "descending")
         cond.attrs[f"{name}_verdict"] = verdict
+        g.attrs[f"min_eig_{name}"] = float(lam[..., -1])
     overall = "stable" if all(v == "stable" for v in verdicts) else (
         "unstable" if any(v == "unstable" for v in verdicts) else "not guaranteed")
     cond.attrs["verdict"] = overall
@@ -87,6 +96,10 @@ def _jacobian_units(q_u: np.ndarray) -> np.ndarray:
     for r in ("m", "m", "rad"):
         rows.append([("1" if r == q else f"{r}/{q}") for q in q_u])
     return np.array(rows)
+
+
+def joint_labels(fi) -> tuple[str, ...]:
+    return tuple(f"q{j + 1}" for j in range(fi.n_joints))
 
 
 def effect_units(finger, n: int) -> np.ndarray:
@@ -132,8 +145,8 @@ def grasp_result(spec, options: dict, contact: str, inputs, reds, G_o, G, balanc
                               else "pure rolling contact (paper Sec. 4)"))
     root.attrs.update(contact=contact, units_displacement="x m, y m, ζ rad (object frame)")
     grasp = root.group("grasp", "the whole grasp (Sec. 5)")
-    grasp.add("wrench", G, WRENCH_UNITS, "G = G_o + Σ G_i (eq. 56a); zero in equilibrium")
-    grasp.add("object_wrench", G_o, WRENCH_UNITS, "G_o: weight of the object (eq. 4)")
+    grasp.add("wrench", G, WRENCH_UNITS, "G = G_o + Σ G_i (eq. 56a); zero in equilibrium", labels=(POSE_LABELS,))
+    grasp.add("object_wrench", G_o, WRENCH_UNITS, "G_o: weight of the object (eq. 4)", labels=(POSE_LABELS,))
     H = sum(r.H for r in reds)
     verdict, tol = add_eigen(grasp, H, rtol)
     grasp.attrs["equilibrium"] = balanced
@@ -143,6 +156,11 @@ def grasp_result(spec, options: dict, contact: str, inputs, reds, G_o, G, balanc
         add_eigen(wg, pl.weighted_stiffness(H, options["weights"]), rtol,
                   units_h="J per (unit of ε')²")
     root.attrs.update(verdict=verdict, stable=verdict == "stable", eigen_tolerance=tol, equilibrium=balanced)
+    root.attrs.update(
+        summary="grasp/wrench, grasp/stiffness, grasp/eigenvalues, grasp/eigenvectors"
+                + (", grasp/weighted/eigenvalues" if "weights" in options else ""),
+        summary_attrs="equilibrium, fingers_conditions_verdict, eigen_tolerance",
+        summary_tables="fingers")
     fingers = root.group("fingers", "per finger")
     for finger, fi, red in zip(spec.planar.fingers, inputs, reds):
         finger_group(fingers, finger, fi, red, contact, rtol)

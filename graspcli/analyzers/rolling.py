@@ -58,9 +58,9 @@ def analyze(spec, options: dict) -> Group:
         b = effects(red)
         fx = fi.w[..., 0]
         eff.add("b_kappa", b["b_kappa"], np.array(["1", "1", "m/rad"]),
-                "b_κ: ∂H_i/∂κ_o = ∂H_i/∂κ_f = f_x b bᵀ (eq. 60b)")
+                labels=(pr.POSE_LABELS,), description="b_κ: ∂H_i/∂κ_o = ∂H_i/∂κ_f = f_x b bᵀ (eq. 60b)")
         eff.add("b_stiffness", b["b_stiffness"], pr.effect_units(finger, fi.n_joints),
-                "row j: b_s,j, ∂H_i/∂s_j = b bᵀ (eq. 61b)")
+                labels=(pr.joint_labels(fi), pr.POSE_LABELS), description="row j: b_s,j, ∂H_i/∂s_j = b bᵀ (eq. 61b)")
         eff.add("dH_dkappa", fx * np.einsum("...i,...j->...ij", b["b_kappa"], b["b_kappa"]),
                 "N (per 1/m): as the stiffness entries × m", "f_x b_κ b_κᵀ")
         if "E_q" in red.info and fi.n_joints >= 3:

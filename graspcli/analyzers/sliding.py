@@ -32,11 +32,11 @@ def analyze(spec, options: dict) -> Group:
         b = effects(red)
         fx = fi.w[..., 0]
         eff.add("b_kappa_object", b["b_kappa_object"], np.array(["1", "1", "m/rad"]),
-                "b_κo: ∂H_i/∂κ_o = f_x b bᵀ (eq. 58a)")
+                labels=(pr.POSE_LABELS,), description="b_κo: ∂H_i/∂κ_o = f_x b bᵀ (eq. 58a)")
         eff.add("b_kappa_finger", b["b_kappa_finger"], np.array(["1", "1", "m/rad"]),
-                "b_κf: ∂H_i/∂κ_f = f_x b bᵀ (eq. 58b)")
+                labels=(pr.POSE_LABELS,), description="b_κf: ∂H_i/∂κ_f = f_x b bᵀ (eq. 58b)")
         eff.add("b_stiffness", b["b_stiffness"], pr.effect_units(finger, fi.n_joints),
-                "row j: b_s,j, ∂H_i/∂s_j = b bᵀ (eq. 59)")
+                labels=(pr.joint_labels(fi), pr.POSE_LABELS), description="row j: b_s,j, ∂H_i/∂s_j = b bᵀ (eq. 59)")
         eff.add("dH_dkappa_object", fx * np.einsum("...i,...j->...ij", b["b_kappa_object"], b["b_kappa_object"]),
                 "N (per 1/m): as the stiffness entries × m", "f_x b_κo b_κoᵀ")
         eff.add("dH_dkappa_finger", fx * np.einsum("...i,...j->...ij", b["b_kappa_finger"], b["b_kappa_finger"]),

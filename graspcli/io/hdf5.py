@@ -163,6 +163,9 @@ def _write_array(parent: h5py.Group, name: str, array: Array, where: str) -> Non
         ds.attrs.create("units", np.asarray(array.units, dtype=str).astype(object), dtype=_STR)
     if array.description:
         ds.attrs.create("description", array.description, dtype=_STR)
+    for axis, names in enumerate(array.labels or ()):
+        if names is not None:
+            ds.attrs.create(f"labels_{axis}", np.array(names, dtype=object), dtype=_STR)
 
 
 def _write_attrs(h5obj: Union[h5py.Group, h5py.File], attrs: dict, where: str) -> None:
@@ -249,7 +252,14 @@ def _read_array(ds: h5py.Dataset, where: str) -> Array:
         if not isinstance(units, str) and units.shape != data.shape:
             raise ResultFileError(f"{where}: units shape {units.shape} != data shape {data.shape}")
     description = _as_str(ds.attrs["description"]) if "description" in ds.attrs else ""
-    return Array(data, units, description)
+    labels = None
+    if any(f"labels_{k}" in ds.attrs for k in range(data.ndim)):
+        labels = tuple(tuple(_as_str(x) for x in ds.attrs[f"labels_{k}"]) if f"labels_{k}" in ds.attrs else None
+                       for k in range(data.ndim))
+    try:
+        return Array(data, units, description, labels)
+    except ValueError as exc:
+        raise ResultFileError(f"{where}: {exc}") from None
 
 
 def _attr_value(raw: object, where: str):

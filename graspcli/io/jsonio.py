@@ -9,6 +9,7 @@ Shape (strict JSON: no ``NaN``/``Infinity`` literals)::
     Array  {"data": <nested lists>,                or a bare value for a 0-d array
             "units": "N/m" | <nested lists of str, the data's shape>,
             "description": "...",                  only when non-empty
+            "labels": [["x", "y", "ζ"], null],     only when set: entry names per axis
             "dtype": "float64" | "int64" | "bool" | "complex128" | ... | "str",
             "shape": [3, 3]}
 
@@ -127,6 +128,8 @@ def _encode_array(array: Array, where: str) -> dict:
     out["units"] = array.units if isinstance(array.units, str) else np.asarray(array.units, dtype=str).tolist()
     if array.description:
         out["description"] = array.description
+    if array.labels is not None:
+        out["labels"] = [None if a is None else list(a) for a in array.labels]
     out["dtype"] = "str" if kind == "U" else data.dtype.name
     out["shape"] = list(data.shape)
     return out
@@ -246,7 +249,8 @@ def _decode_array(obj: dict, where: str) -> Array:
         description = obj.get("description", "")
         if not isinstance(description, str):
             raise _FormatError(f"{where}: description must be a string")
-        return Array(data, units, description)
+        labels = obj.get("labels")
+        return Array(data, units, description, None if labels is None else tuple(labels))
     except _FormatError:
         raise
     except (ValueError, TypeError) as exc:

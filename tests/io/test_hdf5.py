@@ -301,3 +301,15 @@ def test_read_result_reports_a_truncated_file(tmp_path):
     data = path.read_bytes()
     path.write_bytes(data[: len(data) // 3])
     _error_of(path)
+
+
+def test_axis_labels_round_trip_through_hdf5_and_json(tmp_path):
+    from graspcli.io.jsonio import result_from_json, result_to_json
+    from graspcli.results import Group
+
+    root = Group(attrs={"format_version": 1})
+    root.add("H", np.eye(3), "N/m", labels=(("x", "y", "ζ"), None))
+    path = tmp_path / "l.h5"
+    write_result(root, path)
+    assert read_result(path)["H"].labels == (("x", "y", "ζ"), None)
+    assert result_from_json(result_to_json(root))["H"].labels == (("x", "y", "ζ"), None)
