@@ -142,6 +142,8 @@ def test_results_independent_of_redundancy_basis(case, contact, monkeypatch):
         other = mixed if path == "/" else mixed[path]
         assert set(other.attrs) == set(node.attrs), path
         for key, v in node.attrs.items():
+            if "schur" in key and not key.endswith("verdict"):
+                continue  # a value of the Schur complement condition: depends on E_q
             if isinstance(v, float):
                 assert abs(other.attrs[key] - v) <= 1e-9 * abs(v), (path, key)
             else:

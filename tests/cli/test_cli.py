@@ -150,3 +150,41 @@ def test_python_m_graspcli_runs_as_a_real_process():
     assert "\x1b[" not in proc.stdout  # plain text when stdout is not a terminal
     version = subprocess.run([sys.executable, "-m", "graspcli", "--version"], capture_output=True, text=True)
     assert version.returncode == 0 and "graspcli" in version.stdout
+
+
+SINGULAR = """format_version: 1
+name: singular
+planar:
+  fingers:
+    - name: piston
+      joint_defaults: {stiffness: 100}
+      joints:
+        - {type: prismatic}
+        - {type: prismatic, transform: [{tx: 0.01}]}
+        - {type: prismatic, transform: [{tx: 0.01}]}
+      tip: [{tx: 0.01}]
+      contact: {object_frame: [{tx: 0.02}, {rz: pi}], kappa_object: 100, kappa_finger: 0, normal_force: 1}
+analyses:
+  sliding: {allow_unbalanced: true}
+"""
+
+
+def test_singular_finger_jacobian_exits_3_naming_the_finger(tmp_path):
+    spec = tmp_path / "singular.yaml"
+    spec.write_text(SINGULAR)
+    out = tmp_path / "out.h5"
+    code, _, stderr = call("analyze", str(spec), "-o", str(out))
+    assert code == 3, stderr
+    assert "'piston'" in stderr and "eq. (22)" in stderr and "Traceback" not in stderr
+    assert not out.exists()
+
+
+def test_unbalanced_forces_are_an_input_error_unless_allowed(tmp_path):
+    text = (SPECS / "example1.yaml").read_text().replace("normal_force: 10", "normal_force: 12", 1)
+    spec = tmp_path / "unbalanced.yaml"
+    spec.write_text(text)
+    code, _, stderr = call("analyze", str(spec))
+    assert code == 2 and "not in wrench equilibrium" in stderr and "G = (2 N" in stderr
+    spec.write_text(text.replace("  sliding: {}", "  sliding: {allow_unbalanced: true}"))
+    code, stdout, _ = call("analyze", str(spec), "--analyzer", "sliding")
+    assert code == 0 and "equilibrium" in stdout
