@@ -29,8 +29,9 @@ def selected_analyses(spec: GraspSpec, names: tuple[str, ...] = ()) -> dict[str,
     for name in names:
         if name not in ANALYZERS:
             raise SpecError(f"unknown analyzer {name!r} (available: {', '.join(ANALYZERS)})")
-        if name in ("sliding", "rolling") and spec.planar is None:
-            raise SpecError(f"the {name} analyzer needs a 'planar' section", file=spec.source, path="planar")
+        section = ANALYZERS[name].SECTION
+        if section not in spec.sections:
+            raise SpecError(f"the {name} analyzer needs a {section!r} section", file=spec.source, path=section)
         out[name] = dict(spec.analyses.get(name, {}))
     return out
 
@@ -43,7 +44,7 @@ def analyze(spec: GraspSpec, names: tuple[str, ...] = ()) -> Group:
     root.attrs["spec_sha256"] = spec.sha256
     root.group("spec", "the spec as read", sha256=spec.sha256).add("text", np.array(spec.text), "", "YAML text")
     for name, options in selected_analyses(spec, names).items():
-        root.children[name] = ANALYZERS[name](spec, options)
+        root.children[name] = ANALYZERS[name].analyze(spec, options)
     return root
 
 

@@ -1,16 +1,14 @@
-"""The analyzer registry: name → function ``analyze(spec, options) -> Group``.
+"""The analyzer registry: name → module.
 
-Analyzers compute; they never print or touch files.
+An analyzer module has ``NAME`` (as in ``--analyzer`` and the result group), ``SECTION`` (the
+spec section it reads, see :mod:`graspcli.spec.sections`) and ``analyze(spec, options) ->
+Group``. Analyzers compute; they never print or touch files.
 """
 
 from __future__ import annotations
 
-from typing import Callable
+from types import ModuleType
 
 from graspcli.analyzers import rolling, sliding
-from graspcli.results import Group
 
-ANALYZERS: dict[str, Callable[..., Group]] = {
-    sliding.NAME: sliding.analyze,
-    rolling.NAME: rolling.analyze,
-}
+ANALYZERS: dict[str, ModuleType] = {m.NAME: m for m in (sliding, rolling)}

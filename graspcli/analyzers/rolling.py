@@ -18,6 +18,7 @@ from graspcli.analyzers import sliding
 from graspcli.results import WRENCH_UNITS, Group, stiffness_units
 
 NAME = "rolling"
+SECTION = "planar"  # the spec section it reads
 CONTACT = "rolling"
 
 

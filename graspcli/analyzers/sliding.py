@@ -13,6 +13,7 @@ from graspcli.analyzers import planar_result as pr
 from graspcli.results import Group
 
 NAME = "sliding"
+SECTION = "planar"  # the spec section it reads
 CONTACT = "sliding"
 
 

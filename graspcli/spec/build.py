@@ -1,14 +1,14 @@
 """From a spec file to the validated model: read, parse, validate, convert, check.
 
-The semantic checks that JSON Schema cannot express live here, each raising a SpecError
-with the field path: expression values and their bounds, κ_o + κ_f > 0, each finger chain
-meeting its contact frame, exactly one way of giving a contact frame.
+The common part of the spec (name, gravity, object, analyses) is built here; each model
+section (``planar``, …) is built by its own module listed in :mod:`graspcli.spec.sections`,
+through the :class:`Builder` helpers that evaluate expressions and raise SpecError with the
+field path.
 """
 
 from __future__ import annotations
 
 import hashlib
-import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -19,11 +19,9 @@ from graspcli import kinematics as kin
 from graspcli.errors import SpecError
 from graspcli.spec.expr import ExpressionError, parse_quantity
 from graspcli.spec.load import Document, join_path, parse_yaml
-from graspcli.spec.model import GraspSpec, Joint, ObjectBody, PlanarContact, PlanarFinger, PlanarGrasp
-from graspcli.spec.schema import ANALYZER_NAMES, validate_document
-
-DEFAULT_REACH = {"position": 1e-6, "angle": 1e-6}
-
+from graspcli.spec import sections
+from graspcli.spec.model import GraspSpec, ObjectBody
+from graspcli.spec.schema import validate_document
 
 def read_source(source: str) -> tuple[str, str]:
     """The text of a spec file (``-`` for standard input) and the name used in messages."""
@@ -52,10 +50,12 @@ def load_spec(source: str, text: str | None = None) -> GraspSpec:
         name = source
     doc = parse_yaml(text, name)
     validate_document(doc, name)
-    return _Builder(doc, name).spec(text)
+    return Builder(doc, name).spec(text)
 
 
-class _Builder:
+class Builder:
+    """Turns validated plain data into model values, raising SpecError with field paths."""
+
     def __init__(self, doc: Document, file: str):
         self.doc = doc
         self.file = file
@@ -92,6 +92,14 @@ class _Builder:
                                 self.number(value[1], join_path(p, 1), "length"))
         return A
 
+    def vector(self, values: list, path: str, kind: str | None = None) -> np.ndarray:
+        """A list of quantities as a float array (SI)."""
+        return np.array([self.number(v, join_path(path, i), kind) for i, v in enumerate(values)])
+
+    def matrix(self, rows: list, path: str, kind: str | None = None) -> np.ndarray:
+        """A list of rows of quantities as a 2-D float array (SI)."""
+        return np.array([self.vector(r, join_path(path, i), kind) for i, r in enumerate(rows)])
+
     def spec(self, text: str) -> GraspSpec:
         d = self.doc.data
         gravity = np.array(d.get("gravity", [0.0, 0.0]), dtype=float)
@@ -102,122 +110,30 @@ class _Builder:
             inertia=None if inertia is None else np.asarray(inertia, dtype=float),
             com=None if obj.get("com") is None else np.asarray(obj["com"], dtype=float),
         )
-        planar = self.planar(d["planar"], "planar", gravity) if "planar" in d else None
-        analyses = self.analyses(d, planar)
+        common = {"gravity": gravity, "object": body}
+        models = {}
+        for section in sections.SECTIONS:
+            if section.KEY in d:
+                models[section.KEY] = section.build(self, d[section.KEY], section.KEY, common)
+        analyses = self.analyses(d, models)
         return GraspSpec(
             name=d["name"], description=d.get("description", ""), source=self.file, text=text,
             sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(), gravity=gravity, object=body,
-            analyses=analyses, planar=planar,
+            analyses=analyses, sections=models,
         )
 
-    def analyses(self, d: dict, planar: PlanarGrasp | None) -> dict:
+    def analyses(self, d: dict, models: dict) -> dict:
         given = d.get("analyses")
+        owner = {name: section for section in sections.SECTIONS for name in section.ANALYZER_OPTIONS}
         if given is None:
-            return {name: {} for name in ANALYZER_NAMES if planar is not None}
+            return {name: {} for name, section in owner.items() if section.KEY in models}
         out = {}
         for name, opts in given.items():
             path = join_path("analyses", name)
-            if name in ("sliding", "rolling") and planar is None:
-                raise self.error(f"the {name} analyzer needs a 'planar' section", path)
-            opts = dict(opts or {})
-            if "weights" in opts:
-                opts["weights"] = [self.number(v, join_path(join_path(path, "weights"), i), gt=0.0)
-                                   for i, v in enumerate(opts["weights"])]
-            for key in ("eigen_rtol", "equilibrium_rtol"):
-                if key in opts:
-                    opts[key] = self.number(opts[key], join_path(path, key), gt=0.0)
-            out[name] = opts
+            section = owner[name]
+            if section.KEY not in models:
+                raise self.error(f"the {name} analyzer needs a {section.KEY!r} section", path)
+            out[name] = section.build_options(self, name, dict(opts or {}), path)
         if not out:
-            raise self.error("names no analyzer (expected one or more of: " + ", ".join(ANALYZER_NAMES) + ")",
-                             "analyses")
+            raise self.error("names no analyzer (expected one or more of: " + ", ".join(owner) + ")", "analyses")
         return out
-
-    def planar(self, p: dict, path: str, gravity: np.ndarray) -> PlanarGrasp:
-        if gravity.shape != (2,):
-            raise self.error(f"a planar grasp needs a 2-component gravity [g_x, g_y], got {gravity.size}", "gravity")
-        object_pose = self.transform(p.get("object_pose", []), join_path(path, "object_pose"))
-        tol = dict(DEFAULT_REACH)
-        for key, value in p.get("reach_tolerance", {}).items():
-            tol[key] = self.number(value, join_path(join_path(path, "reach_tolerance"), key), gt=0.0)
-        fingers = []
-        names = set()
-        for i, f in enumerate(p["fingers"]):
-            fpath = join_path(join_path(path, "fingers"), i)
-            finger = self.finger(f, fpath, object_pose, tol, default_name=str(i + 1))
-            if finger.name in names:
-                raise self.error(f"duplicate finger name {finger.name!r}", join_path(fpath, "name"))
-            names.add(finger.name)
-            fingers.append(finger)
-        return PlanarGrasp(object_pose=object_pose, fingers=tuple(fingers), path=path)
-
-    def finger(self, f: dict, path: str, object_pose: np.ndarray, tol: dict, default_name: str) -> PlanarFinger:
-        defaults = f.get("joint_defaults", {})
-        joints = []
-        for j, jd in enumerate(f["joints"]):
-            jpath = join_path(join_path(path, "joints"), j)
-            joints.append(self.joint(jd, jpath, defaults, join_path(path, "joint_defaults")))
-        tip = self.transform(f["tip"], join_path(path, "tip"))
-        contact = self.contact(f["contact"], join_path(path, "contact"))
-        chain_tip_in_base_frame0 = kin.chain_frames(np.eye(3), [jt.fixed for jt in joints])[-1] @ tip
-        target = object_pose @ contact.fingertip_frame  # A_Lf^b required by the contact
-        if "base" in f:
-            base = self.transform(f["base"], join_path(path, "base"))
-            reached = base @ chain_tip_in_base_frame0
-            gap = np.linalg.norm(reached[:2, 2] - target[:2, 2])
-            turn = abs(kin.angle(kin.inverse(target) @ reached))
-            if gap > tol["position"] or turn > tol["angle"]:
-                raise self.error(
-                    f"the finger chain does not reach its contact frame: the fingertip frame is "
-                    f"{gap:.3g} m and {turn:.3g} rad away from the contact (tolerance "
-                    f"{tol['position']:g} m, {tol['angle']:g} rad; see planar.reach_tolerance, or omit "
-                    f"'base' to place the base so that the chain meets its contact)", join_path(path, "contact"))
-        else:
-            base = target @ kin.inverse(chain_tip_in_base_frame0)
-        return PlanarFinger(name=str(f.get("name", default_name)), base=base, joints=tuple(joints), tip=tip,
-                            contact=contact, path=path)
-
-    def joint(self, jd: dict, path: str, defaults: dict, dpath: str) -> Joint:
-        def pick(key: str):
-            if key in jd:
-                return jd[key], join_path(path, key)
-            if key in defaults:
-                return defaults[key], join_path(dpath, key)
-            return None, join_path(path, key)
-
-        stiff, spath = pick("stiffness")
-        if stiff is None:
-            raise self.error("missing required field 'stiffness' (N·m/rad or N/m; or set "
-                             "joint_defaults.stiffness for the finger)", path)
-        damp, dp = pick("damping")
-        mass, mp = pick("mass")
-        com = jd.get("com", [0.0, 0.0])
-        return Joint(
-            kind=jd["type"],
-            fixed=self.transform(jd.get("transform", []), join_path(path, "transform")),
-            stiffness=self.number(stiff, spath, gt=0.0),
-            damping=0.0 if damp is None else self.number(damp, dp, ge=0.0),
-            mass=0.0 if mass is None else self.number(mass, mp, ge=0.0),
-            com=np.array([self.number(c, join_path(join_path(path, "com"), k), "length") for k, c in enumerate(com)]),
-            path=path,
-        )
-
-    def contact(self, c: dict, path: str) -> PlanarContact:
-        has_o, has_f = "object_frame" in c, "fingertip_frame" in c
-        if has_o == has_f:
-            raise self.error("give exactly one of 'object_frame' (Σ_Lo on the object) or 'fingertip_frame' "
-                             "(Σ_Lf in the object frame)" + (", not both" if has_o else ""), path)
-        if has_o:
-            frame = self.transform(c["object_frame"], join_path(path, "object_frame"))
-        else:
-            frame = self.transform(c["fingertip_frame"], join_path(path, "fingertip_frame")) @ np.diag([-1.0, -1.0, 1.0])
-        ko = self.number(c["kappa_object"], join_path(path, "kappa_object"))
-        kf = self.number(c["kappa_finger"], join_path(path, "kappa_finger"))
-        if not ko + kf > 0:
-            raise self.error(f"kappa_object + kappa_finger must be > 0 for a single-point contact, got "
-                             f"{ko:g} + {kf:g} = {ko + kf:g} 1/m", join_path(path, "kappa_finger"))
-        return PlanarContact(
-            object_frame=frame, kappa_object=ko, kappa_finger=kf,
-            normal_force=self.number(c["normal_force"], join_path(path, "normal_force"), gt=0.0),
-            tangential_force=self.number(c.get("tangential_force", 0.0), join_path(path, "tangential_force")),
-            path=path,
-        )

@@ -97,5 +97,9 @@ class GraspSpec:
     gravity: np.ndarray  # m/s², in the base frame
     object: ObjectBody
     analyses: Mapping[str, Mapping[str, Any]]  # analyzer name -> options
-    planar: PlanarGrasp | None = None
-    sections: Mapping[str, Any] = field(default_factory=dict)  # other model sections, raw
+    sections: Mapping[str, Any] = field(default_factory=dict)  # section key -> its model
+
+    @property
+    def planar(self) -> PlanarGrasp | None:
+        """The planar grasp of the ``planar`` section, if the spec has one."""
+        return self.sections.get("planar")

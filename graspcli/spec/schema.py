@@ -16,100 +16,12 @@ import jsonschema
 
 from graspcli import SPEC_FORMAT_VERSION
 from graspcli.errors import SpecError
+from graspcli.spec import sections
+from graspcli.spec.fields import obj, quantity
 from graspcli.spec.load import Document, join_path
 
 SCHEMA_ID = "https://graspcli.invalid/schemas/grasp-spec.schema.json"
 
-_EXPR = {"type": "string", "minLength": 1,
-         "description": "an expression of numbers, + - * / ( ), pi, sqrt(), optionally with a unit"}
-
-
-def _quantity(description: str, unit_hint: str | None = None, **bounds) -> dict:
-    """A number, or a string expression (checked, bounds included, when the model is built)."""
-    desc = description + (f" Strings may carry a unit: {unit_hint}." if unit_hint else
-                          " May be an expression string such as \"2*pi\".")
-    return {"description": desc, "type": ["number", "string"], **bounds}
-
-
-def _obj(properties: dict, required: tuple[str, ...] = (), description: str = "") -> dict:
-    out = {"type": "object", "additionalProperties": False, "properties": properties}
-    if required:
-        out["required"] = list(required)
-    if description:
-        out["description"] = description
-    return out
-
-
-LENGTH = _quantity("Length in m.", "m, cm, mm")
-ANGLE = _quantity("Angle in rad.", "rad, deg (e.g. \"30 deg\", \"pi/6\")")
-
-STEP = {
-    "description": "One elementary step of a transform, applied left to right as in the paper: "
-                   "tx/ty translate along the current x/y axis (m), rz rotates (rad), t: [x, y].",
-    "type": "object", "minProperties": 1, "maxProperties": 1, "additionalProperties": False,
-    "properties": {"tx": LENGTH, "ty": LENGTH, "rz": ANGLE,
-                   "t": {"type": "array", "items": LENGTH, "minItems": 2, "maxItems": 2}},
-}
-TRANSFORM = {"description": "A planar transform as a list of steps, e.g. [{tx: 0.02}, {rz: 30 deg}].",
-             "type": "array", "items": STEP}
-
-POINT2 = {"type": "array", "items": LENGTH, "minItems": 2, "maxItems": 2, "description": "A point [x, y] in m."}
-
-JOINT = _obj({
-    "name": {"type": "string"},
-    "type": {"enum": ["revolute", "prismatic"], "description": "Joint kind."},
-    "transform": {**TRANSFORM, "description": "Fixed transform from the previous joint frame (or the "
-                  "finger base) to this joint's frame, holding the joint's initial value. The joint "
-                  "rotates about this frame's origin (revolute) or slides along its x-axis (prismatic)."},
-    "stiffness": _quantity("Joint spring gain s_a: N·m/rad (revolute) or N/m (prismatic); > 0.", exclusiveMinimum=0),
-    "damping": _quantity("Joint damping gain: N·m·s/rad or N·s/m; >= 0.", minimum=0),
-    "mass": _quantity("Mass of the link carried by this joint, kg; >= 0.", minimum=0),
-    "com": {**POINT2, "description": "Centre of mass of the link in this joint's frame, m."},
-}, ("type",), "A joint of the finger chain; stiffness may come from joint_defaults.")
-
-CONTACT = _obj({
-    "object_frame": {**TRANSFORM, "description": "Contact frame Σ_Lo on the object surface, in the object "
-                     "frame: x is the outward normal of the object, y the tangent."},
-    "fingertip_frame": {**TRANSFORM, "description": "Fingertip contact frame Σ_Lf in the object frame "
-                        "(as in the paper's tables: A_Lf^o); Σ_Lf is Σ_Lo turned by π. Give this or object_frame."},
-    "kappa_object": _quantity("Curvature of the object surface at the contact, 1/m (> 0 convex, 0 flat, < 0 concave)."),
-    "kappa_finger": _quantity("Curvature of the fingertip surface at the contact, 1/m."),
-    "normal_force": _quantity("Magnitude of the normal force with which the finger pushes, N; > 0.", exclusiveMinimum=0),
-    "tangential_force": _quantity("Tangential force f_y in Σ_Lf, N (pure rolling contact only)."),
-}, ("kappa_object", "kappa_finger", "normal_force"), "The contact of the fingertip with the object.")
-
-FINGER = _obj({
-    "name": {"type": "string", "minLength": 1},
-    "base": {**TRANSFORM, "description": "Finger base frame A_i0^b in the base frame. Omit it to place the "
-             "base so that the chain meets its contact."},
-    "joint_defaults": _obj({
-        "stiffness": JOINT["properties"]["stiffness"], "damping": JOINT["properties"]["damping"],
-        "mass": JOINT["properties"]["mass"]}, (), "Values used by every joint that does not set its own."),
-    "joints": {"type": "array", "items": JOINT, "minItems": 1},
-    "tip": {**TRANSFORM, "description": "Fingertip contact frame Σ_Lf in the last joint's frame (A_Lf^{iN})."},
-    "contact": CONTACT,
-}, ("joints", "tip", "contact"), "A finger: a serial chain of joints ending at a fingertip contact.")
-
-PLANAR = _obj({
-    "object_pose": {**TRANSFORM, "description": "Object frame (at its centre of mass) in the base frame, A_o^b."},
-    "fingers": {"type": "array", "items": FINGER, "minItems": 1},
-    "reach_tolerance": _obj({
-        "position": _quantity("m; default 1e-6.", exclusiveMinimum=0),
-        "angle": _quantity("rad; default 1e-6.", exclusiveMinimum=0)},
-        (), "How closely each finger chain must meet its contact frame."),
-}, ("fingers",), "A planar grasp by fingers with (redundant) joints: the sliding and rolling analyzers.")
-
-PLANAR_OPTIONS = _obj({
-    "weights": {"description": "The weight matrix M of eq. (69) as its diagonal [m_x, m_y, m_ζ] (ε = M ε'), "
-                "e.g. [0.001, 0.001, pi/180] for mm, mm, deg. Adds H_M = Mᵀ H M and its eigenvalues.",
-                "type": "array", "items": {"type": ["number", "string"]}, "minItems": 3, "maxItems": 3},
-    "eigen_rtol": _quantity("An eigenvalue within rtol·max|λ| of zero counts as zero; default 1e-9.", exclusiveMinimum=0),
-    "allow_unbalanced": {"type": "boolean", "description": "Analyze even when the grasp wrench G is not zero "
-                         "(the verdict then describes a state that is not an equilibrium). Default false."},
-    "equilibrium_rtol": _quantity("|G| must be below this times the largest finger force (N); default 1e-6.", exclusiveMinimum=0),
-}, (), "Options of the sliding / rolling analyzer.")
-
-ANALYZER_NAMES = ("sliding", "rolling")
 
 
 @lru_cache(maxsize=1)
@@ -120,14 +32,14 @@ def spec_schema() -> dict:
         "$id": SCHEMA_ID,
         "title": "graspcli grasp specification",
         "description": "One grasp per file. SI units throughout (m, rad, N, N·m, kg).",
-        **_obj({
+        **obj({
             "format_version": {"const": SPEC_FORMAT_VERSION, "description": "Spec format version."},
             "name": {"type": "string", "minLength": 1},
             "description": {"type": "string"},
             "gravity": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 3,
                         "description": "Gravitational acceleration in the base frame, m/s², e.g. [0, -9.81]. Default 0."},
-            "object": _obj({
-                "mass": _quantity("kg; >= 0.", minimum=0),
+            "object": obj({
+                "mass": quantity("kg; >= 0.", minimum=0),
                 "inertia": {"description": "kg·m²: a number (planar, about z) or a 3×3 matrix.",
                             "anyOf": [{"type": "number", "minimum": 0},
                                       {"type": "array", "items": {"type": "array", "items": {"type": "number"},
@@ -136,11 +48,12 @@ def spec_schema() -> dict:
                 "com": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 3,
                         "description": "Centre of mass, m, where a model takes it separately from the object frame."},
             }, (), "The grasped object."),
-            "planar": PLANAR,
+            **{section.KEY: section.SCHEMA for section in sections.SECTIONS},
             "analyses": {
                 "type": "object", "additionalProperties": False,
                 "description": "Analyzers to run with their options; omitted: every analyzer whose model is given.",
-                "properties": {name: PLANAR_OPTIONS for name in ANALYZER_NAMES},
+                "properties": {name: options for section in sections.SECTIONS
+                               for name, options in section.ANALYZER_OPTIONS.items()},
             },
         }, ("format_version", "name")),
     }

@@ -1,0 +1,190 @@
+"""The ``planar`` section of the spec: a planar grasp by fingers with (redundant) joints.
+
+Schema fragment, analyzer options (``sliding``, ``rolling``) and the builder of
+:class:`graspcli.spec.model.PlanarGrasp`, with the checks JSON Schema cannot express:
+κ_o + κ_f > 0, each finger chain meeting its contact frame, one way of giving a contact frame.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from graspcli import kinematics as kin
+from graspcli.spec.fields import ANGLE, LENGTH, POINT2, TRANSFORM, obj, quantity
+from graspcli.spec.load import join_path
+from graspcli.spec.model import Joint, PlanarContact, PlanarFinger, PlanarGrasp
+
+KEY = "planar"
+DEFAULT_REACH = {"position": 1e-6, "angle": 1e-6}
+
+JOINT = obj({
+    "name": {"type": "string"},
+    "type": {"enum": ["revolute", "prismatic"], "description": "Joint kind."},
+    "transform": {**TRANSFORM, "description": "Fixed transform from the previous joint frame (or the "
+                  "finger base) to this joint's frame, holding the joint's initial value. The joint "
+                  "rotates about this frame's origin (revolute) or slides along its x-axis (prismatic)."},
+    "stiffness": quantity("Joint spring gain s_a: N·m/rad (revolute) or N/m (prismatic); > 0.", exclusiveMinimum=0),
+    "damping": quantity("Joint damping gain: N·m·s/rad or N·s/m; >= 0.", minimum=0),
+    "mass": quantity("Mass of the link carried by this joint, kg; >= 0.", minimum=0),
+    "com": {**POINT2, "description": "Centre of mass of the link in this joint's frame, m."},
+}, ("type",), "A joint of the finger chain; stiffness may come from joint_defaults.")
+
+CONTACT = obj({
+    "object_frame": {**TRANSFORM, "description": "Contact frame Σ_Lo on the object surface, in the object "
+                     "frame: x is the outward normal of the object, y the tangent."},
+    "fingertip_frame": {**TRANSFORM, "description": "Fingertip contact frame Σ_Lf in the object frame "
+                        "(as in the paper's tables: A_Lf^o); Σ_Lf is Σ_Lo turned by π. Give this or object_frame."},
+    "kappa_object": quantity("Curvature of the object surface at the contact, 1/m (> 0 convex, 0 flat, < 0 concave)."),
+    "kappa_finger": quantity("Curvature of the fingertip surface at the contact, 1/m."),
+    "normal_force": quantity("Magnitude of the normal force with which the finger pushes, N; > 0.", exclusiveMinimum=0),
+    "tangential_force": quantity("Tangential force f_y in Σ_Lf, N (pure rolling contact only)."),
+}, ("kappa_object", "kappa_finger", "normal_force"), "The contact of the fingertip with the object.")
+
+FINGER = obj({
+    "name": {"type": "string", "minLength": 1},
+    "base": {**TRANSFORM, "description": "Finger base frame A_i0^b in the base frame. Omit it to place the "
+             "base so that the chain meets its contact."},
+    "joint_defaults": obj({
+        "stiffness": JOINT["properties"]["stiffness"], "damping": JOINT["properties"]["damping"],
+        "mass": JOINT["properties"]["mass"]}, (), "Values used by every joint that does not set its own."),
+    "joints": {"type": "array", "items": JOINT, "minItems": 1},
+    "tip": {**TRANSFORM, "description": "Fingertip contact frame Σ_Lf in the last joint's frame (A_Lf^{iN})."},
+    "contact": CONTACT,
+}, ("joints", "tip", "contact"), "A finger: a serial chain of joints ending at a fingertip contact.")
+
+SCHEMA = obj({
+    "object_pose": {**TRANSFORM, "description": "Object frame (at its centre of mass) in the base frame, A_o^b."},
+    "fingers": {"type": "array", "items": FINGER, "minItems": 1},
+    "reach_tolerance": obj({
+        "position": quantity("m; default 1e-6.", exclusiveMinimum=0),
+        "angle": quantity("rad; default 1e-6.", exclusiveMinimum=0)},
+        (), "How closely each finger chain must meet its contact frame."),
+}, ("fingers",), "A planar grasp by fingers with (redundant) joints: the sliding and rolling analyzers.")
+
+OPTIONS = obj({
+    "weights": {"description": "The weight matrix M of eq. (69) as its diagonal [m_x, m_y, m_ζ] (ε = M ε'), "
+                "e.g. [0.001, 0.001, pi/180] for mm, mm, deg. Adds H_M = Mᵀ H M and its eigenvalues.",
+                "type": "array", "items": {"type": ["number", "string"]}, "minItems": 3, "maxItems": 3},
+    "eigen_rtol": quantity("An eigenvalue within rtol·max|λ| of zero counts as zero; default 1e-9.", exclusiveMinimum=0),
+    "allow_unbalanced": {"type": "boolean", "description": "Analyze even when the grasp wrench G is not zero "
+                         "(the verdict then describes a state that is not an equilibrium). Default false."},
+    "equilibrium_rtol": quantity("|G| must be below this times the largest finger force (N); default 1e-6.", exclusiveMinimum=0),
+}, (), "Options of the sliding / rolling analyzer.")
+
+
+ANALYZER_OPTIONS = {"sliding": OPTIONS, "rolling": OPTIONS}
+
+
+def build_options(b, name: str, opts: dict, path: str) -> dict:
+    """Options of the sliding/rolling analyzer with expressions evaluated."""
+    opts = dict(opts)
+    if "weights" in opts:
+        opts["weights"] = [b.number(v, join_path(join_path(path, "weights"), i), gt=0.0)
+                           for i, v in enumerate(opts["weights"])]
+    for key in ("eigen_rtol", "equilibrium_rtol"):
+        if key in opts:
+            opts[key] = b.number(opts[key], join_path(path, key), gt=0.0)
+    return opts
+
+
+def build(b, p: dict, path: str, common: dict) -> PlanarGrasp:
+    """The validated planar grasp; ``common`` holds the spec's ``gravity`` and ``object``."""
+    return _Planar(b).planar(p, path, common["gravity"])
+
+
+class _Planar:
+    def __init__(self, b):
+        self.b = b
+        self.error = b.error
+        self.number = b.number
+        self.transform = b.transform
+
+    def planar(self, p: dict, path: str, gravity: np.ndarray) -> PlanarGrasp:
+        if gravity.shape != (2,):
+            raise self.error(f"a planar grasp needs a 2-component gravity [g_x, g_y], got {gravity.size}", "gravity")
+        object_pose = self.transform(p.get("object_pose", []), join_path(path, "object_pose"))
+        tol = dict(DEFAULT_REACH)
+        for key, value in p.get("reach_tolerance", {}).items():
+            tol[key] = self.number(value, join_path(join_path(path, "reach_tolerance"), key), gt=0.0)
+        fingers = []
+        names = set()
+        for i, f in enumerate(p["fingers"]):
+            fpath = join_path(join_path(path, "fingers"), i)
+            finger = self.finger(f, fpath, object_pose, tol, default_name=str(i + 1))
+            if finger.name in names:
+                raise self.error(f"duplicate finger name {finger.name!r}", join_path(fpath, "name"))
+            names.add(finger.name)
+            fingers.append(finger)
+        return PlanarGrasp(object_pose=object_pose, fingers=tuple(fingers), path=path)
+
+    def finger(self, f: dict, path: str, object_pose: np.ndarray, tol: dict, default_name: str) -> PlanarFinger:
+        defaults = f.get("joint_defaults", {})
+        joints = []
+        for j, jd in enumerate(f["joints"]):
+            jpath = join_path(join_path(path, "joints"), j)
+            joints.append(self.joint(jd, jpath, defaults, join_path(path, "joint_defaults")))
+        tip = self.transform(f["tip"], join_path(path, "tip"))
+        contact = self.contact(f["contact"], join_path(path, "contact"))
+        chain_tip_in_base_frame0 = kin.chain_frames(np.eye(3), [jt.fixed for jt in joints])[-1] @ tip
+        target = object_pose @ contact.fingertip_frame  # A_Lf^b required by the contact
+        if "base" in f:
+            base = self.transform(f["base"], join_path(path, "base"))
+            reached = base @ chain_tip_in_base_frame0
+            gap = np.linalg.norm(reached[:2, 2] - target[:2, 2])
+            turn = abs(kin.angle(kin.inverse(target) @ reached))
+            if gap > tol["position"] or turn > tol["angle"]:
+                raise self.error(
+                    f"the finger chain does not reach its contact frame: the fingertip frame is "
+                    f"{gap:.3g} m and {turn:.3g} rad away from the contact (tolerance "
+                    f"{tol['position']:g} m, {tol['angle']:g} rad; see planar.reach_tolerance, or omit "
+                    f"'base' to place the base so that the chain meets its contact)", join_path(path, "contact"))
+        else:
+            base = target @ kin.inverse(chain_tip_in_base_frame0)
+        return PlanarFinger(name=str(f.get("name", default_name)), base=base, joints=tuple(joints), tip=tip,
+                            contact=contact, path=path)
+
+    def joint(self, jd: dict, path: str, defaults: dict, dpath: str) -> Joint:
+        def pick(key: str):
+            if key in jd:
+                return jd[key], join_path(path, key)
+            if key in defaults:
+                return defaults[key], join_path(dpath, key)
+            return None, join_path(path, key)
+
+        stiff, spath = pick("stiffness")
+        if stiff is None:
+            raise self.error("missing required field 'stiffness' (N·m/rad or N/m; or set "
+                             "joint_defaults.stiffness for the finger)", path)
+        damp, dp = pick("damping")
+        mass, mp = pick("mass")
+        com = jd.get("com", [0.0, 0.0])
+        return Joint(
+            kind=jd["type"],
+            fixed=self.transform(jd.get("transform", []), join_path(path, "transform")),
+            stiffness=self.number(stiff, spath, gt=0.0),
+            damping=0.0 if damp is None else self.number(damp, dp, ge=0.0),
+            mass=0.0 if mass is None else self.number(mass, mp, ge=0.0),
+            com=np.array([self.number(c, join_path(join_path(path, "com"), k), "length") for k, c in enumerate(com)]),
+            path=path,
+        )
+
+    def contact(self, c: dict, path: str) -> PlanarContact:
+        has_o, has_f = "object_frame" in c, "fingertip_frame" in c
+        if has_o == has_f:
+            raise self.error("give exactly one of 'object_frame' (Σ_Lo on the object) or 'fingertip_frame' "
+                             "(Σ_Lf in the object frame)" + (", not both" if has_o else ""), path)
+        if has_o:
+            frame = self.transform(c["object_frame"], join_path(path, "object_frame"))
+        else:
+            frame = self.transform(c["fingertip_frame"], join_path(path, "fingertip_frame")) @ np.diag([-1.0, -1.0, 1.0])
+        ko = self.number(c["kappa_object"], join_path(path, "kappa_object"))
+        kf = self.number(c["kappa_finger"], join_path(path, "kappa_finger"))
+        if not ko + kf > 0:
+            raise self.error(f"kappa_object + kappa_finger must be > 0 for a single-point contact, got "
+                             f"{ko:g} + {kf:g} = {ko + kf:g} 1/m", join_path(path, "kappa_finger"))
+        return PlanarContact(
+            object_frame=frame, kappa_object=ko, kappa_finger=kf,
+            normal_force=self.number(c["normal_force"], join_path(path, "normal_force"), gt=0.0),
+            tangential_force=self.number(c.get("tangential_force", 0.0), join_path(path, "tangential_force")),
+            path=path,
+        )
