@@ -84,6 +84,10 @@ def render_summary(root: Group, console: Console) -> None:
     names in ``summary_tables`` (e.g. one row per finger with its condition verdicts)."""
     for renderable in _header(root):
         console.print(renderable)
+    if root.attrs.get("kind") == "sweep" and isinstance(root.children.get("sweep"), Group):
+        for renderable in _sweep_summary(root["sweep"]):
+            console.print(renderable)
+        return
     for name, child in root.children.items():
         if name in SKIPPED or not isinstance(child, Group):
             continue
@@ -94,6 +98,31 @@ def render_summary(root: Group, console: Console) -> None:
     console.print(Text())
     console.print(Text("Every matrix with its units: -o OUT.h5 or --format json; all of them here: --detail.",
                        style="dim"))
+
+
+def _sweep_summary(sweep: Group) -> list[RenderableType]:
+    """The axes, then per analyzer the stable fraction and the located boundaries."""
+    out: list[RenderableType] = [Text(sweep.description, style="dim")]
+    axes = sweep.children.get("axes")
+    table = _table()
+    for col in ("axis", "field", "from", "to", "points", "units"):
+        table.add_column(Text(col))
+    if isinstance(axes, Group):
+        for k, axis in axes.children.items():
+            v = np.asarray(axis.data)
+            table.add_row(k, axis.description, eng(float(v.min())), eng(float(v.max())), str(v.size),
+                          _units_text(axis.units))
+    out.append(table)
+    for name, g in sweep.children.items():
+        if name == "axes" or not isinstance(g, Group):
+            continue
+        out.append(Text())
+        out.append(Rule(Text(name, style="bold"), style="bold"))
+        frac = float(g.attrs.get("stable_fraction", float("nan")))
+        out.append(Text.assemble(("stable fraction: ", "bold"), (f"{100 * frac:.1f} %", _verdict_colour(
+            "stable" if frac == 1 else ("unstable" if frac == 0 else "partly")))))
+        out.append(_attr_grid({k: g.attrs[k] for k in ("boundary", "vectorized") if k in g.attrs}))
+    return out
 
 
 def _summary_body(group: Group) -> list[RenderableType]:

@@ -276,23 +276,29 @@ class FingerReduction:
     info: dict  # E_q, C, D when N ≥ 3
 
 
-def reduce_finger(fi: FingerInputs, contact: str) -> FingerReduction:
+def reduce_finger(fi: FingerInputs, contact: str, strict: bool = True) -> FingerReduction:
     """Eliminate the contact and redundant-joint coordinates of one finger.
 
     H_i = U_εε − U_εt U_tt⁻¹ U_tε, Q_i = −U_εt U_tt⁻¹ (eqs. 37, 40), G_i = B_o^Lfᵀ w (eq. 39).
     ``contact`` is "sliding" or "rolling". Units: H in N/m, N/rad, N·m/rad; G in N, N, N·m.
+    A singular U_tt raises NumericalError, or with ``strict=False`` (sweeps) gives NaN at
+    those batch entries only.
     """
     T, info = tangent_map(fi, contact)
     W = full_hessian(fi)
     U = np.swapaxes(T, -1, -2) @ W @ T
     Uet, Utt = U[..., :3, 3:], U[..., 3:, 3:]
     n_t = Utt.shape[-1]
+    bad = np.zeros(U.shape[:-2], dtype=bool)
     if n_t:
         cond = np.linalg.cond(Utt)
-        if np.any(~np.isfinite(cond)) or np.any(cond > 1e14):
+        bad = ~np.isfinite(cond) | (cond > 1e14)
+        if strict and np.any(bad):
             raise NumericalError(
                 f"finger {fi.name!r}: the internal {contact} stiffness U_tt (eq. 33b / 45b) is singular")
+        Utt = np.where(bad[..., None, None], np.eye(n_t), Utt)
         Q = -np.swapaxes(np.linalg.solve(Utt, np.swapaxes(Uet, -1, -2)), -1, -2)
+        Q = np.where(bad[..., None, None], np.nan, Q)
     else:
         Q = np.zeros(Uet.shape)
     H = U[..., :3, :3] + Q @ np.swapaxes(Uet, -1, -2)

@@ -75,3 +75,10 @@ def analyze(spec, options: dict) -> Group:
     if not isinstance(H_fd_total, float):
         root["grasp"].add("difference", H_fd_total, stiffness_units(), "Σ_i H_i^fd: rolling minus sliding stiffness")
     return root
+
+
+def sweep(spec, options: dict, overrides: dict):
+    """Vectorized figures over swept contact/joint parameters (None: evaluate point by point)."""
+    from graspcli.analyzers.planar_sweep import sweep_figures
+
+    return sweep_figures(spec, options, CONTACT, overrides)

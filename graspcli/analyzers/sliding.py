@@ -43,3 +43,10 @@ def analyze(spec, options: dict) -> Group:
         eff.add("dH_dkappa_finger", fx * np.einsum("...i,...j->...ij", b["b_kappa_finger"], b["b_kappa_finger"]),
                 "N (per 1/m): as the stiffness entries × m", "f_x b_κf b_κfᵀ")
     return root
+
+
+def sweep(spec, options: dict, overrides: dict):
+    """Vectorized figures over swept contact/joint parameters (None: evaluate point by point)."""
+    from graspcli.analyzers.planar_sweep import sweep_figures
+
+    return sweep_figures(spec, options, CONTACT, overrides)

@@ -48,7 +48,11 @@ def load_spec(source: str, text: str | None = None) -> GraspSpec:
         text, name = read_source(source)
     else:
         name = source
-    doc = parse_yaml(text, name)
+    return spec_from_document(parse_yaml(text, name), name, text)
+
+
+def spec_from_document(doc: Document, name: str, text: str) -> GraspSpec:
+    """Validate and build parsed spec data (e.g. a variant made by ``graspcli sweep``)."""
     validate_document(doc, name)
     return Builder(doc, name).spec(text)
 

@@ -69,10 +69,11 @@ def _validator() -> jsonschema.Draft7Validator:
     return jsonschema.Draft7Validator(spec_schema())
 
 
-def _subschema_at(path: list) -> dict | None:
+def field_schema(path: list) -> dict:
+    """The schema of the field at ``path`` (keys, int indices or "*"); {} when there is none."""
     node = spec_schema()
     for part in path:
-        if isinstance(part, int):
+        if isinstance(part, int) or part == "*":
             node = node.get("items", {})
         else:
             node = node.get("properties", {}).get(part, {})

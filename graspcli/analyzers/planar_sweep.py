@@ -1,0 +1,82 @@
+"""Vectorized sweeps of the planar analyzers over contact and joint parameters.
+
+The fields that enter the finger reduction only as leaf arrays — curvatures, contact forces,
+joint stiffnesses — are swept by stacking them along a leading batch axis of the kernel
+(:mod:`graspcli.analyzers.planar`), one stacked evaluation for all points. A sweep over
+any other field (geometry, masses) returns None and is evaluated point by point.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+import numpy as np
+
+from graspcli.analyzers import planar as pl
+
+_FIELD = re.compile(r"^planar\.fingers\[(\d+)\]\.(contact\.(kappa_object|kappa_finger|normal_force|tangential_force)"
+                    r"|joints\[(\d+)\]\.stiffness)$")
+
+
+def batched_inputs(spec, overrides: dict[str, np.ndarray]) -> list[pl.FingerInputs] | None:
+    """Finger inputs with the overridden fields as (P,) arrays; None if a field is not vectorizable."""
+    grasp = spec.planar
+    inputs = [pl.finger_inputs(f, grasp.object_pose, spec.gravity) for f in grasp.fingers]
+    changes: list[dict] = [{} for _ in inputs]
+    for path, values in overrides.items():
+        m = _FIELD.match(path)
+        if m is None or int(m.group(1)) >= len(inputs):
+            return None
+        i = int(m.group(1))
+        fi, ch = inputs[i], changes[i]
+        values = np.asarray(values, float)
+        field = m.group(3)
+        if field == "kappa_object":
+            ch["kappa_o"] = values
+        elif field == "kappa_finger":
+            ch["kappa_f"] = values
+        elif field in ("normal_force", "tangential_force"):
+            w = ch.get("w", np.broadcast_to(fi.w, values.shape + (3,)).copy())
+            w[..., 0 if field == "normal_force" else 1] = -values if field == "normal_force" else values
+            ch["w"] = w
+        else:
+            j = int(m.group(4))
+            if j >= fi.n_joints:
+                return None
+            s = ch.get("stiffness", np.broadcast_to(fi.stiffness, values.shape + (fi.n_joints,)).copy())
+            s[..., j] = values
+            ch["stiffness"] = s
+    return [dataclasses.replace(fi, **ch) if ch else fi for fi, ch in zip(inputs, changes)]
+
+
+def sweep_figures(spec, options: dict, contact: str, overrides: dict[str, np.ndarray]):
+    """Verdict, stability, smallest eigenvalue and eigenvalues of H at every point (or None)."""
+    from graspcli.sweep import SweepFigures
+
+    inputs = batched_inputs(spec, overrides)
+    if inputs is None:
+        return None
+    n = len(next(iter(overrides.values())))
+    valid = np.ones(n, dtype=bool)
+    for fi in inputs:
+        valid &= np.broadcast_to((fi.kappa_o + fi.kappa_f > 0) & (fi.w[..., 0] < 0), (n,))
+        valid &= np.broadcast_to(np.all(fi.stiffness > 0, axis=-1), (n,))
+        if contact == "sliding":
+            valid &= np.broadcast_to(fi.w[..., 1] == 0, (n,))
+    H = np.zeros((n, 3, 3))
+    for fi in inputs:
+        H = H + pl.reduce_finger(fi, contact, strict=False).H
+    ok = valid & np.all(np.isfinite(H), axis=(-1, -2))
+    lam = np.full((n, 3), np.nan)
+    if np.any(ok):
+        lam[ok] = pl.sorted_eigh(H[ok])[0]
+    rtol = options.get("eigen_rtol", 1e-9)
+    tol = rtol * np.nanmax(np.abs(lam), axis=-1, initial=0.0)
+    verdict = np.where(np.all(lam > tol[:, None], axis=-1), "stable",
+                       np.where(np.any(lam < -tol[:, None], axis=-1), "unstable", "not guaranteed"))
+    verdict = np.where(valid, verdict, "invalid")
+    verdict = np.where(valid & ~ok, "failed", verdict)
+    return SweepFigures(verdict=verdict.astype(str), stable=verdict == "stable", margin=lam[:, -1],
+                        eigenvalues=lam, margin_name="smallest eigenvalue of H",
+                        margin_units="mixed (N/m, N/rad, N·m/rad)", eigen_units="mixed (N/m, N/rad, N·m/rad)")

@@ -1,0 +1,406 @@
+"""Parameter sweeps: the spec's analyzers over a grid of field values, and the stability boundary.
+
+A sweep varies one or more spec fields (``--vary PATH=START:STOP:N``, ``START:STOP:Nlog``,
+``--values PATH=v1,v2,...``). Field paths are written as in error messages
+(``planar.fingers[0].contact.kappa_object``); ``[*]`` stands for every index, and the section
+prefix may be left out when only one section has the field (``fingers[0].contact.kappa_object``).
+
+Evaluation, per analyzer:
+
+- **vectorized**: an analyzer module may offer ``sweep(spec, options, overrides)`` returning
+  :class:`SweepFigures` for all points at once (stacked numpy, evaluated in chunks of
+  :data:`CHUNK` points), or None when a varied field is not one it can vectorize;
+- **per point** otherwise: the spec is rebuilt with each point's values and analyzed — in this
+  process, or spread over worker processes (``jobs``).
+
+Along each axis the boundary between stable and not-stable points is located by bisection on
+the field value (all brackets of all grid lines refined together), not just to the grid cell.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import re
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from graspcli import FORMAT_VERSION, __version__
+from graspcli.errors import NumericalError, SpecError
+from graspcli.results import Group
+from graspcli.spec.build import spec_from_document
+from graspcli.spec.load import Document, join_path, parse_yaml
+from graspcli.spec.model import GraspSpec
+
+CHUNK = 50_000  # points per vectorized evaluation: bounds the memory of the stacked matrices
+BISECTION_STEPS = 40
+
+_TOKEN = re.compile(r"([^.\[\]]+)|\[(\d+|\*)\]")
+
+# Units of the spec fields a sweep may vary, by the field's own name (SI, as in the schema).
+FIELD_UNITS = {
+    "kappa_object": "1/m", "kappa_finger": "1/m", "normal_force": "N", "tangential_force": "N",
+    "stiffness": "N·m/rad or N/m", "damping": "N·m·s/rad or N·s/m", "mass": "kg", "tx": "m", "ty": "m",
+    "rz": "rad", "r": "m", "r_g": "m", "alpha": "rad", "beta": "rad", "alpha_g": "rad", "beta_g": "rad",
+    "k_x": "N/m", "k_y": "N/m", "k_z": "N/m", "force": "N", "rolling_resistance": "m",
+}
+
+
+@dataclass
+class Axis:
+    """One varied field: its path as written, the concrete paths it stands for, its values."""
+
+    path: str
+    targets: list[str]
+    values: np.ndarray
+    units: str
+
+
+@dataclass
+class SweepFigures:
+    """What one analyzer gives at each of P points."""
+
+    verdict: np.ndarray  # (P,) str
+    stable: np.ndarray  # (P,) bool
+    margin: np.ndarray  # (P,) float: the key figure, > 0 where stable (e.g. the smallest eigenvalue)
+    eigenvalues: np.ndarray | None = None  # (P, k)
+    margin_name: str = "smallest eigenvalue"
+    margin_units: str = ""
+    eigen_units: str = ""
+
+
+# --- parsing ------------------------------------------------------------------------------
+
+def parse_path(path: str) -> list:
+    """``a.b[2].c[*]`` → ``['a', 'b', 2, 'c', '*']``."""
+    parts: list = []
+    pos = 0
+    text = path.strip()
+    while pos < len(text):
+        if text[pos] == ".":
+            pos += 1
+            continue
+        m = _TOKEN.match(text, pos)
+        if m is None:
+            raise SpecError(f"cannot read field path {path!r} (expected e.g. fingers[0].contact.kappa_object)")
+        name, index = m.groups()
+        parts.append(name if name is not None else ("*" if index == "*" else int(index)))
+        pos = m.end()
+    if not parts:
+        raise SpecError("empty field path")
+    return parts
+
+
+def _expand(node, parts: list, prefix: str) -> list[str]:
+    if not parts:
+        return [prefix]
+    head, rest = parts[0], parts[1:]
+    if head == "*":
+        if not isinstance(node, list):
+            return []
+        return [p for i, child in enumerate(node) for p in _expand(child, rest, join_path(prefix, i))]
+    if isinstance(head, int):
+        if not isinstance(node, list) or head >= len(node):
+            return []
+        return _expand(node[head], rest, join_path(prefix, head))
+    if not isinstance(node, dict):
+        return []
+    if head not in node:
+        # a leaf may be absent (a default applies): setting it creates it
+        return [join_path(prefix, head)] if not rest else []
+    return _expand(node[head], rest, join_path(prefix, head))
+
+
+def resolve(data: dict, path: str) -> list[str]:
+    """The concrete field paths ``path`` stands for in ``data`` (``[*]`` expanded)."""
+    parts = parse_path(path)
+    found = _expand(data, parts, "") if parts[0] in data else []
+    if not found:
+        candidates = [key for key, value in data.items() if isinstance(value, dict)
+                      and _expand(value, parts, key)]
+        if len(candidates) == 1:
+            found = _expand(data[candidates[0]], parts, candidates[0])
+        elif len(candidates) > 1:
+            raise SpecError(f"field path {path!r} is ambiguous: prefix it with one of {', '.join(candidates)}")
+    if not found:
+        raise SpecError(f"field path {path!r} matches nothing in the spec")
+    _check_leaf(found[0])
+    return found
+
+
+def _check_leaf(concrete: str) -> None:
+    """A leaf that a sweep would create must be a field the spec format knows."""
+    import difflib
+
+    from graspcli.spec.schema import field_schema
+
+    parts = parse_path(concrete)
+    parent = field_schema(parts[:-1])
+    allowed = list(parent.get("properties", {}))
+    if allowed and parts[-1] not in allowed:
+        close = difflib.get_close_matches(str(parts[-1]), allowed, n=1, cutoff=0.6)
+        hint = f" (did you mean {close[0]!r}?)" if close else f" (allowed: {', '.join(allowed)})"
+        raise SpecError(f"field path {concrete!r} matches nothing in the spec: unknown key {parts[-1]!r}{hint}")
+
+
+def set_value(data: dict, concrete: str, value: float) -> None:
+    """Set the field at a concrete path (its parent must exist)."""
+    parts = parse_path(concrete)
+    node = data
+    for part in parts[:-1]:
+        node = node[part]
+    node[parts[-1]] = float(value)
+
+
+def parse_range(text: str) -> np.ndarray:
+    """``START:STOP:N`` (linear) or ``START:STOP:Nlog`` (log-spaced) → values."""
+    from graspcli.spec.expr import ExpressionError, parse_quantity
+
+    pieces = text.split(":")
+    if len(pieces) != 3:
+        raise SpecError(f"expected START:STOP:N or START:STOP:Nlog, got {text!r}")
+    log = pieces[2].strip().endswith("log")
+    count = pieces[2].strip()[:-3] if log else pieces[2].strip()
+    try:
+        start, stop = parse_quantity(pieces[0]), parse_quantity(pieces[1])
+        n = int(count)
+    except (ExpressionError, ValueError) as exc:
+        raise SpecError(f"cannot read range {text!r}: {exc}") from None
+    if n < 2:
+        raise SpecError(f"a range needs N >= 2 points, got {n}")
+    if log:
+        if start <= 0 or stop <= 0:
+            raise SpecError(f"a log-spaced range needs START, STOP > 0, got {text!r}")
+        return np.geomspace(start, stop, n)
+    return np.linspace(start, stop, n)
+
+
+def parse_values(text: str) -> np.ndarray:
+    """``v1,v2,...`` → values."""
+    from graspcli.spec.expr import ExpressionError, parse_quantity
+
+    try:
+        values = [parse_quantity(v.strip()) for v in text.split(",") if v.strip()]
+    except ExpressionError as exc:
+        raise SpecError(f"cannot read values {text!r}: {exc}") from None
+    if not values:
+        raise SpecError("--values needs at least one value")
+    return np.array(values)
+
+
+def make_axis(data: dict, assignment: str, kind: str) -> Axis:
+    """An :class:`Axis` from ``PATH=RANGE`` (``kind`` "range") or ``PATH=v1,v2`` ("values")."""
+    if "=" not in assignment:
+        raise SpecError(f"expected PATH=..., got {assignment!r}")
+    path, _, spec = assignment.partition("=")
+    values = parse_range(spec) if kind == "range" else parse_values(spec)
+    targets = resolve(data, path.strip())
+    leaf = parse_path(targets[0])[-1]
+    return Axis(path=path.strip(), targets=targets, values=values, units=FIELD_UNITS.get(str(leaf), ""))
+
+
+# --- evaluation ---------------------------------------------------------------------------
+
+def _overrides(axes: list[Axis], points: np.ndarray) -> dict[str, np.ndarray]:
+    out: dict[str, np.ndarray] = {}
+    for k, axis in enumerate(axes):
+        for target in axis.targets:
+            out[target] = points[:, k]
+    return out
+
+
+def _variant(doc: Document, values: dict[str, float]) -> Document:
+    data = copy.deepcopy(doc.data)
+    for target, value in values.items():
+        set_value(data, target, value)
+    return Document(data=data, positions=doc.positions)
+
+
+def _point_figures(doc: Document, name: str, text: str, analyzer: str, values: dict[str, float]):
+    """Analyze one variant; returns (verdict, stable, margin, eigenvalues or None)."""
+    from graspcli.analyzers import ANALYZERS
+
+    try:
+        spec = spec_from_document(_variant(doc, values), name, text)
+        options = dict(spec.analyses.get(analyzer, {}))
+        options.setdefault("allow_unbalanced", True)
+        group = ANALYZERS[analyzer].analyze(spec, options)
+    except SpecError as exc:
+        return f"invalid: {exc.message}", False, math.nan, None
+    except NumericalError as exc:
+        return f"failed: {exc.message}", False, math.nan, None
+    lam = key_eigenvalues(group)
+    margin = float(np.min(lam.real)) if lam is not None and lam.size else math.nan
+    if "margin" in group.attrs:
+        margin = float(group.attrs["margin"])
+    return str(group.attrs.get("verdict", "")), bool(group.attrs.get("stable", False)), margin, lam
+
+
+def key_eigenvalues(group: Group):
+    """The analyzer's key eigenvalues: the dataset its ``key_figure`` attr names, else the first
+    dataset called ``eigenvalues`` (depth-first)."""
+    path = group.attrs.get("key_figure")
+    if isinstance(path, str) and path in group:
+        return np.asarray(group[path].data)
+    for p, node in group.walk():
+        if p.endswith("/eigenvalues") and not isinstance(node, Group):
+            return np.asarray(node.data)
+    return None
+
+
+def _chunk_task(args):
+    doc, name, text, analyzer, rows = args
+    return [_point_figures(doc, name, text, analyzer, row) for row in rows]
+
+
+def evaluate(spec: GraspSpec, doc: Document, analyzer: str, axes: list[Axis], points: np.ndarray,
+             jobs: int = 1, executor=None) -> tuple[SweepFigures, bool]:
+    """Figures of ``analyzer`` at ``points`` (P, n_axes); returns them and whether vectorized."""
+    from graspcli.analyzers import ANALYZERS
+
+    module = ANALYZERS[analyzer]
+    options = dict(spec.analyses.get(analyzer, {}))
+    hook = getattr(module, "sweep", None)
+    if hook is not None:
+        parts = []
+        for start in range(0, len(points), CHUNK):
+            chunk = points[start:start + CHUNK]
+            got = hook(spec, options, _overrides(axes, chunk))
+            if got is None:
+                parts = None
+                break
+            parts.append(got)
+        if parts is not None:
+            return _concat(parts), True
+    rows = [{t: float(points[i, k]) for k, axis in enumerate(axes) for t in axis.targets}
+            for i in range(len(points))]
+    if executor is None and jobs > 1 and len(rows) > 1:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            results = _run_chunks(pool, spec, doc, analyzer, rows, jobs)
+    elif executor is not None:
+        results = _run_chunks(executor, spec, doc, analyzer, rows, jobs)
+    else:
+        results = [_point_figures(doc, spec.source, spec.text, analyzer, row) for row in rows]
+    return _figures_from_points(results), False
+
+
+def _run_chunks(pool, spec, doc, analyzer, rows, jobs):
+    size = max(1, math.ceil(len(rows) / (4 * max(jobs, 1))))
+    tasks = [(doc, spec.source, spec.text, analyzer, rows[i:i + size]) for i in range(0, len(rows), size)]
+    out = []
+    for part in pool.map(_chunk_task, tasks):
+        out.extend(part)
+    return out
+
+
+def _figures_from_points(results) -> SweepFigures:
+    verdict = np.array([r[0] for r in results], dtype=str)
+    stable = np.array([r[1] for r in results], dtype=bool)
+    margin = np.array([r[2] for r in results], dtype=float)
+    sizes = {r[3].size for r in results if r[3] is not None}
+    eig = None
+    if len(sizes) == 1:
+        k = sizes.pop()
+        complex_ = any(np.iscomplexobj(r[3]) for r in results if r[3] is not None)
+        eig = np.full((len(results), k), np.nan, dtype=complex if complex_ else float)
+        for i, r in enumerate(results):
+            if r[3] is not None:
+                eig[i] = r[3].ravel()
+    return SweepFigures(verdict=verdict, stable=stable, margin=margin, eigenvalues=eig)
+
+
+def _concat(parts: list[SweepFigures]) -> SweepFigures:
+    first = parts[0]
+    eig = None if first.eigenvalues is None else np.concatenate([p.eigenvalues for p in parts])
+    return SweepFigures(
+        verdict=np.concatenate([p.verdict for p in parts]), stable=np.concatenate([p.stable for p in parts]),
+        margin=np.concatenate([p.margin for p in parts]), eigenvalues=eig, margin_name=first.margin_name,
+        margin_units=first.margin_units, eigen_units=first.eigen_units)
+
+
+# --- boundary ------------------------------------------------------------------------------
+
+def boundaries(spec, doc, analyzer, axes, grid_stable: np.ndarray, jobs=1, executor=None) -> list[np.ndarray]:
+    """Per axis k: the points (M, n_axes) where stability changes along axis k, refined by
+    bisection on axis k's value; other coordinates are those of the grid line."""
+    shape = grid_stable.shape
+    mesh = np.meshgrid(*[a.values for a in axes], indexing="ij")
+    out = []
+    for k, axis in enumerate(axes):
+        if len(axis.values) < 2:
+            out.append(np.zeros((0, len(axes))))
+            continue
+        s = np.moveaxis(grid_stable, k, -1)
+        change = s[..., 1:] != s[..., :-1]
+        idx = np.argwhere(change)
+        if idx.size == 0:
+            out.append(np.zeros((0, len(axes))))
+            continue
+        coords = np.stack([np.moveaxis(m, k, -1) for m in mesh], axis=-1)  # (..., n_k, n_axes)
+        lo = np.array([coords[tuple(i[:-1]) + (i[-1],)] for i in idx])
+        hi = np.array([coords[tuple(i[:-1]) + (i[-1] + 1,)] for i in idx])
+        lo_stable = np.array([s[tuple(i)] for i in idx])
+        a, b = lo[:, k].copy(), hi[:, k].copy()
+        for _ in range(BISECTION_STEPS):
+            mid = 0.5 * (a + b)
+            pts = lo.copy()
+            pts[:, k] = mid
+            figs, _ = evaluate(spec, doc, analyzer, axes, pts, jobs=jobs, executor=executor)
+            same = figs.stable == lo_stable
+            a = np.where(same, mid, a)
+            b = np.where(same, b, mid)
+            if np.all(np.abs(b - a) <= 1e-12 * np.maximum(np.abs(a), np.abs(b)) + 1e-300):
+                break
+        result = lo.copy()
+        result[:, k] = 0.5 * (a + b)
+        out.append(result)
+    return out
+
+
+# --- the whole sweep -------------------------------------------------------------------------
+
+def run_sweep(spec: GraspSpec, axes: list[Axis], analyzers: tuple[str, ...] = (), jobs: int = 1,
+              executor=None, locate_boundary: bool = True) -> Group:
+    """Evaluate the grid for each analyzer and return the result tree (root without provenance)."""
+    from graspcli.pipeline import selected_analyses
+
+    doc = parse_yaml(spec.text, spec.source)
+    names = list(selected_analyses(spec, analyzers))
+    grid_shape = tuple(len(a.values) for a in axes)
+    mesh = np.meshgrid(*[a.values for a in axes], indexing="ij")
+    points = np.stack([m.ravel() for m in mesh], axis=-1)
+    root = Group(attrs={"graspcli_version": __version__, "format_version": FORMAT_VERSION,
+                        "name": spec.name, "kind": "sweep", "spec_sha256": spec.sha256})
+    root.group("spec", "the spec as read", sha256=spec.sha256).add("text", np.array(spec.text), "", "YAML text")
+    sweep = root.group("sweep", f"grid of {points.shape[0]} points over {len(axes)} field(s)",
+                       n_points=int(points.shape[0]), grid_shape=str(grid_shape))
+    ax_group = sweep.group("axes", "the varied fields, in grid-axis order")
+    for k, axis in enumerate(axes):
+        ax_group.add(f"{k}", axis.values, axis.units, f"{axis.path} ({', '.join(axis.targets)})")
+    for name in names:
+        figs, vectorized = evaluate(spec, doc, name, axes, points, jobs=jobs, executor=executor)
+        g = sweep.group(name, f"the {name} analyzer at every grid point",
+                        vectorized=vectorized, stable_fraction=float(np.mean(figs.stable)))
+        g.add("verdict", figs.verdict.reshape(grid_shape), "", "verdict per point")
+        g.add("stable", figs.stable.reshape(grid_shape), "", "stable per point")
+        g.add("margin", figs.margin.reshape(grid_shape), figs.margin_units or "mixed",
+              f"{figs.margin_name} per point (> 0 where stable)")
+        if figs.eigenvalues is not None:
+            g.add("eigenvalues", figs.eigenvalues.reshape(grid_shape + figs.eigenvalues.shape[-1:]),
+                  figs.eigen_units or "mixed", "eigenvalues per point (last axis)")
+        if locate_boundary:
+            found = boundaries(spec, doc, name, axes, figs.stable.reshape(grid_shape), jobs=jobs, executor=executor)
+            bg = g.group("boundary", "points where stability changes, refined by bisection along each axis")
+            texts = []
+            for k, pts in enumerate(found):
+                bg.add(f"axis_{k}", pts, np.array([a.units for a in axes] * len(pts)).reshape(pts.shape)
+                       if len(pts) else "", f"along {axes[k].path}: rows are grid lines, columns the axes",
+                       labels=(None, tuple(a.path for a in axes)))
+                if len(pts):
+                    vals = np.unique(np.array([float(f"{v:.6g}") for v in pts[:, k]]))
+                    shown = ", ".join(f"{v:.6g}" for v in vals[:6]) + (" …" if len(vals) > 6 else "")
+                    texts.append(f"{axes[k].path} = {shown} {axes[k].units}".strip())
+            g.attrs["boundary"] = "; ".join(texts) if texts else "none within the grid"
+    return root

@@ -1,0 +1,121 @@
+"""Sweeps: grid parsing, vectorized evaluation equal to point-by-point, boundaries by bisection."""
+
+import numpy as np
+import pytest
+import yaml
+
+from graspcli.errors import SpecError
+from graspcli.pipeline import analyze
+from graspcli.spec import load_spec
+from graspcli.spec.load import parse_yaml
+from graspcli.sweep import evaluate, make_axis, parse_range, resolve, run_sweep
+from conftest import SPECS
+
+
+@pytest.fixture(scope="module")
+def spec():
+    return load_spec(str(SPECS / "example1.yaml"))
+
+
+@pytest.fixture(scope="module")
+def data(spec):
+    return yaml.safe_load(spec.text)
+
+
+def test_ranges_linear_and_log():
+    np.testing.assert_allclose(parse_range("0:1:5"), [0, 0.25, 0.5, 0.75, 1])
+    np.testing.assert_allclose(parse_range("1:100:3log"), [1, 10, 100])
+    np.testing.assert_allclose(parse_range("0:pi:3"), [0, np.pi / 2, np.pi])
+    for bad in ("0:1", "0:1:1", "-1:10:3log", "a:1:3"):
+        with pytest.raises(SpecError):
+            parse_range(bad)
+
+
+def test_paths_expand_wildcards_create_defaulted_leaves_and_take_the_section_prefix_as_optional(data):
+    assert resolve(data, "fingers[*].contact.kappa_object") == [
+        "planar.fingers[0].contact.kappa_object", "planar.fingers[1].contact.kappa_object"]
+    # stiffness comes from joint_defaults in example 1: the per-joint leaf is created
+    assert len(resolve(data, "fingers[*].joints[*].stiffness")) == 8
+    with pytest.raises(SpecError, match="matches nothing"):
+        resolve(data, "fingers[0].contact.kapa_object")
+
+
+def test_vectorized_sweep_equals_the_single_spec_path_at_every_point(spec, data):
+    axis = make_axis(data, "fingers[*].contact.kappa_finger=20:300:8", "range")
+    doc = parse_yaml(spec.text, spec.source)
+    points = axis.values[:, None]
+    for name in ("sliding", "rolling"):
+        figs, vectorized = evaluate(spec, doc, name, [axis], points)
+        assert vectorized
+        for i, kf in enumerate(axis.values):
+            text = spec.text.replace("kappa_finger: 200", f"kappa_finger: {float(kf)!r}")
+            single = analyze(load_spec("v.yaml", text=text))[name]
+            np.testing.assert_allclose(figs.eigenvalues[i], single["grasp/eigenvalues"].data, rtol=1e-12, atol=1e-9)
+            assert figs.verdict[i] == single.attrs["verdict"]
+
+
+def test_point_by_point_fallback_handles_geometry_fields(spec, data):
+    axis = make_axis(data, "planar.fingers[0].joints[0].transform[0].rz=0.5:0.55:2", "values".replace("values", "range"))
+    doc = parse_yaml(spec.text, spec.source)
+    figs, vectorized = evaluate(spec, doc, "rolling", [axis], axis.values[:, None])
+    assert not vectorized
+    # a chain that no longer meets its contact is an invalid point, recorded, not a crash
+    assert all(v.startswith("invalid") for v in figs.verdict)
+
+
+def test_boundary_is_refined_beyond_the_grid_cell(spec, data):
+    # rolling loses stability as the grip grows (paper: one negative eigenvalue at 100 N)
+    axis = make_axis(data, "fingers[*].contact.normal_force=10:100:4", "range")
+    root = run_sweep(spec, [axis], ("rolling",))
+    g = root["sweep/rolling"]
+    pts = g["boundary/axis_0"].data
+    assert pts.shape == (1, 1)
+    f_star = pts[0, 0]
+    assert 10 < f_star < 100
+    # the refined boundary separates stable from unstable to ~1e-9 relative
+    lo = analyze(load_spec("v.yaml", text=spec.text.replace("normal_force: 10", f"normal_force: {float(f_star * (1 - 1e-9))!r}")))
+    hi = analyze(load_spec("v.yaml", text=spec.text.replace("normal_force: 10", f"normal_force: {float(f_star * (1 + 1e-9))!r}")))
+    assert {lo["rolling"].attrs["stable"], hi["rolling"].attrs["stable"]} == {True, False}
+    assert 0 < g.attrs["stable_fraction"] < 1
+
+
+def test_invalid_points_are_marked_not_raised(spec, data):
+    axis = make_axis(data, "fingers[*].contact.kappa_object=-300:100:5", "range")
+    root = run_sweep(spec, [axis], ("sliding",), locate_boundary=False)
+    verdicts = root["sweep/sliding/verdict"].data
+    assert verdicts[0] == "invalid"  # κ_o + κ_f = −100 ≤ 0
+    assert np.isnan(root["sweep/sliding/margin"].data[0])
+
+
+def test_sweep_command_writes_grid_with_units_and_reports_the_stable_fraction(tmp_path):
+    import io
+
+    import h5py
+    from rich.console import Console
+
+    from graspcli.cli import Environment, run
+
+    env = Environment(stdout=Console(file=io.StringIO(), width=120, color_system=None),
+                      stderr=Console(file=io.StringIO(), width=120, color_system=None))
+    out = tmp_path / "map.h5"
+    code = run(["sweep", str(SPECS / "example1.yaml"), "--vary", "fingers[*].contact.kappa_object=-100:100:5",
+                "--values", "fingers[*].contact.normal_force=5,10", "-o", str(out)], env)
+    assert code == 0, env.stderr.file.getvalue()
+    assert "stable fraction" in env.stdout.file.getvalue()
+    with h5py.File(out) as f:
+        assert f["sweep/axes/0"].attrs["units"] == "1/m" and f["sweep/axes/1"].attrs["units"] == "N"
+        assert f["sweep/sliding/verdict"].shape == (5, 2)
+        assert f["sweep/rolling/eigenvalues"].shape == (5, 2, 3)
+
+
+def test_sweep_command_rejects_an_unknown_field_with_exit_2(tmp_path):
+    import io
+
+    from rich.console import Console
+
+    from graspcli.cli import Environment, run
+
+    env = Environment(stdout=Console(file=io.StringIO()), stderr=Console(file=io.StringIO(), width=200))
+    code = run(["sweep", str(SPECS / "example1.yaml"), "--vary", "fingers[0].contact.kapa_object=1:2:3"], env)
+    assert code == 2
+    assert "did you mean 'kappa_object'" in env.stderr.file.getvalue()
