@@ -141,6 +141,59 @@ def report(result: Path, fmt: str, detail: bool) -> None:
     _emit(read_result(result), fmt, _env(), detail)
 
 
+@cli.command()
+@click.argument("spec", metavar="SPEC")
+@click.option("--vary", "ranges", multiple=True, metavar="PATH=START:STOP:N",
+              help="Vary a spec field over a range; N points, or Nlog for log spacing (repeatable: a grid).")
+@click.option("--values", "lists", multiple=True, metavar="PATH=v1,v2,...", help="Vary a field over listed values.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path),
+              help="Write the grid, the figures at every point and the boundaries to this HDF5 file.")
+@click.option("--analyzer", "analyzers", multiple=True, metavar="NAME", help=ANALYZER_HELP)
+@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True,
+              help="text: stable fraction and boundaries; json: the whole result tree.")
+@click.option("--jobs", type=click.IntRange(1), default=1, show_default=True,
+              help="Worker processes for fields that cannot be evaluated as stacked arrays.")
+@click.option("--no-boundary", is_flag=True, help="Skip locating the stability boundary by bisection.")
+def sweep(spec: str, ranges: tuple[str, ...], lists: tuple[str, ...], output: Path | None,
+          analyzers: tuple[str, ...], fmt: str, jobs: int, no_boundary: bool) -> None:
+    """Run the spec's analyzers over a grid of field values and locate the stability boundary.
+
+    \b
+    PATH is a field path as in error messages, [*] for every index, the section prefix optional:
+      graspcli sweep specs/example1.yaml --vary 'fingers[*].contact.kappa_object=-100:200:61'
+      graspcli sweep specs/example1.yaml --vary 'fingers[*].joints[*].stiffness=0.1:100:40log' \\
+          --vary 'fingers[*].contact.normal_force=1:100:40' -o map.h5
+    Curvatures, contact forces and joint stiffnesses of planar grasps are evaluated as stacked
+    arrays (fast); other fields point by point (--jobs to spread them over processes).
+    """
+    import yaml
+
+    from graspcli import pipeline
+    from graspcli import sweep as sw
+    from graspcli.spec import load_spec
+
+    env = _env()
+    if not ranges and not lists:
+        raise SpecError("give at least one --vary PATH=START:STOP:N or --values PATH=v1,v2")
+    if output is not None:
+        _check_writable(output)
+    model = load_spec(spec)
+    data = yaml.safe_load(model.text)
+    try:
+        axes = [sw.make_axis(data, r, "range") for r in ranges] + [sw.make_axis(data, v, "values") for v in lists]
+    except SpecError as exc:
+        raise exc.with_file(model.source) from None
+    root = sw.run_sweep(model, axes, analyzers, jobs=jobs, locate_boundary=not no_boundary)
+    root.children["provenance"] = pipeline.provenance(model)
+    if output is not None:
+        from graspcli.io.hdf5 import write_result
+
+        write_result(root, output)
+    _emit(root, fmt, env)
+    if output is not None and fmt == "text":
+        env.stderr.print(f"wrote {output}")
+
+
 def _emit(root, fmt: str, env: Environment, detail: bool = False) -> None:
     if fmt == "json":
         from graspcli.io.jsonio import result_to_json
