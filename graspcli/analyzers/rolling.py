@@ -3,7 +3,8 @@
 Adds the rolling parameter effects (eqs. 60–61): b_κ = ∂α_o/∂ε with ∂H_i/∂κ_o = ∂H_i/∂κ_f =
 f_x b_κ b_κᵀ, b_s,j = ∂q_j/∂ε; and the sliding/rolling difference (eqs. 62–63):
 G^fd = G^fr − G^fs = f_y W u2, H^fd = H^fr − H^fs = c_fd b_fd b_fdᵀ ⪰ 0 with
-b_fd = b_κo + b_κf (sliding) and c_fd = det Σ / (zᵀ Σ z), Σ = U_αα − U_αβ U_ββ⁻¹ U_βα.
+b_fd = b_κo + b_κf (sliding) and c_fd = det Σ / (zᵀ Σ z), Σ = U_αα − U_αβ U_ββ⁻¹ U_βα; it is
+positive semi-definite where the sliding conditions hold.
 """
 
 from __future__ import annotations
@@ -31,17 +32,22 @@ def effects(red) -> dict[str, np.ndarray]:
 def difference(fi: pl.FingerInputs) -> dict[str, np.ndarray]:
     """Sliding/rolling difference of one finger with f_y set to 0 (eq. 63's common condition).
 
-    Returns H_fd = H^fr − H^fs, its factors c_fd and b_fd, and G_fd (with the actual f_y).
+    Rolling adds the constraint r(ε, t) = α_o + α_f = 0 to the sliding energy, so
+    H^fr − H^fs = c_fd b_fd b_fdᵀ with b_fd = ∂(α_o + α_f)/∂ε along the sliding motion and
+    c_fd = 1 / (r_t U_tt⁻¹ r_tᵀ), r_t the constraint's row over the internal coordinates. With
+    the paper's coordinates r_t = (1, 1, 0…) and c_fd = det Σ / (zᵀ Σ z) (eq. 63a). Returns
+    H_fd = H^fr − H^fs, c_fd (N/m), b_fd, and G_fd (with the actual f_y).
     """
     w0 = fi.w.copy()
     w0[..., 1] = 0.0
     fi0 = dataclasses.replace(fi, w=w0)
     rs, rr = pl.reduce_finger(fi0, "sliding"), pl.reduce_finger(fi0, "rolling")
+    T, _ = pl.tangent_map(fi0, "sliding")
+    r_t = T[..., 3, 3:] + T[..., 4, 3:]
     Utt = rs.U[..., 3:, 3:]
-    Uaa, Uab, Ubb = Utt[..., :2, :2], Utt[..., :2, 2:], Utt[..., 2:, 2:]
-    sigma = Uaa - (Uab @ np.linalg.solve(Ubb, np.swapaxes(Uab, -1, -2)) if Ubb.shape[-1] else 0.0)
-    z = pl.Z_ROLL
-    c_fd = np.linalg.det(sigma) / np.einsum("i,...ij,j->...", z, sigma, z)
+    denom = np.einsum("...i,...i->...", r_t, np.linalg.solve(Utt, r_t[..., None])[..., 0]) if Utt.shape[-1] else 0.0
+    with np.errstate(divide="ignore"):
+        c_fd = 1.0 / np.asarray(denom, float)
     b = sliding.effects(rs)
     b_fd = b["b_kappa_object"] + b["b_kappa_finger"]
     G_fd = pl.reduce_finger(fi, "rolling").G - rs.G
@@ -52,7 +58,7 @@ def analyze(spec, options: dict) -> Group:
     """Analyze ``spec.planar`` under pure rolling contact; returns the ``/rolling`` group."""
     inputs, reds, G_o, G, balanced = pr.planar_setup(spec, options, CONTACT)
     root = pr.grasp_result(spec, options, CONTACT, inputs, reds, G_o, G, balanced)
-    H_fd_total = 0.0
+    H_fd_total = np.zeros((3, 3))
     for finger, fi, red in zip(spec.planar.fingers, inputs, reds):
         fg = root["fingers"][finger.name]
         eff = fg.group("effects", "parameter effects (eqs. 60–61)")
@@ -64,16 +70,14 @@ def analyze(spec, options: dict) -> Group:
                 labels=(pr.joint_labels(fi), pr.POSE_LABELS), description="row j: b_s,j, ∂H_i/∂s_j = b bᵀ (eq. 61b)")
         eff.add("dH_dkappa", fx * np.einsum("...i,...j->...ij", b["b_kappa"], b["b_kappa"]),
                 "N (per 1/m): as the stiffness entries × m", "f_x b_κ b_κᵀ")
-        if "E_q" in red.info and fi.n_joints >= 3:
-            d = difference(fi)
-            dg = fg.group("difference", "rolling minus sliding (eqs. 62–63), H with f_y = 0")
-            dg.add("wrench", d["G_fd"], WRENCH_UNITS, "G^fd = f_y W u2 (eq. 62)")
-            dg.add("stiffness", d["H_fd"], stiffness_units(), "H^fd = H^fr − H^fs ⪰ 0 (eq. 63a)")
-            dg.add("c_fd", d["c_fd"], "N/m", "det Σ / (zᵀ Σ z)")
-            dg.add("b_fd", d["b_fd"], np.array(["1", "1", "m/rad"]), "Q^fs (1, 1, 0…)ᵀ (eq. 63b)")
-            H_fd_total = H_fd_total + d["H_fd"]
-    if not isinstance(H_fd_total, float):
-        root["grasp"].add("difference", H_fd_total, stiffness_units(), "Σ_i H_i^fd: rolling minus sliding stiffness")
+        d = difference(fi)
+        dg = fg.group("difference", "rolling minus sliding (eqs. 62–63), H with f_y = 0")
+        dg.add("wrench", d["G_fd"], WRENCH_UNITS, "G^fd = f_y W u2 (eq. 62)")
+        dg.add("stiffness", d["H_fd"], stiffness_units(), "H^fd = H^fr − H^fs (eq. 63a); ⪰ 0 where the sliding conditions (34) hold")
+        dg.add("c_fd", d["c_fd"], "N/m", "1 / (r_t U_tt⁻¹ r_tᵀ) = det Σ / (zᵀ Σ z) (eq. 63a)")
+        dg.add("b_fd", d["b_fd"], np.array(["1", "1", "m/rad"]), "Q^fs (1, 1, 0…)ᵀ (eq. 63b)")
+        H_fd_total = H_fd_total + d["H_fd"]
+    root["grasp"].add("difference", H_fd_total, stiffness_units(), "Σ_i H_i^fd: rolling minus sliding stiffness")
     return root
 
 

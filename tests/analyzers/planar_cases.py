@@ -329,6 +329,48 @@ def two_joint_gravity() -> dict:
     return solve_forces(d, [(0, "normal_force"), (2, "normal_force")])
 
 
+def prismatic_mixed_gravity() -> dict:
+    """Gravity, object turned by −0.25 rad, link masses with off-axis centres: a 5-joint
+    [P, P, R, R, R] finger (prismatic first joints) with a concave fingertip (κ_f = −50,
+    κ_o = 200), a [R, P, P, R] finger whose two slides are parallel (the null space of J is
+    (0, 1, −1, 0): rows 1 and N of I − J⁺J vanish, so the default basis must skip them) on a
+    concave face (κ_o = −20), and a 3-revolute finger on a flat face; normal forces solved."""
+    m = 0.02
+    zeta = -0.25
+    P = gravity_point(zeta, 0.005)
+    f1 = finger("pp", contact=contact_through(P, math.radians(6.0), 0.02),
+                kinds=["prismatic", "prismatic", "revolute", "revolute", "revolute"],
+                links=[0.02, 0.02, 0.022, 0.02, 0.015], angles=[0.0, 0.6, 0.3, 0.3, 0.25], tip_angle=0.2,
+                lf=0.005, stiffness=[300.0, 200.0, 6.0, 5.0, 4.0], kappa_o=200.0, kappa_f=-50.0,
+                masses=[m, m, m, 0.6 * m, 0.5 * m],
+                coms=[(0.01, 0.003), (0.01, -0.002), (0.011, 0.001), (0.01, 0.0), (0.007, 0.001)],
+                normal_force=4.0)
+    f2 = finger("parallel", contact=contact_through(P, math.radians(178.0), 0.021),
+                kinds=["revolute", "prismatic", "prismatic", "revolute"], links=[0.025, 0.02, 0.02, 0.018],
+                angles=[0.0, -0.4, 0.0, -0.5], tip_angle=-0.3, lf=0.005, stiffness=[9.0, 300.0, 250.0, 6.0],
+                kappa_o=-20.0, kappa_f=150.0, masses=[m, m, 0.7 * m, 0.5 * m])
+    f3 = finger("three", contact=contact_through(P, math.radians(-90.0), 0.02), kinds=["revolute"] * 3,
+                links=[0.03, 0.025, 0.02], angles=[0.0, 0.5, 0.4], tip_angle=0.3, lf=0.005,
+                stiffness=[9.0, 7.0, 5.0], kappa_o=0.0, kappa_f=220.0, masses=[m, 0.8 * m, 0.5 * m])
+    d = grasp("prismatic-mixed-gravity", [f1, f2, f3], object_pose=(0.0, 0.07, zeta), object_mass=0.06,
+              gravity=GRAVITY, description="prismatic first joints, parallel slides, concave fingertip")
+    return solve_forces(d, [(1, "normal_force"), (2, "normal_force")])
+
+
+def one_joint_sliding() -> dict:
+    """Sliding only: a single revolute joint (α_o, α_f and q fixed by ε: no internal freedom)
+    opposite a 4-revolute finger, no gravity.  Under rolling the 1-joint finger is
+    over-constrained (a clear error, tested separately)."""
+    f1 = finger("one", contact=(0.02, 0.0, 0.0), kinds=["revolute"], links=[0.04], angles=[0.0],
+                tip_angle=0.5, lf=0.005, stiffness=[20.0], kappa_o=30.0, kappa_f=100.0, normal_force=3.0)
+    f2 = finger("four", contact=(-0.02, 0.0, math.pi), kinds=["revolute"] * 4,
+                links=[0.025, 0.022, 0.02, 0.018], angles=[0.0, -0.4, -0.35, -0.3], tip_angle=-0.2,
+                lf=0.005, stiffness=[10.0, 8.0, 6.0, 5.0], kappa_o=30.0, kappa_f=200.0, normal_force=3.0)
+    d = grasp("one-joint-sliding", [f1, f2], object_pose=(0.0, 0.065, 0.0), analyses=("sliding",),
+              description="a 1-joint finger under sliding")
+    return solve_forces(d, [(1, "normal_force")])
+
+
 CASES = {
     "example1": example1,
     "example1_unbalanced": example1_unbalanced,
@@ -337,6 +379,8 @@ CASES = {
     "rolling_tangential": rolling_tangential,
     "two_joint": two_joint,
     "two_joint_gravity": two_joint_gravity,
+    "prismatic_mixed_gravity": prismatic_mixed_gravity,
+    "one_joint_sliding": one_joint_sliding,
 }
 
 

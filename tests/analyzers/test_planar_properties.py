@@ -298,6 +298,17 @@ def test_grasp_difference_is_sum_over_fingers(case):
     assert rel_dev(res["grasp/difference"].data, sum(parts)) <= 1e-12
 
 
+@pytest.mark.parametrize("case", sorted({c for c, k in CASE_CONTACTS if k == "rolling"}))
+def test_grasp_difference_equals_rolling_minus_sliding(case):
+    """grasp/difference ("Σ_i H_i^fd: rolling minus sliding stiffness") must be the grasp's
+    H^r − H^s (at f_y = 0).  Fingers with fewer than 3 joints have a well-defined, non-zero
+    H^fr − H^fs too (both analyzers handle them), so they must not be left out of the sum."""
+    _, res = package(case, "rolling")
+    rs, rr = without_tangential(case)
+    expected = rr["grasp/stiffness"].data - rs["grasp/stiffness"].data
+    assert rel_dev(res["grasp/difference"].data, expected) <= 1e-9, (res["grasp/difference"].data, expected)
+
+
 def test_rolling_difference_sign_follows_sliding_conditions():
     """Documented behaviour: the right finger of ``rolling_tangential`` is unstable under
     sliding (U_αα indefinite at f_y = 0) and its H^fd is then negative semi-definite, not ⪰ 0."""
@@ -333,3 +344,50 @@ def test_eigen_decomposition(case, contact):
     if "grasp/weighted" in res:
         M = res["grasp/weighted/M"].data
         assert rel_dev(res["grasp/weighted/stiffness"].data, M.T @ res["grasp/stiffness"].data @ M) <= 1e-12
+
+
+# --------------------------------------------------------------------------------------------
+# The default redundant-joint basis and the fingers with too few joints
+
+@pytest.mark.parametrize("case,finger,rows", [
+    pytest.param("example1", "right", [0], id="example1-right"),
+    pytest.param("gravity_concave_redundant", "five", [0, 4], id="gravity_concave_redundant-five"),
+    pytest.param("prismatic_mixed_gravity", "pp", [0, 4], id="prismatic_mixed_gravity-pp"),
+    # rows 1 and N of I − J⁺J vanish (parallel slides): the next row in the order 1, N, 2, … is used
+    pytest.param("prismatic_mixed_gravity", "parallel", [1], id="prismatic_mixed_gravity-parallel"),
+])
+def test_default_redundancy_basis(case, finger, rows):
+    """E_n = unit rows of P = I − Jᵀ(JJᵀ)⁻¹J (rows 1 and N when two are needed),
+    E_q = (E_n E_nᵀ)⁻¹ E_n, D = E_nᵀ, C = Jᵀ(JJᵀ)⁻¹ (notes, "Redundant-joint basis")."""
+    spec = pc.load_case(case)
+    f = next(f for f in spec.planar.fingers if f.name == finger)
+    J = pl.finger_inputs(f, spec.planar.object_pose, spec.gravity).J
+    Eq, C, D = pl.redundancy_basis(J)
+    C_exp = J.T @ np.linalg.inv(J @ J.T)
+    P = np.eye(J.shape[1]) - C_exp @ J
+    En = P[rows] / np.linalg.norm(P[rows], axis=1, keepdims=True)
+    np.testing.assert_allclose(D, En.T, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(Eq, np.linalg.solve(En @ En.T, En), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(C, C_exp, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(Eq @ D, np.eye(len(rows)), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(J @ D, 0.0, rtol=0, atol=1e-12)
+
+
+def test_one_joint_finger_under_rolling_is_a_clear_error():
+    """N_j = 1 under rolling is over-constrained: a NumericalError that names the finger."""
+    from graspcli.errors import NumericalError
+
+    d = pc.case_data("one_joint_sliding")
+    d["analyses"] = {"rolling": {}}
+    spec = pc.load_data(d)
+    with pytest.raises(NumericalError, match="'one'"):
+        rolling.analyze(spec, {})
+
+
+@pytest.mark.parametrize("case,contact", _cc_params())
+def test_eigenvector_sign_convention(case, contact):
+    """Each eigenvector's largest-magnitude component is positive (deterministic output)."""
+    _, res = package(case, contact)
+    V = res["grasp/eigenvectors"].data
+    for k in range(V.shape[1]):
+        assert V[np.argmax(np.abs(V[:, k])), k] > 0

@@ -140,3 +140,59 @@ def test_example1_file_is_a_case():
     _, res = package("example1", "rolling")
     G_ref, H_ref = referee_grasp("example1", "rolling")
     assert rel_dev(res["grasp/stiffness"].data, H_ref) <= RTOL
+
+
+def _referee_lagrangian(prob):
+    """At ε = 0: the referee's KKT solution y, the exact Hessian of its Lagrangian over y and
+    the constraint Jacobian (y = (α_o, α_f, q) sliding, (α_o, q) rolling)."""
+    _, yv, lam, _ = prob.solve(np.zeros(3))
+    _, _, d2U = prob.energy_derivs(yv[prob.na:])
+    _, Jc, Hc = prob.constraint_derivs(yv, prob._items(np.zeros(3)))
+    W = np.zeros((prob.ny, prob.ny))
+    W[prob.na:, prob.na:] = d2U
+    W -= np.einsum("k,kij->ij", lam, Hc)
+    return yv, W, Jc
+
+
+@pytest.mark.parametrize("case,contact,finger", _finger_params())
+def test_internal_stiffness_matches_referee_lagrangian(case, contact, finger):
+    """U_tt (eq. 33b / 45b), on which the stability conditions rest, equals the referee's exact
+    Lagrangian Hessian restricted to the package's internal directions T_t (same physical
+    coordinates α, q), T_t spans the referee's constraint tangent space, and the conditions
+    verdict is "stable" exactly when that reduced Hessian is positive definite."""
+    spec, res = package(case, contact)
+    ref = pc.model_to_referee(spec)
+    k = next(i for i, f in enumerate(spec.planar.fingers) if f.name == finger)
+    f, fd = spec.planar.fingers[k], ref["fingers"][k]
+    fi = pl.finger_inputs(f, spec.planar.object_pose, spec.gravity)
+    T, _ = pl.tangent_map(fi, contact)
+    red = pl.reduce_finger(fi, contact)
+    prob = pc.referee.FingerProblem(fd, ref["object_pose"], contact, ref["gravity"])
+    yv, W, Jc = _referee_lagrangian(prob)
+    assert np.abs(yv).max() <= 1e-12  # the initial state is the finger's equilibrium
+    Utt = red.U[3:, 3:]
+    n_t = Utt.shape[0]
+    assert n_t == prob.ny - 3  # the internal freedom left: (2 or 1) + N − 3
+    verdict = res[f"fingers/{finger}"].attrs["conditions_verdict"]
+    if n_t == 0:
+        assert verdict == "stable"
+        return
+    rows = ([3, 4] if contact == "sliding" else [3]) + list(range(5, T.shape[0]))
+    Y = T[rows, 3:]
+    assert np.abs(Jc @ Y).max() <= 1e-10 * np.abs(Jc).max() * np.abs(Y).max()
+    M = Y.T @ W @ Y
+    assert rel_dev(Utt, M) <= 1e-9, (Utt, M)
+    lam = np.linalg.eigvalsh(M)
+    assert (verdict == "stable") == bool(lam.min() > 1e-9 * np.abs(lam).max())
+
+
+@pytest.mark.parametrize("case", ["example1", "gravity_concave_redundant", "rolling_tangential"])
+def test_pipeline_runs_the_same_analyses(case):
+    """graspcli.pipeline.analyze runs the spec's analyzers and files their results by name."""
+    from graspcli import pipeline
+
+    spec = pc.load_case(case)
+    root = pipeline.analyze(spec)
+    for contact in spec.analyses:
+        _, res = package(case, contact)
+        np.testing.assert_array_equal(root[f"{contact}/grasp/stiffness"].data, res["grasp/stiffness"].data)
