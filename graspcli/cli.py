@@ -61,7 +61,7 @@ def cli() -> None:
     """
 
 
-ANALYZER_HELP = "Run only this analyzer (repeatable): sliding, rolling. Default: those the spec names."
+ANALYZER_HELP = "Run only this analyzer (repeatable): sliding, rolling, gravity-spring. Default: those the spec names."
 
 
 @cli.command()
@@ -192,6 +192,37 @@ def sweep(spec: str, ranges: tuple[str, ...], lists: tuple[str, ...], output: Pa
     _emit(root, fmt, env)
     if output is not None and fmt == "text":
         env.stderr.print(f"wrote {output}")
+
+
+@cli.command()
+@click.argument("result", type=click.Path(dir_okay=False, path_type=Path), metavar="RESULT.h5")
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path),
+              help="Figure file: .png, .svg or .pdf. Default: RESULT with .png.")
+@click.option("--plot", "which", metavar="NAME", help="Which picture (default the first; --list shows them).")
+@click.option("--list", "list_only", is_flag=True, help="List the pictures this result supports.")
+def plot(result: Path, output: Path | None, which: str | None, list_only: bool) -> None:
+    """Draw a result: the grasp with its stiffness, a sweep map, eigenvalues, a response.
+
+    \b
+    Needs matplotlib (pip install 'graspcli[plot]').
+      graspcli plot ex1.h5 --list
+      graspcli plot ex1.h5 --plot grasp-rolling -o ex1-rolling.svg
+      graspcli plot map.h5 -o map.png
+    """
+    from graspcli import plot as plotting
+    from graspcli.io.hdf5 import read_result
+
+    env = _env()
+    root = read_result(result)
+    if list_only:
+        for name in plotting.available_plots(root):
+            env.stdout.print(name, markup=False)
+        return
+    output = output or result.with_suffix(".png")
+    _check_writable(output)
+    fig = plotting.make_figure(root, which)
+    plotting.save_figure(fig, output)
+    env.stderr.print(f"wrote {output}")
 
 
 def _emit(root, fmt: str, env: Environment, detail: bool = False) -> None:
