@@ -61,7 +61,7 @@ def cli() -> None:
     """
 
 
-ANALYZER_HELP = "Run only this analyzer (repeatable): sliding, rolling, gravity-spring. Default: those the spec names."
+ANALYZER_HELP = "Run only this analyzer (repeatable): sliding, rolling, gravity-spring, contact-dynamics, modal. Default: those the spec names."
 
 
 @cli.command()
@@ -223,6 +223,239 @@ def plot(result: Path, output: Path | None, which: str | None, list_only: bool) 
     fig = plotting.make_figure(root, which)
     plotting.save_figure(fig, output)
     env.stderr.print(f"wrote {output}")
+
+
+@cli.command()
+@click.argument("paths", nargs=-1, required=True, metavar="PATH...")
+@click.option("-o", "--output-dir", "outdir", required=True, metavar="OUTDIR",
+              type=click.Path(file_okay=False, path_type=Path),
+              help="Folder of the results (created when missing).")
+@click.option("-j", "--jobs", type=click.IntRange(min=1), metavar="N",
+              help="Local worker processes.  [default: the number of cores]")
+@click.option("--scheduler", metavar="ADDRESS",
+              help="Run on the Dask cluster of this scheduler (e.g. tcp://10.0.0.5:8786) instead of local "
+                   "processes. Needs pip install 'graspcli[distributed]'; the workers need graspcli (same "
+                   "version) but no access to the specs or OUTDIR.")
+@click.option("--resume", is_flag=True,
+              help="Skip each spec whose result in OUTDIR has the same spec sha256 and graspcli version.")
+@click.option("--fail-fast", is_flag=True, help="Stop at the first failing spec (the specs in progress finish).")
+def batch(paths: tuple[str, ...], outdir: Path, jobs: int | None, scheduler: str | None, resume: bool,
+          fail_fast: bool) -> None:
+    """Analyze every spec under PATH... (folders recursively, files, globs) into OUTDIR.
+
+    \b
+    One HDF5 result per spec, mirroring the relative paths (specs/a/b.yaml -> OUTDIR/a/b.h5),
+    each written atomically, plus summary.csv and summary.h5: spec, sha256, analyzer, verdict,
+    key figure (smallest eigenvalue), wall time, error. A failing spec does not stop the others.
+    Ctrl-C or SIGTERM stops cleanly: finished results are kept, no partial file is left, and
+    the same command with --resume finishes the batch. See docs/batch.md.
+      graspcli batch specs -o runs
+      graspcli batch 'sweeps/**/*.yaml' -o runs --resume --jobs 8
+      graspcli batch specs -o runs --scheduler tcp://10.0.0.5:8786
+    \b
+    Exit status: 0 all done, 2 a spec was invalid, 3 only numerical failures, 1 other
+    failures, 130 / 143 stopped by SIGINT / SIGTERM.
+    """
+    from graspcli import batch as batching
+
+    env = _env()
+    if jobs is not None and scheduler:
+        raise click.UsageError("--jobs sets local workers; with --scheduler the cluster's workers run the specs")
+    specs = batching.discover(paths)
+    backend = batching.DaskBackend(scheduler) if scheduler else batching.LocalBackend(jobs)
+    display = _BatchDisplay(env)
+    try:
+        report = batching.run_batch(specs, outdir, backend, resume=resume, fail_fast=fail_fast,
+                                    command=" ".join(sys.argv), on_start=display.start,
+                                    on_outcome=display.outcome, on_notice=display.notice)
+    finally:
+        display.stop()
+    _batch_report(env, report)
+    if report.exit_status:
+        raise SystemExit(report.exit_status)
+
+
+class _BatchDisplay:
+    """Progress of a batch on stderr: a rich progress bar on a terminal, else a plain line per spec."""
+
+    def __init__(self, env: Environment):
+        self.console = env.stderr
+        self.progress = None
+        self.total = self.ok = self.failed = 0
+        self.t0 = 0.0
+
+    def start(self, total: int) -> None:
+        import time
+
+        self.total, self.t0 = total, time.monotonic()
+        if self.console.is_terminal:
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+            self.progress = Progress(
+                TextColumn("batch"), BarColumn(), MofNCompleteColumn(),
+                TextColumn("[green]{task.fields[ok]} done[/] [red]{task.fields[failed]} failed[/]"),
+                TextColumn("{task.fields[rate]}"), TextColumn("ETA"), TimeRemainingColumn(),
+                console=self.console)
+            self.task = self.progress.add_task("batch", total=total, ok=0, failed=0, rate="")
+            self.progress.start()
+
+    def outcome(self, spec, outcome, done: int) -> None:
+        import time
+
+        self.failed += outcome.failed
+        self.ok += outcome.status == "ok"
+        elapsed = time.monotonic() - self.t0
+        rate = f"{done / elapsed:.1f} specs/s" if elapsed > 0 else ""
+        status = "skipped" if outcome.resumed else outcome.status
+        if outcome.status == "ok":
+            detail = "up to date (--resume)" if outcome.resumed else "; ".join(
+                _row_text(r) for r in outcome.rows) + f"  {outcome.wall_time_s:.3f} s"
+        else:
+            detail = outcome.error
+        if self.progress is not None:
+            self.progress.update(self.task, completed=done, ok=self.ok, failed=self.failed, rate=rate)
+            if outcome.failed:
+                self.progress.console.print(f"{status:<9} {detail}", markup=False, highlight=False)
+            return
+        width = len(str(self.total))
+        self.console.print(f"[{done:>{width}}/{self.total}] {status:<9} {spec.source}  {detail}",
+                           markup=False, highlight=False, soft_wrap=True)
+
+    def notice(self, text: str) -> None:
+        (self.progress.console if self.progress is not None else self.console).print(
+            f"note: {text}", markup=False, highlight=False, soft_wrap=True)
+
+    def stop(self) -> None:
+        if self.progress is not None:
+            self.progress.stop()
+            self.progress = None
+
+
+def _print_wide(console, table) -> None:
+    # a terminal's width is the limit; a log (CI, a pipe) has none, so long paths stay whole
+    if console.is_terminal:
+        console.print(table)
+        return
+    saved = console.width
+    console.width = max(saved, 160)
+    try:
+        console.print(table)
+    finally:
+        console.width = saved
+
+
+def _row_text(row) -> str:
+    import math
+
+    if math.isnan(row.key_figure):
+        return f"{row.analyzer} {row.verdict}"
+    name = "λmin" if row.key_figure_path.endswith("eigenvalues") else row.key_figure_path.rsplit("/", 1)[-1]
+    return f"{row.analyzer} {row.verdict} ({name} {row.key_figure:.6g})"
+
+
+def _batch_report(env: Environment, report) -> None:
+    from rich.table import Table
+    from rich.text import Text
+
+    failures = report.failures
+    if failures:
+        table = Table(title=f"{len(failures)} failed", title_justify="left")
+        table.add_column("spec", overflow="fold")
+        table.add_column("status", no_wrap=True)
+        table.add_column("error", overflow="fold")
+        for spec, outcome in failures:
+            table.add_row(Text(spec.source), Text(outcome.status), Text(outcome.error))
+        _print_wide(env.stdout, table)
+    counts = ", ".join(f"{report.count(s)} {s}" for s in ("ok", "invalid", "numerical", "error", "not run")
+                       if report.count(s) or s == "ok")
+    resumed = f" ({report.resumed} up to date)" if report.resumed else ""
+    computed = sum(o.status != "not run" and not o.resumed for o in report.outcomes)
+    rate = f", {computed / report.elapsed_s:.1f} specs/s" if report.elapsed_s > 0 and computed else ""
+    env.stdout.print(f"{len(report.specs)} specs: {counts}{resumed} in {report.elapsed_s:.1f} s{rate} "
+                     f"on {report.backend}; summary in {report.outdir / 'summary.csv'} and summary.h5",
+                     markup=False, highlight=False, soft_wrap=True)
+    if report.signal is not None:
+        import signal as _signal
+
+        done = len(report.specs) - report.count("not run")
+        env.stderr.print(f"interrupted by {_signal.Signals(report.signal).name}: {done} of {len(report.specs)} "
+                         f"specs done; run the same command with --resume to finish", markup=False, soft_wrap=True)
+    elif report.stopped == "fail-fast":
+        env.stderr.print(f"stopped at the first failure (--fail-fast): {report.count('not run')} specs not run",
+                         markup=False, soft_wrap=True)
+
+
+@cli.command()
+@click.argument("a", metavar="A")
+@click.argument("b", metavar="B")
+@click.option("--rtol", type=float, default=1e-7, show_default=True,
+              help="Relative tolerance: numbers pass when |a - b| <= atol + rtol*|b| (B is the reference).")
+@click.option("--atol", type=float, default=1e-9, show_default=True,
+              help="Absolute tolerance in SI units (what makes values near zero comparable).")
+@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True,
+              help="text: a table of the differences; json: the same for scripts.")
+def diff(a: str, b: str, rtol: float, atol: float, fmt: str) -> None:
+    """Compare results A and B: two result files, or two folders of them.
+
+    \b
+    Folders are paired by relative path (only *.h5 files; one on one side only is a
+    difference). Every dataset and attribute is compared except /provenance: numbers with
+    --rtol and --atol at once (like numpy.isclose), strings (verdicts, units) exactly,
+    eigenvalues as sets, eigenvectors up to sign (by subspace for repeated eigenvalues).
+      graspcli diff new.h5 old.h5
+      graspcli diff runs sample_runs --format json
+    \b
+    Exit status: 0 same, 1 different, 2 error (unreadable, not a graspcli result, another
+    format version).
+    """
+    import json
+
+    from graspcli.diff import diff_paths
+
+    env = _env()
+    result = diff_paths(a, b, rtol=rtol, atol=atol)
+    if fmt == "json":
+        env.stdout.file.write(json.dumps(result.to_json(), indent=2, ensure_ascii=False) + "\n")
+        env.stdout.file.flush()
+    else:
+        _diff_table(env, result)
+    if not result.same:
+        raise SystemExit(int(ExitStatus.ERROR))
+
+
+def _diff_table(env: Environment, result) -> None:
+    from rich.table import Table
+    from rich.text import Text
+
+    tol = f"rtol={result.rtol:g}, atol={result.atol:g}"
+    if result.same:
+        env.stdout.print(f"same: {len(result.files)} file(s) compared ({tol})", markup=False, highlight=False)
+        return
+    with_file = any(d.file for d in result.differences)
+    table = Table()
+    if with_file:
+        table.add_column("file", overflow="fold")
+    table.add_column("path", overflow="fold")
+    table.add_column("what")
+    table.add_column("max abs", justify="right", no_wrap=True)
+    table.add_column("max rel", justify="right", no_wrap=True)
+    table.add_column("A", max_width=40)
+    table.add_column("B", max_width=40)
+
+    def number(x) -> Text:
+        return Text("" if x is None else f"{x:.3g}", justify="right")
+
+    for d in result.differences:
+        what = d.kind if d.kind != "value" or d.compared in ("exactly", "elementwise") else f"value ({d.compared})"
+        if d.count is not None and d.size not in (None, 1):
+            what += f", {d.count} of {d.size}"
+        cells = [Text(d.path or "(whole file)"), Text(what), number(d.max_abs), number(d.max_rel), Text(d.a), Text(d.b)]
+        table.add_row(*([Text(d.file)] if with_file else []), *cells)
+    _print_wide(env.stdout, table)
+    files = len({d.file for d in result.differences})
+    total = len(result.files) + sum(d.path == "" for d in result.differences)  # + files on one side only
+    env.stdout.print(f"{len(result.differences)} difference(s) in {files} of {total} file(s) ({tol})",
+                     markup=False, highlight=False)
 
 
 def _emit(root, fmt: str, env: Environment, detail: bool = False) -> None:

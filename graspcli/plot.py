@@ -53,7 +53,7 @@ def available_plots(root: Group) -> list[str]:
             names.append(f"eigenvalues-{name}")
         if any(isinstance(n, Array) and p.endswith("/response") for p, n in g.walk()):
             names.append(f"response-{name}")
-        if "cone" in name or any(p.endswith("/sweep_beta/min_eigenvalue") for p, _ in g.walk()):
+        if "sweep/min_eigenvalue" in g and "sweep/beta_g" in g:
             names.append(f"cone-{name}")
     return names
 
@@ -277,18 +277,48 @@ def _draw_response(ax, group: Group, name: str) -> None:
 
 
 def _draw_cone(ax, group: Group, name: str) -> None:
-    table = next(n for p, n in group.walk() if isinstance(n, Group) and p.endswith("sweep_beta"))
+    """Side view of the COG sphere with the stable directions shaded, and λ_min over β_g."""
+    import textwrap
+
+    table = group["sweep"]
     beta = np.asarray(table["beta_g"].data)
     lam = np.asarray(table["min_eigenvalue"].data)
-    ax.plot(np.degrees(beta), lam, "-", color="tab:blue", label="smallest Hessian eigenvalue")
-    ax.axhline(0, color="k", lw=0.8)
-    ax.fill_between(np.degrees(beta), lam, 0, where=lam > 0, color="#a8e0a8", alpha=0.6, label="stable")
-    star = group.attrs.get("beta_star")
+    fig = ax.figure
+    ax.remove()
+    side, curve = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1.3]})
+    # side view: β_g from +z, drawn in the plane through the vertical; stable where λ_min > 0
+    r = 1.0
+    t = np.linspace(0, np.pi, 361)
+    stable = np.interp(t, beta, (lam > 0).astype(float)) > 0.5
+    for sign in (+1, -1):
+        x, z = sign * r * np.sin(t), r * np.cos(t)
+        side.plot(x, z, color="0.6", lw=0.8)
+        for k in range(len(t) - 1):
+            if stable[k]:
+                side.fill([0, x[k], x[k + 1]], [0, z[k], z[k + 1]], color="#a8e0a8", lw=0)
+            else:
+                side.fill([0, x[k], x[k + 1]], [0, z[k], z[k + 1]], color="#f4a6a6", lw=0)
+    side.plot([-1.2, 1.2], [0, 0], color="k", lw=2, label="contact plane")
+    cog = group.attrs.get("cog_beta_g_deg")
+    if isinstance(cog, (float, int)):
+        b = np.radians(cog)
+        side.plot([np.sin(b)], [np.cos(b)], "o", color="k", ms=7, label=f"COG (β_g = {cog:.1f}°)")
+    side.set_aspect("equal")
+    side.set_xlim(-1.3, 1.3)
+    side.set_ylim(-1.3, 1.3)
+    side.set_xticks([])
+    side.set_yticks([])
+    side.set_title("COG directions: green stable, red unstable\n(vertical section, +z up)", fontsize=9)
+    side.legend(fontsize=7, loc="lower center")
+    curve.plot(np.degrees(beta), lam, "-", color="tab:blue", label="smallest Hessian eigenvalue")
+    curve.axhline(0, color="k", lw=0.8)
+    curve.fill_between(np.degrees(beta), lam, 0, where=lam > 0, color="#a8e0a8", alpha=0.6, label="stable")
+    star = group.attrs.get("beta_g_star")
     if isinstance(star, (float, int)) and np.isfinite(star):
-        ax.axvline(np.degrees(star), ls="--", color="tab:red", label=f"β_g* = {np.degrees(star):.2f}°")
-    ax.set_xlabel("β_g: polar angle of the centre of gravity from the upward vertical (deg)")
-    ax.set_ylabel(f"λ_min ({_u(table['min_eigenvalue'])})")
-    ax.set_title(f"{name}: stable cone — {group.attrs.get('stable_cone', group.attrs.get('verdict', ''))}",
-                 fontsize=10)
-    ax.legend(fontsize=8)
-    ax.grid(True, alpha=0.3)
+        curve.axvline(np.degrees(star), ls="--", color="tab:red", label=f"β_g* = {np.degrees(star):.2f}°")
+    curve.set_xlabel("β_g from the upward vertical (deg)")
+    curve.set_ylabel(f"λ_min ({_u(table['min_eigenvalue'])})")
+    curve.legend(fontsize=7)
+    curve.grid(True, alpha=0.3)
+    text = str(group.attrs.get("stable_cone", group.attrs.get("verdict", "")))
+    fig.suptitle(f"{name}: " + textwrap.fill(text, 95), fontsize=9)

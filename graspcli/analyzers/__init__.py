@@ -9,6 +9,6 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from graspcli.analyzers import rolling, sliding
+from graspcli.analyzers import contact_dynamics, gravity_spring, rolling, sliding, modal
 
-ANALYZERS: dict[str, ModuleType] = {m.NAME: m for m in (sliding, rolling)}
+ANALYZERS: dict[str, ModuleType] = {m.NAME: m for m in (sliding, rolling, gravity_spring, contact_dynamics, modal)}

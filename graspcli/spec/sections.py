@@ -7,6 +7,6 @@ A section module has ``KEY`` (its top-level key in a spec), ``SCHEMA`` (its JSON
 section to the schema, to spec loading and to the ``analyses`` keys.
 """
 
-from graspcli.spec import planar
+from graspcli.spec import contact_dynamics, gravity_spring, planar, modal
 
-SECTIONS = (planar,)
+SECTIONS = (planar, gravity_spring, contact_dynamics, modal)

@@ -64,3 +64,12 @@ def test_unknown_picture_and_bad_suffix_exit_2(tmp_path, example1_result):
     assert call("plot", str(example1_result), "--plot", "nope", "-o", str(tmp_path / "x.png"))[0] == 2
     assert call("plot", str(example1_result), "-o", str(tmp_path / "x.gif"))[0] == 2
     assert not list(tmp_path.iterdir())
+
+
+def test_gravity_spring_cone_picture_renders(tmp_path):
+    res = tmp_path / "gs.h5"
+    assert call("analyze", str(SPECS / "gravity_spring_cone.yaml"), "-o", str(res))[0] == 0
+    out = tmp_path / "cone.png"
+    code, _, err = call("plot", str(res), "--plot", "cone-gravity-spring", "-o", str(out))
+    assert code == 0, err
+    assert out.stat().st_size > 20_000

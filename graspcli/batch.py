@@ -1,0 +1,879 @@
+"""Batch analysis: every spec under some paths → one result file each, a summary, nothing lost.
+
+Roles:
+
+* **workers** run :func:`analyze_task`: spec text → :func:`graspcli.spec.load_spec` →
+  :func:`graspcli.pipeline.analyze` + provenance → the bytes of the HDF5 result file (written
+  with :func:`graspcli.io.hdf5.write_result` into a private scratch folder). Workers need no
+  access to the spec folder or OUTDIR, so a Dask cluster needs no shared file system;
+* the **coordinator** (:func:`run_batch`, the ``graspcli batch`` process) discovers the specs,
+  hashes them, skips the ones already done (``resume``), hands the rest to a
+  :class:`concurrent.futures.Executor` — a local :class:`~concurrent.futures.ProcessPoolExecutor`
+  (:class:`LocalBackend`) or ``dask.distributed``'s ``Client(ADDRESS).get_executor()``
+  (:class:`DaskBackend`), one code path — and is the only process that writes into OUTDIR:
+  each result atomically (temporary file, fsync, rename), then ``summary.csv`` and
+  ``summary.h5``.
+
+Interruption: SIGINT and SIGTERM only set a flag (the workers ignore SIGINT, so a terminal's
+Ctrl-C reaches the coordinator alone); the coordinator stops submitting, cancels what has not
+started, waits for the specs in progress and writes their results, then the summary, and
+exits with 128 + the signal number. A second signal stops the waiting. Since no file is ever
+written in place, every result under OUTDIR is complete, and ``resume`` skips each spec whose
+result exists with the same spec sha256, graspcli version and format version.
+
+A worker that dies (a killed Dask worker, a crashed local process) loses no spec: Dask
+reschedules its tasks itself; a broken local pool is replaced and the specs it held are
+submitted again (at most :data:`MAX_ATTEMPTS` times each).
+"""
+
+from __future__ import annotations
+
+import csv
+import glob
+import io
+import math
+import os
+import platform
+import signal
+import tempfile
+import threading
+import time
+from collections import deque
+from concurrent.futures import FIRST_COMPLETED, CancelledError, Executor, Future, wait
+from concurrent.futures.process import BrokenProcessPool
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable, Iterator, Sequence
+
+import h5py
+import numpy as np
+
+from graspcli import FORMAT_VERSION, __version__
+from graspcli import pipeline
+from graspcli.errors import ExitStatus, GraspcliError, NumericalError, SpecError
+from graspcli.io.hdf5 import write_result
+from graspcli.results import Array, Group
+from graspcli.spec import load_spec, read_source
+
+__all__ = ["SpecFile", "SpecTask", "Row", "Outcome", "BatchReport", "BatchSetupError", "LocalBackend",
+           "DaskBackend", "discover", "analyze_task", "run_batch", "summary_rows", "file_rows",
+           "key_figure", "SUMMARY_COLUMNS", "SPEC_SUFFIXES"]
+
+SPEC_SUFFIXES = (".yaml", ".yml")
+SUMMARY_CSV = "summary.csv"
+SUMMARY_H5 = "summary.h5"
+#: Times one spec is handed to a worker before a worker failure is recorded as its error.
+MAX_ATTEMPTS = 3
+#: Times a broken local pool is replaced before the batch gives up on the rest.
+MAX_RESTARTS = 5
+#: Columns of summary.csv, in order (docs/batch.md describes each).
+SUMMARY_COLUMNS = ("spec", "output", "spec_sha256", "analyzer", "status", "verdict", "key_figure",
+                   "key_figure_path", "key_figure_units", "wall_time_s", "resumed", "error")
+#: Statuses of a spec; the first is success.
+STATUSES = ("ok", "invalid", "numerical", "error", "not run")
+
+# Where workers build a result file before sending its bytes: tmpfs when there is one, since
+# the file is read back at once and the fsync of write_result is wasted there.
+_SCRATCH_BASE = "/dev/shm" if os.path.isdir("/dev/shm") and os.access("/dev/shm", os.W_OK) else None
+
+
+class BatchSetupError(GraspcliError):
+    """The batch cannot start: paths, output folder, scheduler (exit status 2)."""
+
+    exit_status = ExitStatus.INVALID_INPUT
+
+
+# --- discovery -------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SpecFile:
+    """A spec found by :func:`discover`: its path as shown, and its result path under OUTDIR."""
+
+    source: str  # the path as found (the PATH argument joined with the relative path)
+    output: str  # POSIX path relative to OUTDIR: the relative path with the suffix .h5
+
+
+def discover(paths: Sequence[str]) -> list[SpecFile]:
+    """The specs under ``paths``, in order: each PATH's files sorted by relative path.
+
+    A folder is searched recursively for ``*.yaml`` / ``*.yml`` (hidden files and folders
+    skipped) and its specs keep their path relative to it; a file is taken as it is (relative
+    path: its name); a glob (``*``, ``?``, ``[``, ``**``) is expanded and each match treated
+    so, relative to the glob's leading folder. Raises SpecError for a path that matches
+    nothing and BatchSetupError when no spec is found or two specs would write one result.
+    """
+    found: list[SpecFile] = []
+    seen: set[Path] = set()
+    for given in paths:
+        if glob.has_magic(given):
+            matches = sorted(glob.glob(given, recursive=True))
+            if not matches:
+                raise SpecError("no file or folder matches this pattern", file=given)
+            base = _static_prefix(given)
+            entries = [(m, base) for m in matches]
+        else:
+            if not os.path.exists(given):
+                raise SpecError("no such file or folder", file=given)
+            entries = [(given, given if os.path.isdir(given) else os.path.dirname(given))]
+        for path, base in entries:
+            if os.path.isdir(path):
+                files = _spec_files_under(path)
+            elif not glob.has_magic(given) or path.endswith(SPEC_SUFFIXES):
+                files = [path]  # a file named on the command line is taken whatever its suffix
+            else:
+                files = []
+            for f in files:
+                resolved = Path(f).resolve()
+                if resolved in seen:
+                    continue
+                seen.add(resolved)
+                rel = Path(os.path.relpath(f, base or "."))
+                found.append(SpecFile(f, rel.with_suffix(".h5").as_posix()))
+    if not found:
+        raise BatchSetupError(f"no *.yaml or *.yml spec under {', '.join(paths)}")
+    by_output: dict[str, str] = {}
+    for s in found:
+        other = by_output.setdefault(s.output, s.source)
+        if other != s.source:
+            raise BatchSetupError(f"{other} and {s.source} would both write {s.output}; rename one")
+    if {SUMMARY_CSV, SUMMARY_H5} & set(by_output):
+        raise BatchSetupError(f"a spec named summary.yaml at the top would overwrite {SUMMARY_H5}; rename it")
+    return found
+
+
+def _spec_files_under(folder: str) -> list[str]:
+    out = []
+    for dirpath, dirnames, filenames in os.walk(folder):
+        dirnames[:] = sorted(d for d in dirnames if not d.startswith("."))
+        out += [os.path.join(dirpath, n) for n in sorted(filenames)
+                if n.endswith(SPEC_SUFFIXES) and not n.startswith(".")]
+    return sorted(out, key=lambda p: Path(os.path.relpath(p, folder)).parts)
+
+
+def _static_prefix(pattern: str) -> str:
+    parts = Path(pattern).parts
+    lead = []
+    for p in parts[:-1]:
+        if glob.has_magic(p):
+            break
+        lead.append(p)
+    return str(Path(*lead)) if lead else ""
+
+
+# --- the worker side -------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SpecTask:
+    """What a worker gets: the spec's text (read by the coordinator) and where it came from."""
+
+    index: int
+    source: str
+    text: str
+    command: str  # the batch command line, for the result's provenance
+
+
+@dataclass
+class Row:
+    """One analyzer of one spec in the summary: its verdict and key figure."""
+
+    analyzer: str = ""
+    verdict: str = ""
+    key_figure: float = math.nan
+    key_figure_path: str = ""
+    key_figure_units: str = ""
+
+
+@dataclass
+class Outcome:
+    """What became of one spec."""
+
+    index: int
+    status: str  # one of STATUSES
+    rows: list[Row] = field(default_factory=list)
+    error: str = ""
+    wall_time_s: float = math.nan  # loading and analyzing the spec (not writing the file)
+    sha256: str = ""
+    version: str = ""  # graspcli version that computed it
+    data: bytes | None = None  # the result file (status ok, until written)
+    resumed: bool = False
+
+    @property
+    def failed(self) -> bool:
+        return self.status in ("invalid", "numerical", "error")
+
+
+def analyze_task(task: SpecTask) -> Outcome:
+    """Analyze one spec; never raises (every failure is the outcome's status and error).
+
+    Runs in a worker process; returns the HDF5 result file as bytes with the summary rows.
+    """
+    start = time.perf_counter()
+    try:
+        spec = load_spec(task.source, text=task.text)
+        root = pipeline.analyze(spec)
+        prov = pipeline.provenance(spec, [task.command])
+        elapsed = time.perf_counter() - start
+        prov.attrs["wall_time_s"] = elapsed
+        prov.attrs["pid"] = os.getpid()
+        root.children["provenance"] = prov
+        rows = summary_rows(root)
+        data = _result_bytes(root)
+    except SpecError as exc:
+        return _failed(task, "invalid", str(exc), start)
+    except NumericalError as exc:
+        return _failed(task, "numerical", str(exc), start)
+    except Exception as exc:  # a bug: the batch goes on, the summary says what it was
+        return _failed(task, "error", f"internal error: {type(exc).__name__}: {exc}", start)
+    return Outcome(task.index, "ok", rows, wall_time_s=elapsed, sha256=spec.sha256,
+                   version=str(root.attrs.get("graspcli_version", "")), data=data)
+
+
+def _failed(task: SpecTask, status: str, message: str, start: float) -> Outcome:
+    return Outcome(task.index, status, error=message, wall_time_s=time.perf_counter() - start,
+                   sha256=_sha256(task.text))
+
+
+def _result_bytes(root: Group) -> bytes:
+    with tempfile.TemporaryDirectory(prefix="graspcli-batch-", dir=_SCRATCH_BASE) as folder:
+        path = os.path.join(folder, "result.h5")
+        write_result(root, path)
+        with open(path, "rb") as fh:
+            return fh.read()
+
+
+def _init_local_worker() -> None:
+    # Ctrl-C in a terminal signals the whole process group: the coordinator alone decides
+    # what stops, so a worker finishes the spec it holds.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _ready() -> int:
+    return os.getpid()
+
+
+# --- summary rows and key figures ------------------------------------------------------
+
+
+def summary_rows(root: Group) -> list[Row]:
+    """A row per analyzer group of a result tree (root children except spec and provenance)."""
+    rows = []
+    for name, node in root.children.items():
+        if name in ("spec", "provenance") or not isinstance(node, Group):
+            continue
+        path, value, units = key_figure(_GroupView(node))
+        rows.append(Row(name, str(node.attrs.get("verdict", "")), value,
+                        f"{name}/{path}" if path and not path.startswith("@") else path, units))
+    return rows
+
+
+def file_rows(f: h5py.File) -> list[Row]:
+    """:func:`summary_rows` of an open result file, reading only what the rows need."""
+    rows = []
+    for name, node in f.items():
+        if name in ("spec", "provenance") or not isinstance(node, h5py.Group):
+            continue
+        path, value, units = key_figure(_H5View(node))
+        verdict = node.attrs.get("verdict", "")
+        rows.append(Row(name, verdict.decode() if isinstance(verdict, bytes) else str(verdict), value,
+                        f"{name}/{path}" if path and not path.startswith("@") else path, units))
+    return rows
+
+
+def key_figure(group: "_GroupView | _H5View") -> tuple[str, float, str]:
+    """An analyzer's key figure: (path in the group, value, units).
+
+    The group's attr ``key_figure`` names it: a dataset path (its smallest real part is the
+    figure) or a number (path ``@key_figure``). Without that attr: the smallest real part of
+    the first dataset named ``eigenvalues`` depth-first, in the group's order (for the planar
+    analyzers ``grasp/eigenvalues``). No such dataset: ("", nan, "").
+    """
+    named = group.attr("key_figure")
+    if isinstance(named, str) and named:
+        found = group.dataset(named)
+        if found is None:
+            return named, math.nan, ""
+        return named.strip("/"), _smallest_real(found[0]), found[1]
+    if isinstance(named, (int, float, np.number)) and not isinstance(named, (bool, np.bool_)):
+        return "@key_figure", float(named), ""
+    for path in group.dataset_paths():
+        if path.rsplit("/", 1)[-1] == "eigenvalues":
+            data, units = group.dataset(path)
+            return path, _smallest_real(data), units
+    return "", math.nan, ""
+
+
+class _GroupView:
+    def __init__(self, g: Group):
+        self.g = g
+
+    def attr(self, key: str):
+        return self.g.attrs.get(key)
+
+    def dataset(self, path: str):
+        try:
+            node = self.g[path]
+        except KeyError:
+            return None
+        return (node.data, _units_text(node.units)) if isinstance(node, Array) else None
+
+    def dataset_paths(self) -> Iterator[str]:
+        for path, node in self.g.walk():
+            if isinstance(node, Array):
+                yield path.lstrip("/")
+
+
+class _H5View:
+    def __init__(self, g: h5py.Group):
+        self.g = g
+
+    def attr(self, key: str):
+        v = self.g.attrs.get(key)
+        if isinstance(v, bytes):
+            return v.decode()
+        return v.item() if isinstance(v, np.generic) else v
+
+    def dataset(self, path: str):
+        node = self.g.get(path.strip("/"))
+        if not isinstance(node, h5py.Dataset) or node.dtype.kind not in "biufc":
+            return None
+        units = node.attrs.get("units", "")
+        if isinstance(units, np.ndarray):
+            units = np.array([u.decode() if isinstance(u, bytes) else str(u) for u in units.ravel()])
+        elif isinstance(units, bytes):
+            units = units.decode()
+        return node[()], _units_text(units)
+
+    def dataset_paths(self) -> Iterator[str]:
+        def walk(g: h5py.Group, prefix: str):
+            for name, node in g.items():  # creation order: result files are track_order
+                if isinstance(node, h5py.Group):
+                    yield from walk(node, f"{prefix}{name}/")
+                else:
+                    yield f"{prefix}{name}"
+        yield from walk(self.g, "")
+
+
+def _smallest_real(data) -> float:
+    a = np.asarray(data)
+    if a.dtype.kind not in "biufc" or a.size == 0:
+        return math.nan
+    real = np.real(a).astype(float)
+    return math.nan if np.all(np.isnan(real)) else float(np.nanmin(real))
+
+
+def _units_text(units) -> str:
+    if isinstance(units, str):
+        return units
+    u = np.asarray(units, dtype=str)
+    distinct = set(u.ravel().tolist())
+    return distinct.pop() if len(distinct) == 1 else "mixed"
+
+
+# --- backends --------------------------------------------------------------------------
+
+
+class LocalBackend:
+    """``jobs`` worker processes on this machine (a ProcessPoolExecutor)."""
+
+    def __init__(self, jobs: int | None = None):
+        self.jobs = jobs or _cpu_count()
+        self.executor: ProcessPoolExecutor | None = None
+
+    def describe(self) -> str:
+        return f"{self.jobs} local worker process{'es' if self.jobs != 1 else ''}"
+
+    def start(self) -> Executor:
+        self.executor = ProcessPoolExecutor(self.jobs, mp_context=_mp_context(),
+                                            initializer=_init_local_worker)
+        # Start every worker now, before the caller starts threads (a progress display):
+        # forking a process that has threads is unsafe.
+        for f in [self.executor.submit(_ready) for _ in range(self.jobs)]:
+            f.result()
+        return self.executor
+
+    def restart(self) -> Executor:
+        if self.executor is not None:
+            self.executor.shutdown(wait=False, cancel_futures=True)
+        self.executor = ProcessPoolExecutor(self.jobs, mp_context=_mp_context(),
+                                            initializer=_init_local_worker)
+        return self.executor
+
+    def capacity(self) -> int:
+        return self.jobs
+
+    def close(self, wait: bool = True) -> None:
+        if self.executor is not None:
+            self.executor.shutdown(wait=wait, cancel_futures=True)
+            self.executor = None
+
+
+class DaskBackend:
+    """The workers of a Dask cluster, through ``Client(address).get_executor()``.
+
+    The workers need the same graspcli version installed (the coordinator checks the version
+    each result reports) but no access to the spec files or OUTDIR.
+    """
+
+    def __init__(self, address: str, timeout: float = 20.0):
+        self.address = address
+        self.timeout = timeout
+        self.client = None
+        self.executor: Executor | None = None
+        self._capacity = (0.0, 1)
+
+    def describe(self) -> str:
+        return f"the Dask cluster at {self.address}"
+
+    def start(self) -> Executor:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise BatchSetupError("--scheduler needs dask.distributed: pip install 'graspcli[distributed]'") from None
+        try:
+            self.client = Client(self.address, timeout=self.timeout, set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise BatchSetupError(f"cannot reach the Dask scheduler at {self.address}: "
+                                  f"{' '.join(str(exc).split()) or type(exc).__name__}") from None
+        # pure=False: a spec submitted again after a worker failure must be a new task
+        self.executor = self.client.get_executor(pure=False)
+        return self.executor
+
+    def restart(self) -> Executor:
+        return self.executor  # a Dask executor does not break when a worker dies
+
+    def capacity(self) -> int:
+        # the scheduler is asked at most once a second: workers may join or leave
+        when, value = self._capacity
+        now = time.monotonic()
+        if now - when > 1.0 and self.client is not None:
+            try:
+                value = sum(self.client.nthreads().values())
+            except Exception:  # the scheduler is unreachable: the futures will say so
+                pass
+            self._capacity = (now, value)
+        return value
+
+    def close(self, wait: bool = True) -> None:
+        if self.executor is not None:
+            self.executor.shutdown(wait=False)
+            self.executor = None
+        if self.client is not None:
+            try:
+                self.client.close(timeout=5 if wait else 1)
+            except Exception:
+                pass
+            self.client = None
+
+
+def _cpu_count() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1
+
+
+def _mp_context():
+    import multiprocessing as mp
+
+    methods = mp.get_all_start_methods()
+    if "fork" in methods and threading.active_count() == 1:
+        # cheapest: the workers inherit this process's imports and HDF5 start-up
+        return mp.get_context("fork")
+    if "forkserver" in methods:
+        ctx = mp.get_context("forkserver")
+        ctx.set_forkserver_preload(["graspcli.batch"])  # imported once, in the server
+        return ctx
+    return mp.get_context("spawn")
+
+
+# --- the coordinator -------------------------------------------------------------------
+
+
+@dataclass
+class BatchReport:
+    """The outcome of every spec (in discovery order) and how the batch ended."""
+
+    specs: list[SpecFile]
+    outcomes: list[Outcome]
+    outdir: Path
+    backend: str
+    elapsed_s: float
+    signal: int | None = None  # the signal that stopped it
+    stopped: str = ""  # "fail-fast", "interrupted", or "" when it ran to the end
+
+    def count(self, status: str) -> int:
+        return sum(o.status == status for o in self.outcomes)
+
+    @property
+    def resumed(self) -> int:
+        return sum(o.resumed for o in self.outcomes)
+
+    @property
+    def failures(self) -> list[tuple[SpecFile, Outcome]]:
+        return [(s, o) for s, o in zip(self.specs, self.outcomes) if o.failed]
+
+    @property
+    def exit_status(self) -> int:
+        """128 + signal when interrupted; else 2 if any spec was invalid, 1 if any failed
+        unexpectedly, 3 if some failed numerically (and none otherwise), 1 if some did not run
+        (the workers gave up), 0 otherwise."""
+        if self.signal is not None:
+            return 128 + self.signal
+        statuses = {o.status for o in self.outcomes}
+        if "invalid" in statuses:
+            return int(ExitStatus.INVALID_INPUT)
+        if "error" in statuses:
+            return int(ExitStatus.ERROR)
+        if "numerical" in statuses:
+            return int(ExitStatus.NUMERICAL)
+        if "not run" in statuses:
+            return int(ExitStatus.ERROR)
+        return int(ExitStatus.OK)
+
+
+class _Stop:
+    """Signal handler: the first SIGINT/SIGTERM asks for a clean stop, the next one forces it."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+
+    def __call__(self, signum, frame) -> None:
+        if self.signum is not None:
+            raise KeyboardInterrupt
+        self.signum = signum
+
+
+def run_batch(specs: Sequence[SpecFile], outdir: Path, backend, *, resume: bool = False,
+              fail_fast: bool = False, command: str = "graspcli batch",
+              on_start: Callable[[int], None] | None = None,
+              on_outcome: Callable[[SpecFile, Outcome, int], None] | None = None,
+              on_notice: Callable[[str], None] | None = None) -> BatchReport:
+    """Analyze ``specs`` on ``backend`` (LocalBackend / DaskBackend) and write under ``outdir``.
+
+    ``on_start(total)`` is called once the workers are up, ``on_outcome(spec, outcome, done)``
+    for every spec as it completes (in completion order), ``on_notice(text)`` for retries and
+    waits. Returns the report after writing summary.csv and summary.h5 (also when stopped).
+    """
+    outdir = Path(outdir)
+    try:
+        outdir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise BatchSetupError(f"cannot create the output folder {str(outdir)!r}: {exc.strerror}") from None
+    if not outdir.is_dir():
+        raise BatchSetupError(f"the output folder {str(outdir)!r} is not a folder")
+    coordinator = _Coordinator(list(specs), outdir, backend, resume, fail_fast, command,
+                               on_outcome or (lambda *a: None), on_notice or (lambda *a: None))
+    stop = _Stop()
+    start = time.perf_counter()
+    fatal: GraspcliError | None = None
+    with _signals_to(stop):
+        try:
+            coordinator.executor = backend.start()
+        except BaseException:
+            backend.close(wait=False)
+            raise
+        try:
+            if on_start is not None:
+                on_start(len(specs))
+            coordinator.run(stop)
+        except KeyboardInterrupt:  # a second signal: stop waiting for the specs in progress
+            if stop.signum is None:
+                stop.signum = signal.SIGINT
+        except GraspcliError as exc:  # the workers cannot go on: keep what is done, then say why
+            fatal = exc
+        finally:
+            backend.close(wait=stop.signum is None)
+        outcomes = [coordinator.outcomes.get(i) or Outcome(i, "not run") for i in range(len(specs))]
+        stopped = "interrupted" if stop.signum is not None else "failed" if fatal else coordinator.stopped
+        report = BatchReport(list(specs), outcomes, outdir, backend.describe(), time.perf_counter() - start,
+                             stop.signum, stopped)
+        # inside the handlers: a signal now cannot leave a temporary file behind
+        write_summary(report, command)
+    if fatal is not None:
+        raise fatal
+    return report
+
+
+class _Coordinator:
+    def __init__(self, specs, outdir, backend, resume, fail_fast, command, on_outcome, on_notice):
+        self.specs, self.outdir, self.backend = specs, outdir, backend
+        self.resume, self.fail_fast, self.command = resume, fail_fast, command
+        self.on_outcome, self.on_notice = on_outcome, on_notice
+        self.executor: Executor | None = None
+        self.generation = 0
+        self.restarts = 0
+        self.outcomes: dict[int, Outcome] = {}
+        self.attempts: dict[int, int] = {}
+        self.tasks: dict[int, SpecTask] = {}
+        self.stopped = ""
+
+    def run(self, stop: _Stop) -> None:
+        queue = deque(range(len(self.specs)))
+        inflight: dict[Future, tuple[int, int]] = {}
+        idle_since = time.monotonic()
+        try:
+            while (queue or inflight) and stop.signum is None and not self.stopped:
+                self._top_up(queue, inflight)
+                if not inflight:
+                    continue
+                done, _ = wait(list(inflight), timeout=0.2, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    self._collect(fut, inflight.pop(fut), queue, stopping=False)
+                if done:
+                    idle_since = time.monotonic()
+                elif time.monotonic() - idle_since > 30 and self.backend.capacity() == 0:
+                    self.on_notice(f"no worker connected to {self.backend.describe()}; waiting")
+                    idle_since = time.monotonic()
+        finally:
+            # Stop: what has not started is cancelled, what runs is awaited and kept.
+            for fut in list(inflight):
+                if fut.cancel():
+                    del inflight[fut]
+            while inflight:
+                done, _ = wait(list(inflight), timeout=0.2, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    self._collect(fut, inflight.pop(fut), queue, stopping=True)
+
+    def _top_up(self, queue: deque, inflight: dict) -> None:
+        window = max(2 * self.backend.capacity(), 2)
+        while queue and len(inflight) < window and not self.stopped:
+            i = queue.popleft()
+            task = self.tasks.get(i) or self._prepare(i)
+            if task is None:
+                continue
+            try:
+                fut = self.executor.submit(analyze_task, task)
+            except (BrokenProcessPool, RuntimeError) as exc:
+                queue.appendleft(i)
+                self._restart(exc)
+                return
+            inflight[fut] = (i, self.generation)
+
+    def _prepare(self, i: int) -> SpecTask | None:
+        """Read the spec and decide: submit (the task), or done already (resume) / unreadable."""
+        spec = self.specs[i]
+        try:
+            text, _ = read_source(spec.source)
+        except SpecError as exc:
+            self._record(Outcome(i, "invalid", error=str(exc)))
+            return None
+        if self.resume:
+            done = _up_to_date(self.outdir / spec.output, _sha256(text), i)
+            if done is not None:
+                self._record(done)
+                return None
+        task = SpecTask(i, spec.source, text, self.command)
+        self.tasks[i] = task
+        return task
+
+    def _collect(self, fut: Future, info: tuple[int, int], queue: deque, stopping: bool) -> None:
+        i, generation = info
+        try:
+            outcome = fut.result()
+        except (Exception, CancelledError) as exc:  # the worker, not the spec, failed
+            if stopping:
+                return  # cancelled by the stop, or lost with it: "not run"
+            if isinstance(exc, BrokenProcessPool) and generation == self.generation:
+                self._restart(exc)
+            self.attempts[i] = self.attempts.get(i, 0) + 1
+            reason = f"{type(exc).__name__}: {' '.join(str(exc).split())}".rstrip(": ")
+            if self.attempts[i] < MAX_ATTEMPTS and not self.stopped:
+                self.on_notice(f"{self.specs[i].source}: worker failed ({reason}); submitting it again")
+                queue.appendleft(i)
+            else:
+                self._record(Outcome(i, "error", error=f"worker failed {self.attempts[i]} times: {reason}"))
+            return
+        if outcome.status == "ok":
+            if outcome.version != __version__:
+                outcome = Outcome(i, "error", error=f"computed by graspcli {outcome.version} on the worker; "
+                                                    f"this is {__version__}: install the same version there")
+            else:
+                target = self.outdir / self.specs[i].output
+                try:
+                    target.parent.mkdir(parents=True, exist_ok=True)
+                    _write_atomic(target, outcome.data)
+                except OSError as exc:
+                    outcome = Outcome(i, "error", error=f"cannot write {target}: {exc.strerror or exc}")
+                outcome.data = None
+        self._record(outcome)
+
+    def _record(self, outcome: Outcome) -> None:
+        self.outcomes[outcome.index] = outcome
+        self.tasks.pop(outcome.index, None)
+        self.on_outcome(self.specs[outcome.index], outcome, len(self.outcomes))
+        if outcome.failed and self.fail_fast:
+            self.stopped = "fail-fast"
+
+    def _restart(self, exc: BaseException) -> None:
+        self.restarts += 1
+        if self.restarts > MAX_RESTARTS:
+            raise GraspcliError(f"the worker pool broke {self.restarts} times (last: {type(exc).__name__}: {exc})")
+        self.on_notice(f"worker pool broke ({type(exc).__name__}); starting a new one")
+        self.executor = self.backend.restart()
+        self.generation += 1
+
+
+def _up_to_date(path: Path, sha256: str, index: int) -> Outcome | None:
+    """The outcome recorded in an existing result file, if it is of this spec text and version."""
+    if not path.is_file():
+        return None
+    try:
+        with h5py.File(path, "r") as f:
+            attrs = {k: f.attrs.get(k) for k in ("spec_sha256", "graspcli_version", "format_version")}
+            attrs = {k: v.decode() if isinstance(v, bytes) else v for k, v in attrs.items()}
+            if (attrs["spec_sha256"] != sha256 or attrs["graspcli_version"] != __version__
+                    or attrs["format_version"] != FORMAT_VERSION):
+                return None
+            wall = math.nan
+            if isinstance(f.get("provenance"), h5py.Group):
+                wall = float(f["provenance"].attrs.get("wall_time_s", math.nan))
+            return Outcome(index, "ok", file_rows(f), wall_time_s=wall, sha256=sha256, version=__version__,
+                           resumed=True)
+    except (OSError, KeyError, ValueError, TypeError):
+        return None  # unreadable: analyze again
+
+
+def _sha256(text: str) -> str:
+    import hashlib
+
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+class _signals_to:
+    """Route SIGINT and SIGTERM to ``handler`` (main thread only; restored on exit)."""
+
+    def __init__(self, handler: _Stop):
+        self.handler = handler
+        self.saved: dict[int, object] = {}
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self.saved[sig] = signal.signal(sig, self.handler)
+        return self
+
+    def __exit__(self, *exc):
+        for sig, previous in self.saved.items():
+            signal.signal(sig, previous)
+        return False
+
+
+# --- writing ---------------------------------------------------------------------------
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that the path holds the old file or the whole new one."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix="." + path.name, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    try:
+        dfd = os.open(path.parent, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(dfd)
+    except OSError:
+        pass
+    finally:
+        os.close(dfd)
+
+
+_UMASK: int | None = None
+
+
+def _umask() -> int:
+    global _UMASK
+    if _UMASK is None:
+        _UMASK = os.umask(0)  # only readable by setting it; restored at once
+        os.umask(_UMASK)
+    return _UMASK
+
+
+def summary_table(report: BatchReport) -> list[dict]:
+    """The summary rows (dicts keyed by :data:`SUMMARY_COLUMNS`), one per analyzer of each spec."""
+    table = []
+    for spec, o in zip(report.specs, report.outcomes):
+        base = {"spec": spec.source, "output": spec.output if o.status == "ok" else "",
+                "spec_sha256": o.sha256 or _known_sha(spec), "status": o.status,
+                "wall_time_s": o.wall_time_s, "resumed": o.resumed, "error": o.error}
+        for row in (o.rows or [Row()]):
+            table.append({**base, "analyzer": row.analyzer, "verdict": row.verdict,
+                          "key_figure": row.key_figure, "key_figure_path": row.key_figure_path,
+                          "key_figure_units": row.key_figure_units})
+    return table
+
+
+def _known_sha(spec: SpecFile) -> str:
+    try:
+        return _sha256(read_source(spec.source)[0])
+    except SpecError:
+        return ""
+
+
+def write_summary(report: BatchReport, command: str) -> None:
+    """summary.csv and summary.h5 in OUTDIR, each atomically.
+
+    summary.h5 is a graspcli result: the columns are datasets of /summary, except the ones
+    that change from run to run (wall_time_s, resumed), which are in /provenance with the
+    time, host and command — so ``graspcli diff`` of two batch folders ignores them.
+    """
+    table = summary_table(report)
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(SUMMARY_COLUMNS)
+    for row in table:
+        writer.writerow([_csv_value(row[c]) for c in SUMMARY_COLUMNS])
+    _write_atomic(report.outdir / SUMMARY_CSV, buf.getvalue().encode("utf-8"))
+
+    root = Group(attrs={"graspcli_version": __version__, "format_version": FORMAT_VERSION,
+                        "kind": "batch-summary", "specs": len(report.specs),
+                        **{s.replace(" ", "_"): report.count(s) for s in STATUSES}},
+                 description="graspcli batch summary: a row per analyzer of each spec, one row for a spec "
+                             "that failed or did not run (docs/batch.md)")
+    summary = root.group("summary", "the summary table, a dataset per column")
+
+    def column(name: str, description: str) -> np.ndarray:
+        return np.array([str(r[name]) for r in table], dtype=str).reshape(len(table))
+
+    summary.add("spec", column("spec", ""), "", "spec path as found")
+    summary.add("output", column("output", ""), "", "result file relative to the batch folder")
+    summary.add("spec_sha256", column("spec_sha256", ""), "", "sha256 of the spec text")
+    summary.add("analyzer", column("analyzer", ""), "", "analyzer (result group)")
+    summary.add("status", column("status", ""), "", "ok, invalid, numerical, error or not run")
+    summary.add("verdict", column("verdict", ""), "", "the analyzer's verdict")
+    figures = np.array([float(r["key_figure"]) for r in table], dtype=float).reshape(len(table))
+    units = np.array([r["key_figure_units"] for r in table], dtype=str).reshape(len(table))
+    summary.add("key_figure", figures, units, "smallest eigenvalue, or the analyzer's key figure (NaN: none)")
+    summary.add("key_figure_path", column("key_figure_path", ""), "", "dataset the key figure comes from")
+    summary.add("error", column("error", ""), "", "error message of a failed spec")
+    prov = root.group("provenance", "run metadata (ignored by diff)",
+                      created=time.strftime("%Y-%m-%dT%H:%M:%S%z"), host=platform.node(), command=command,
+                      backend=report.backend, elapsed_s=report.elapsed_s, stopped=report.stopped or "no")
+    prov.add("wall_time_s", np.array([float(r["wall_time_s"]) for r in table], dtype=float).reshape(len(table)),
+             "s", "per row: loading and analyzing the spec (NaN: not run)")
+    prov.add("resumed", np.array([bool(r["resumed"]) for r in table], dtype=bool).reshape(len(table)), "",
+             "per row: taken from an up-to-date result file (--resume)")
+    write_result(root, report.outdir / SUMMARY_H5)
+
+
+def _csv_value(v) -> str:
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return "" if math.isnan(v) else repr(v)
+    return str(v)

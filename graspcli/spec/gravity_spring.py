@@ -1,0 +1,284 @@
+"""The ``gravity_spring`` section: an object held in a horizontal plane by 3D virtual-spring
+fingers under gravity (the ``gravity-spring`` analyzer; docs/gravity-spring.md).
+
+Schema fragment, the analyzer's options and the builder of :class:`GravitySpringGrasp`, with
+the checks JSON Schema cannot express: n ≥ 3 fingers whose contacts are not collinear, one way
+of giving each contact, each initial state (displacement or force) and the centre of gravity,
+a positive object mass and a vertical gravity.
+
+Conventions (SI): contact i at p_ci = r_i [cos α_i, sin α_i, 0] in the base frame Σ_P, whose
+origin is the common point C of the radial springs; spring frame g_i = R_z(α_i) (x radial,
+y tangential, z vertical); δ̄_i > 0 is compression; f_i = −R_gi K_i δ̄_i is the force of the
+finger on the object in Σ_P. COG p_g = r_g [sin β_g cos α_g, sin β_g sin α_g, cos β_g],
+β_g the polar angle from the upward vertical +z.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from graspcli.spec.fields import ANGLE, LENGTH, obj, quantity, vector
+from graspcli.spec.load import join_path
+
+KEY = "gravity_spring"
+ANALYZER = "gravity-spring"
+#: g (m/s²) when the spec gives no ``gravity``: the paper's value.
+DEFAULT_G = 9.8
+#: Contacts whose spread across their best-fit line is below this fraction of their extent
+#: along it count as collinear.
+COLLINEAR_RTOL = 1e-9
+
+_POSITIVE_LENGTH = quantity("Length in m; > 0.", "m, cm, mm", exclusiveMinimum=0)
+
+CONTACT = obj({
+    "r": {**_POSITIVE_LENGTH, "description": "r_i: distance of the contact from the common point C of the "
+          "radial springs (the origin of Σ_P), m; > 0. Give r and alpha, or point."},
+    "alpha": {**ANGLE, "description": "α_i: angle of the contact from the x-axis of Σ_P, rad; also the "
+              "direction of the radial spring k_x."},
+    "point": vector(2, "The contact as a point [x, y] in the plane S (m), instead of r and alpha.",
+                    LENGTH),
+}, (), "Contact point C_i in the plane S: (r, alpha) or point, not both.")
+
+COG = obj({
+    "r": {**_POSITIVE_LENGTH, "description": "r_g: distance of the centre of gravity from C, m; > 0."},
+    "alpha": {**ANGLE, "description": "α_g: azimuth of the COG from the x-axis, rad; default 0."},
+    "beta": {**ANGLE, "description": "β_g: polar angle of the COG from the upward vertical +z, rad, in [0, π] "
+             "(0: straight above C, π: straight below)."},
+    "point": vector(3, "The COG as a point [x, y, z] in Σ_P (m), instead of r, alpha, beta.", LENGTH),
+}, (), "Centre of gravity of the object: (r, alpha, beta) or point, not both.")
+
+FINGER = obj({
+    "name": {"type": "string", "minLength": 1},
+    "stiffness": vector(3, "(k_x, k_y, k_z): stiffness of the radial, tangential and vertical virtual springs, "
+                        "N/m; each > 0.", quantity("N/m; > 0.", exclusiveMinimum=0)),
+    "contact": CONTACT,
+    "displacement": {**vector(3, "δ̄_i = (δ_x, δ_y, δ_z): initial spring displacements in the spring frame, m; "
+                              "> 0 is compression. [δ_x, δ_y] alone when gravity_spring.solve_delta_z is set.",
+                              LENGTH), "minItems": 2},
+    "force": {**vector(3, "f_i: grasping force of the finger on the object, N (in Σ_P, or in the spring "
+                       "frame with force_frame: spring); δ̄_i = −K_i⁻¹ R_giᵀ f_i. [f_x, f_y] alone when "
+                       "gravity_spring.solve_delta_z is set."), "minItems": 2},
+    "force_frame": {"enum": ["base", "spring"], "description": "Frame of 'force': base (Σ_P, default) or "
+                    "spring (x radial outward, y tangential, z up; a squeeze is [-N, 0, f_z])."},
+}, ("stiffness", "contact"), "A finger: a 3D virtual linear spring at a contact point; give displacement or "
+   "force, not both.")
+
+SCHEMA = obj({
+    "fingers": {"type": "array", "items": FINGER, "minItems": 3,
+                "description": "n ≥ 3 fingers whose contacts are not collinear."},
+    "cog": COG,
+    "solve_delta_z": {"type": "boolean", "description": "Solve the vertical displacements δ_z (the least change "
+                      "to the given ones, m) so that the grasp is in equilibrium at the given COG (eqs. 5–6), and "
+                      "again at every β_g of the sweep. Default false: the given state must be in equilibrium."},
+}, ("fingers", "cog"), "An object held in the horizontal plane S by n ≥ 3 virtual-spring fingers under gravity: "
+   "the gravity-spring analyzer. The object mass m is object.mass (> 0, required); g is taken from the top-level "
+   "gravity when it is given as [0, 0, -g] (g > 0; any other direction is an error), and is 9.8 m/s² when "
+   "gravity is omitted.")
+
+OPTIONS = obj({
+    "sweep_points": {"type": "integer", "minimum": 2, "description": "Points of the β_g ∈ [0, π] sweep of the "
+                     "smallest Hessian eigenvalue; default 181 (1° apart)."},
+    "equilibrium_rtol": quantity("The force residual must be below this times the force scale (max of m g and the "
+                                 "largest |f_i|, N), the moment residual below it times that scale times the "
+                                 "largest of r_i, r_g; default 1e-6.", exclusiveMinimum=0),
+    "eigen_rtol": quantity("A margin (Hessian eigenvalue, c̃, ẽ2 − cos β_g) within rtol of its scale counts as "
+                           "zero: verdict marginal; default 1e-9.", exclusiveMinimum=0),
+    "allow_unbalanced": {"type": "boolean", "description": "Analyze even when the given state is not in "
+                         "equilibrium (eqs. 5–6); the Hessian (eqs. 7–10) is still that of U at u = 0. "
+                         "Default false."},
+}, (), "Options of the gravity-spring analyzer.")
+
+ANALYZER_OPTIONS = {ANALYZER: OPTIONS}
+DEFAULT_OPTIONS = {"sweep_points": 181, "equilibrium_rtol": 1e-6, "eigen_rtol": 1e-9, "allow_unbalanced": False}
+
+
+@dataclass(frozen=True)
+class SpringFinger:
+    """One virtual-spring finger (paper Sec. II, Assumption 2)."""
+
+    name: str
+    r: float  # m, distance of the contact from C
+    alpha: float  # rad, angle of the contact (and of the radial spring) from the x-axis
+    stiffness: np.ndarray  # (3,) N/m: k_x (radial), k_y (tangential), k_z (vertical)
+    displacement: np.ndarray  # (3,) m: δ̄ in the spring frame, > 0 compression (δ_z 0 when to be solved)
+    given: str  # "displacement" or "force": how the spec gave the initial state
+    path: str = ""
+
+
+@dataclass(frozen=True)
+class GravitySpringGrasp:
+    """The grasp of the ``gravity_spring`` section, SI units."""
+
+    fingers: tuple[SpringFinger, ...]
+    mass: float  # kg, > 0
+    g: float  # m/s², > 0; gravity is [0, 0, −g]
+    cog_r: float  # m, r_g > 0
+    cog_alpha: float  # rad, α_g
+    cog_beta: float  # rad, β_g ∈ [0, π] from the upward vertical
+    solve_delta_z: bool = False
+    g_source: str = "default"  # "gravity" (from the spec) or "default" (9.8 m/s²)
+    path: str = KEY
+
+    @property
+    def r(self) -> np.ndarray:
+        return np.array([f.r for f in self.fingers])
+
+    @property
+    def alpha(self) -> np.ndarray:
+        return np.array([f.alpha for f in self.fingers])
+
+    @property
+    def stiffness(self) -> np.ndarray:
+        return np.array([f.stiffness for f in self.fingers])
+
+    @property
+    def displacement(self) -> np.ndarray:
+        return np.array([f.displacement for f in self.fingers])
+
+
+def build_options(b, name: str, opts: dict, path: str) -> dict:
+    """Options of the gravity-spring analyzer with expressions evaluated and defaults filled in."""
+    out = dict(DEFAULT_OPTIONS)
+    out.update(opts)
+    for key in ("equilibrium_rtol", "eigen_rtol"):
+        if key in opts:
+            out[key] = b.number(opts[key], join_path(path, key), gt=0.0)
+    return out
+
+
+def build(b, p: dict, path: str, common: dict) -> GravitySpringGrasp:
+    """The validated grasp; ``common`` holds the spec's ``gravity`` and ``object``."""
+    raw = b.doc.data if isinstance(b.doc.data, dict) else {}
+    mass = _mass(b, raw, common["object"])
+    g, g_source = _gravity(b, raw, common["gravity"])
+    if common["object"].com is not None:
+        raise b.error("the gravity-spring model takes the centre of gravity from gravity_spring.cog; remove "
+                      "object.com", "object.com")
+    solve = bool(p.get("solve_delta_z", False))
+    fpath = join_path(path, "fingers")
+    fingers, names = [], set()
+    for i, f in enumerate(p["fingers"]):
+        finger = _finger(b, f, join_path(fpath, i), str(i + 1), solve)
+        if finger.name in names:
+            raise b.error(f"duplicate finger name {finger.name!r}", join_path(join_path(fpath, i), "name"))
+        names.add(finger.name)
+        fingers.append(finger)
+    _check_not_collinear(b, fingers, fpath)
+    r_g, a_g, b_g = _cog(b, p["cog"], join_path(path, "cog"))
+    return GravitySpringGrasp(fingers=tuple(fingers), mass=mass, g=g, cog_r=r_g, cog_alpha=a_g, cog_beta=b_g,
+                              solve_delta_z=solve, g_source=g_source, path=path)
+
+
+def _mass(b, raw: dict, body) -> float:
+    given = isinstance(raw.get("object"), dict) and "mass" in raw["object"]
+    if not given:
+        raise b.error("the gravity-spring model needs the object's mass: set object.mass (kg, > 0)",
+                      "object" if "object" in raw else "gravity_spring")
+    if not body.mass > 0:
+        raise b.error(f"must be > 0 for the gravity-spring model (M = r_g m g normalises the Hessian), "
+                      f"got {body.mass:g} kg", "object.mass")
+    return float(body.mass)
+
+
+def _gravity(b, raw: dict, gravity: np.ndarray) -> tuple[float, str]:
+    if "gravity" not in raw:
+        return DEFAULT_G, "default"
+    gv = np.asarray(gravity, float)
+    expected = "expected [0, 0, -g] with g > 0 (gravity perpendicular to the grasp plane S), or omit gravity for " \
+               f"g = {DEFAULT_G:g} m/s²"
+    if gv.shape != (3,):
+        raise b.error(f"the gravity-spring model needs a 3-component gravity: {expected}; got {gv.tolist()}",
+                      "gravity")
+    g = -gv[2]
+    if not g > 0 or abs(gv[0]) > 1e-12 * g or abs(gv[1]) > 1e-12 * g:
+        raise b.error(f"{expected}; got {gv.tolist()}", "gravity")
+    return float(g), "gravity"
+
+
+def _finger(b, f: dict, path: str, default_name: str, solve: bool) -> SpringFinger:
+    k = np.array([b.number(v, join_path(join_path(path, "stiffness"), j), gt=0.0)
+                  for j, v in enumerate(f["stiffness"])])
+    r, alpha = _contact(b, f["contact"], join_path(path, "contact"))
+    has_d, has_f = "displacement" in f, "force" in f
+    if has_d and has_f:
+        raise b.error("give the initial state as 'displacement' (δ̄_i, m) or as 'force' (f_i, N), not both", path)
+    if not (has_d or has_f):
+        raise b.error("missing the initial state: give 'displacement' (δ̄_i, m) or 'force' (f_i, N)", path)
+    if "force_frame" in f and not has_f:
+        raise b.error("'force_frame' applies to 'force' only", join_path(path, "force_frame"))
+    key = "displacement" if has_d else "force"
+    kpath = join_path(path, key)
+    values = f[key]
+    if len(values) == 2 and not solve:
+        raise b.error(f"expected [{'δ_x, δ_y, δ_z' if has_d else 'f_x, f_y, f_z'}] (3 items), got 2; or set "
+                      "gravity_spring.solve_delta_z: true to solve the vertical part for equilibrium", kpath)
+    v = np.zeros(3)
+    for j, item in enumerate(values):
+        v[j] = b.number(item, join_path(kpath, j), "length" if has_d else None)
+    if has_d:
+        delta = v
+    else:
+        local = v if f.get("force_frame", "base") == "spring" else _rz(alpha).T @ v
+        delta = -local / k  # f = −R_g K δ̄  ⇒  δ̄ = −K⁻¹ R_gᵀ f
+        if len(values) == 2:
+            delta[2] = 0.0  # solved later
+    return SpringFinger(name=str(f.get("name", default_name)), r=r, alpha=alpha, stiffness=k,
+                        displacement=delta, given=key, path=path)
+
+
+def _contact(b, c: dict, path: str) -> tuple[float, float]:
+    polar = [key for key in ("r", "alpha") if key in c]
+    if "point" in c:
+        if polar:
+            raise b.error("give the contact as r and alpha or as point, not both", path)
+        x, y = (b.number(v, join_path(join_path(path, "point"), j), "length") for j, v in enumerate(c["point"]))
+        r = math.hypot(x, y)
+        if not r > 0:
+            raise b.error("the contact must not be at the common point C of the radial springs (r_i > 0)",
+                          join_path(path, "point"))
+        return r, math.atan2(y, x)
+    if len(polar) != 2:
+        missing = "alpha" if "r" in c else "r"
+        raise b.error(f"missing {missing!r}: give the contact as r and alpha, or as point [x, y]", path)
+    return (b.number(c["r"], join_path(path, "r"), "length", gt=0.0),
+            b.number(c["alpha"], join_path(path, "alpha"), "angle"))
+
+
+def _cog(b, c: dict, path: str) -> tuple[float, float, float]:
+    polar = [key for key in ("r", "alpha", "beta") if key in c]
+    if "point" in c:
+        if polar:
+            raise b.error("give the centre of gravity as (r, alpha, beta) or as point, not both", path)
+        p = np.array([b.number(v, join_path(join_path(path, "point"), j), "length") for j, v in enumerate(c["point"])])
+        r = float(np.linalg.norm(p))
+        if not r > 0:
+            raise b.error("the centre of gravity must not be at C (r_g > 0)", join_path(path, "point"))
+        rho = math.hypot(p[0], p[1])
+        return r, (math.atan2(p[1], p[0]) if rho > 0 else 0.0), math.atan2(rho, p[2])
+    for key in ("r", "beta"):
+        if key not in c:
+            raise b.error(f"missing {key!r}: give the centre of gravity as r, beta (and alpha) or as point [x, y, z]",
+                          path)
+    r = b.number(c["r"], join_path(path, "r"), "length", gt=0.0)
+    beta = b.number(c["beta"], join_path(path, "beta"), "angle")
+    if not -1e-12 <= beta <= math.pi + 1e-12:
+        raise b.error(f"β_g is the polar angle from the upward vertical: expected 0 ≤ β_g ≤ π, got {beta:g} rad",
+                      join_path(path, "beta"))
+    alpha = b.number(c.get("alpha", 0.0), join_path(path, "alpha"), "angle")
+    return r, alpha, min(max(beta, 0.0), math.pi)
+
+
+def _check_not_collinear(b, fingers: list[SpringFinger], path: str) -> None:
+    pts = np.array([[f.r * math.cos(f.alpha), f.r * math.sin(f.alpha)] for f in fingers])
+    s = np.linalg.svd(pts - pts.mean(axis=0), compute_uv=False)
+    if s[-1] <= COLLINEAR_RTOL * s[0]:
+        raise b.error("the contacts are collinear: the vertical forces cannot balance a moment about their line "
+                      "(expected n ≥ 3 contacts not on one line)", path)
+
+
+def _rz(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

@@ -1,0 +1,256 @@
+"""`graspcli batch` driven in-process: layout, summary, failures, exit codes, resume, fail-fast."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import signal
+
+import h5py
+import numpy as np
+import pytest
+from rich.console import Console
+
+from batch_helpers import EXAMPLE1, INVALID, SINGULAR, example1_variant, write_variants
+from graspcli import batch as batching
+from graspcli.cli import Environment, run
+from graspcli.diff import diff_paths
+from graspcli.io.hdf5 import read_result, write_result
+from graspcli.results import Group
+
+
+def make_env(terminal: bool = False) -> Environment:
+    return Environment(stdout=Console(file=io.StringIO(), width=120, color_system=None),
+                       stderr=Console(file=io.StringIO(), width=120, color_system=None, force_terminal=terminal))
+
+
+def call(*argv: str, terminal: bool = False) -> tuple[int, str, str]:
+    env = make_env(terminal)
+    code = run(["batch", *argv], env)
+    return code, env.stdout.file.getvalue(), env.stderr.file.getvalue()
+
+
+def read_summary(outdir) -> list[dict]:
+    with open(outdir / "summary.csv", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_results_mirror_the_relative_paths_of_folders_files_and_globs(tmp_path):
+    specs = tmp_path / "specs"
+    (specs / "a" / "b").mkdir(parents=True)
+    (specs / ".hidden").mkdir()
+    (specs / "a" / "x.yaml").write_text(example1_variant(1))
+    (specs / "a" / "b" / "y.yml").write_text(example1_variant(2))
+    (specs / "z.yaml").write_text(example1_variant(3))
+    (specs / ".hidden" / "skipped.yaml").write_text(example1_variant(4))
+    (specs / "notes.txt").write_text("not a spec")
+    code, _, stderr = call(str(specs), "-o", str(tmp_path / "out"), "--jobs", "2")
+    assert code == 0, stderr
+    found = sorted(p.relative_to(tmp_path / "out").as_posix() for p in (tmp_path / "out").rglob("*") if p.is_file())
+    assert found == ["a/b/y.h5", "a/x.h5", "summary.csv", "summary.h5", "z.h5"]
+
+    other = tmp_path / "more"
+    other.mkdir()
+    (other / "w.yaml").write_text(example1_variant(5))
+    code, _, stderr = call(f"{specs}/a/**/*.y*ml", str(other / "w.yaml"), "-o", str(tmp_path / "out2"))
+    assert code == 0, stderr
+    rows = read_summary(tmp_path / "out2")
+    assert sorted({(r["spec"], r["output"]) for r in rows}) == sorted({
+        (f"{specs}/a/x.yaml", "x.h5"), (f"{specs}/a/b/y.yml", "b/y.h5"), (str(other / "w.yaml"), "w.h5")})
+
+
+def test_summary_has_a_row_per_analyzer_with_the_smallest_eigenvalue_read_back_from_the_result(tmp_path):
+    write_variants(tmp_path / "specs", 3)
+    code, stdout, _ = call(str(tmp_path / "specs"), "-o", str(tmp_path / "out"))
+    assert code == 0
+    rows = read_summary(tmp_path / "out")
+    assert list(rows[0]) == list(batching.SUMMARY_COLUMNS)
+    assert [(r["output"], r["analyzer"]) for r in rows] == [
+        (f"v00{k}.h5", a) for k in range(3) for a in ("sliding", "rolling")]
+    for r in rows:
+        root = read_result(tmp_path / "out" / r["output"])
+        group = root[r["analyzer"]]
+        assert r["status"] == "ok" and r["error"] == "" and r["resumed"] == "no"
+        assert r["verdict"] == group.attrs["verdict"]
+        assert r["key_figure_path"] == f"{r['analyzer']}/grasp/eigenvalues"
+        # independent: the smallest eigenvalue of the stored stiffness matrix
+        assert float(r["key_figure"]) == pytest.approx(np.linalg.eigvalsh(group["grasp/stiffness"].data).min(),
+                                                       rel=1e-12, abs=1e-9)
+        assert r["spec_sha256"] == root.attrs["spec_sha256"] and len(r["spec_sha256"]) == 64
+        assert float(r["wall_time_s"]) > 0
+        assert root["provenance"].attrs["wall_time_s"] == pytest.approx(float(r["wall_time_s"]))
+    assert "3 specs: 3 ok" in stdout
+
+    summary = read_result(tmp_path / "out" / "summary.h5")
+    assert summary.attrs["kind"] == "batch-summary" and summary.attrs["ok"] == 3
+    assert summary["summary/analyzer"].data.tolist() == [r["analyzer"] for r in rows]
+    np.testing.assert_array_equal(summary["summary/key_figure"].data, [float(r["key_figure"]) for r in rows])
+    # the parts that change from run to run are under /provenance only
+    assert "wall_time_s" in summary["provenance"].children and "wall_time_s" not in summary["summary"].children
+
+
+def test_a_batch_result_equals_the_result_of_analyze(tmp_path):
+    spec = tmp_path / "specs" / "ex1.yaml"
+    spec.parent.mkdir()
+    spec.write_text(EXAMPLE1)
+    assert call(str(spec.parent), "-o", str(tmp_path / "out"))[0] == 0
+    assert run(["analyze", str(spec), "-o", str(tmp_path / "single.h5")], make_env()) == 0
+    result = diff_paths(tmp_path / "out" / "ex1.h5", tmp_path / "single.h5", rtol=0, atol=0)
+    assert result.same, result.differences
+
+
+def test_bad_and_numerically_failing_specs_are_recorded_and_the_rest_completes_with_exit_2(tmp_path):
+    specs = tmp_path / "specs"
+    write_variants(specs, 4)
+    (specs / "bad.yaml").write_text(INVALID)
+    (specs / "singular.yaml").write_text(SINGULAR)
+    (specs / "binary.yaml").write_bytes(b"\xff\xfe not text")
+    code, stdout, stderr = call(str(specs), "-o", str(tmp_path / "out"), "--jobs", "2")
+    assert code == 2
+    assert sorted(p.name for p in (tmp_path / "out").glob("*.h5")) == [
+        "summary.h5", "v000.h5", "v001.h5", "v002.h5", "v003.h5"]
+    by_spec = {os.path.basename(r["spec"]): r for r in read_summary(tmp_path / "out")}
+    assert by_spec["bad.yaml"]["status"] == "invalid"
+    assert "planar.fingers[0].contact.normal_force" in by_spec["bad.yaml"]["error"]
+    assert by_spec["binary.yaml"]["status"] == "invalid" and "UTF-8" in by_spec["binary.yaml"]["error"]
+    assert by_spec["singular.yaml"]["status"] == "numerical" and "'piston'" in by_spec["singular.yaml"]["error"]
+    assert by_spec["singular.yaml"]["output"] == "" and by_spec["bad.yaml"]["spec_sha256"]
+    assert "3 failed" in stdout and "normal_force" in stdout and "Traceback" not in stdout + stderr
+
+
+def test_only_numerical_failures_exit_3(tmp_path):
+    specs = tmp_path / "specs"
+    write_variants(specs, 2)
+    (specs / "singular.yaml").write_text(SINGULAR)
+    code, stdout, _ = call(str(specs), "-o", str(tmp_path / "out"))
+    assert code == 3
+    assert "2 ok, 1 numerical" in stdout
+
+
+def test_fail_fast_stops_at_the_first_failure_and_records_the_rest_as_not_run(tmp_path):
+    specs = tmp_path / "specs"
+    (specs).mkdir()
+    (specs / "a_bad.yaml").write_text(INVALID)
+    write_variants(specs, 12)
+    code, _, stderr = call(str(specs), "-o", str(tmp_path / "out"), "--jobs", "1", "--fail-fast")
+    assert code == 2
+    statuses = [r["status"] for r in read_summary(tmp_path / "out") if r["analyzer"] in ("", "sliding")]
+    assert len(statuses) == 13 and statuses[0] == "invalid"
+    assert statuses.count("not run") >= 8  # at most the specs already handed to the worker ran
+    assert len(list((tmp_path / "out").glob("v*.h5"))) == statuses.count("ok") < 12
+    assert "--fail-fast" in stderr
+
+
+def test_resume_skips_up_to_date_results_and_redoes_changed_missing_or_other_version_ones(tmp_path):
+    specs, out = tmp_path / "specs", tmp_path / "out"
+    write_variants(specs, 5)
+    assert call(str(specs), "-o", str(out))[0] == 0
+    stamps = {p.name: p.stat().st_mtime_ns for p in out.glob("v*.h5")}
+    (specs / "v001.yaml").write_text(example1_variant(101))  # changed spec
+    (out / "v002.h5").unlink()  # missing result
+    with h5py.File(out / "v003.h5", "r+") as f:  # written by another graspcli version
+        f.attrs["graspcli_version"] = "0.0.1"
+    code, stdout, stderr = call(str(specs), "-o", str(out), "--resume")
+    assert code == 0, stderr
+    skipped = sorted(line.split()[2] for line in stderr.splitlines() if "skipped" in line)
+    assert skipped == [str(specs / "v000.yaml"), str(specs / "v004.yaml")]
+    assert "(2 up to date)" in stdout
+    assert (out / "v000.h5").stat().st_mtime_ns == stamps["v000.h5"]
+    assert (out / "v001.h5").stat().st_mtime_ns != stamps["v001.h5"]
+    assert read_result(out / "v001.h5").attrs["name"] == "example-1-variant-101"
+    assert read_result(out / "v003.h5").attrs["graspcli_version"] == batching.__version__
+    rows = read_summary(out)
+    assert [r["resumed"] for r in rows if r["analyzer"] == "sliding"] == ["yes", "no", "no", "no", "yes"]
+    # the rows of a skipped spec are those of its result file
+    fresh = tmp_path / "fresh"
+    assert call(str(specs), "-o", str(fresh))[0] == 0
+    assert diff_paths(out, fresh).same
+
+
+def test_plain_log_lines_when_not_a_terminal(tmp_path):
+    write_variants(tmp_path / "specs", 2)
+    _, _, stderr = call(str(tmp_path / "specs"), "-o", str(tmp_path / "out"))
+    lines = stderr.splitlines()
+    assert len(lines) == 2 and all(line.startswith(("[1/2] ok", "[2/2] ok")) for line in lines)
+    assert "sliding unstable (λmin " in lines[0] and "rolling stable (λmin " in lines[0]
+    assert "\x1b[" not in stderr
+
+
+def test_a_progress_bar_on_a_terminal(tmp_path):
+    write_variants(tmp_path / "specs", 2)
+    (tmp_path / "specs" / "bad.yaml").write_text(INVALID)
+    code, _, stderr = call(str(tmp_path / "specs"), "-o", str(tmp_path / "out"), terminal=True)
+    assert code == 2
+    assert "3/3" in stderr and "2 done" in stderr and "1 failed" in stderr and "specs/s" in stderr
+    assert "[1/3]" not in stderr  # no log lines under the bar; failures are printed above it
+    assert "invalid" in stderr
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda d: None, "no such file or folder"),
+    (lambda d: (d / "in").mkdir(), "no *.yaml or *.yml spec"),
+    (lambda d: [(d / "in").mkdir(), (d / "in" / "x.yaml").write_text(EXAMPLE1),
+                (d / "in" / "x.yml").write_text(EXAMPLE1)], "would both write x.h5"),
+])
+def test_nothing_to_do_or_clashing_outputs_exit_2_before_anything_runs(tmp_path, make, message):
+    make(tmp_path)
+    code, _, stderr = call(str(tmp_path / "in"), "-o", str(tmp_path / "out"))
+    assert code == 2 and message in stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_jobs_and_scheduler_together_are_a_usage_error(tmp_path):
+    write_variants(tmp_path / "specs", 1)
+    code, _, stderr = call(str(tmp_path / "specs"), "-o", str(tmp_path / "out"), "--jobs", "2",
+                           "--scheduler", "tcp://127.0.0.1:1")
+    assert code == 2 and "--scheduler" in stderr
+
+
+def test_a_killed_local_worker_loses_no_spec(tmp_path):
+    specs = write_variants(tmp_path / "specs", 16)
+    backend = batching.LocalBackend(2)
+    killed = []
+    notices = []
+
+    def kill_one_worker(spec, outcome, done):
+        if done == 3 and not killed:
+            pid = next(iter(backend.executor._processes))  # a real worker process of the pool
+            os.kill(pid, signal.SIGKILL)
+            killed.append(pid)
+
+    report = batching.run_batch(batching.discover([str(tmp_path / "specs")]), tmp_path / "out", backend,
+                                on_outcome=kill_one_worker, on_notice=notices.append)
+    assert killed and any("broke" in n for n in notices)
+    assert report.exit_status == 0 and report.count("ok") == len(specs)
+    assert len(list((tmp_path / "out").glob("v*.h5"))) == len(specs)
+    assert not [p for p in (tmp_path / "out").iterdir() if p.name.startswith(".")]
+
+
+def test_key_figure_is_the_named_dataset_or_number_else_the_first_eigenvalues_real_part(tmp_path):
+    g = Group(attrs={"verdict": "stable"})
+    g.group("a").add("other", [1.0], "N")
+    g.group("a").add("eigenvalues", np.array([3 + 1j, -2 + 5j, 4 - 1j]), "1/s")
+    g.group("b").add("eigenvalues", [-100.0], "N/m")
+    assert batching.key_figure(batching._GroupView(g)) == ("a/eigenvalues", -2.0, "1/s")
+    g.attrs["key_figure"] = "b/eigenvalues"
+    assert batching.key_figure(batching._GroupView(g)) == ("b/eigenvalues", -100.0, "N/m")
+    g.attrs["key_figure"] = 0.25
+    assert batching.key_figure(batching._GroupView(g)) == ("@key_figure", 0.25, "")
+    path, value, _ = batching.key_figure(batching._GroupView(Group(attrs={"verdict": "x"})))
+    assert path == "" and math.isnan(value)
+
+    root = Group(attrs={"graspcli_version": "0", "spec_sha256": "0"})
+    root.children["spec"] = Group()
+    root.children["mine"] = g
+    del g.attrs["key_figure"]
+    root.children["plain"] = Group(attrs={"verdict": "stable"}, children={})
+    root.children["plain"].add("eigenvalues", [[2.0, 7.0], [np.nan, 1.5]], np.array([["J", "J"], ["J", "J"]]))
+    write_result(root, tmp_path / "r.h5")
+    with h5py.File(tmp_path / "r.h5") as f:
+        from_file = batching.file_rows(f)
+    from_tree = batching.summary_rows(root)
+    assert from_file == from_tree
+    assert [(r.analyzer, r.key_figure, r.key_figure_path, r.key_figure_units) for r in from_tree] == [
+        ("mine", -2.0, "mine/a/eigenvalues", "1/s"), ("plain", 1.5, "plain/eigenvalues", "J")]
