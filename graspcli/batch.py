@@ -639,7 +639,7 @@ class _Coordinator:
                     self._collect(fut, inflight.pop(fut), queue, stopping=True)
 
     def _top_up(self, queue: deque, inflight: dict) -> None:
-        window = max(2 * self.backend.capacity(), 2)
+        window = max(4 * self.backend.capacity(), 8)
         while queue and len(inflight) < window and not self.stopped:
             i = queue.popleft()
             task = self.tasks.get(i) or self._prepare(i)

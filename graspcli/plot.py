@@ -245,11 +245,17 @@ def _draw_complex_eigenvalues(ax, group: Group, name: str) -> None:
         if isinstance(n, Array) and p.endswith("eigenvalues") and np.iscomplexobj(n.data):
             lam, units = np.asarray(n.data).ravel(), _u(n)
             break
+    # the spectrum that decides (structural zeros removed), when the analyzer stores one
+    kept = group.children.get("remaining_eigenvalues")
+    if isinstance(kept, Array) and kept.data.size:
+        ax.plot(lam.real, lam.imag, "o", ms=10, mfc="none", color="0.5", label="all eigenvalues of A")
+        lam = np.asarray(kept.data).ravel()
     span = max(np.abs(lam.real).max(), np.abs(lam.imag).max(), 1e-12) * 1.2
     ax.axvspan(-span, 0, color="#a8e0a8", alpha=0.4, label="left half-plane (stable)")
     ax.axhline(0, color="k", lw=0.6)
     ax.axvline(0, color="k", lw=0.6)
-    ax.plot(lam.real, lam.imag, "x", ms=9, mew=2, color="tab:blue", label="eigenvalues")
+    ax.plot(lam.real, lam.imag, "x", ms=9, mew=2, color="tab:blue",
+            label="deciding eigenvalues" if isinstance(kept, Array) else "eigenvalues")
     ax.set_xlim(-span, span)
     ax.set_ylim(-span, span)
     ax.set_xlabel(f"Re λ ({units})")

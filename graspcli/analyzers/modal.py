@@ -48,6 +48,7 @@ _CROSS_MAP = -np.moveaxis(_EPS, 2, 0).reshape(3, 9)  # p (…, 3) @ _CROSS_MAP �
 # W_i = [[P_i×]; E] (6 × 3) flattened: P_i @ _W_MAP + _W_CONST
 _W_MAP = np.concatenate([_CROSS_MAP, np.zeros((3, 9))], axis=1)
 _W_CONST = np.concatenate([np.zeros(9), np.eye(3).ravel()])
+_E3 = np.eye(3)
 
 
 # --------------------------------------------------------------------------------------------
@@ -212,15 +213,17 @@ def series_contact_stiffness(J, K_c, K_q) -> np.ndarray:
     model). ``J`` (..., k, 3, m) per-contact finger Jacobians (m/rad or 1), ``K_c``
     (..., k, 3, 3) N/m, ``K_q`` (..., k, m) joint stiffness diagonals or (..., k, m, m) full
     (N·m/rad or N/m). Fingers with fewer joints are padded with zero Jacobian columns.
+    Computed as (E + K_c J K_q⁻¹ Jᵀ)⁻¹ K_c: one 3 × 3 inverse per contact instead of two.
     """
     J = np.asarray(J, float)
+    K_c = np.asarray(K_c, float)
     K_q = np.asarray(K_q, float)
     Jt = np.swapaxes(J, -1, -2)
     if K_q.ndim == J.ndim - 1:
         joint = (J / K_q[..., None, :]) @ Jt
     else:
         joint = J @ np.linalg.solve(K_q, Jt)
-    return _inv_small(_inv_small(np.asarray(K_c, float)) + joint)
+    return _inv_small(K_c @ joint + _E3) @ K_c
 
 
 def assemble_contacts(P, S) -> np.ndarray:
@@ -393,10 +396,15 @@ def quadratic_eigen(I, C, K) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """All 2n roots λ of det(I λ² + C λ + K) = 0 (eq. 49) with their modal columns.
 
     Returns λ (..., 2n) in 1/s, the mode shapes P (..., n, 2n) with (I-weighted) unit norm
-    pᴴ I p = 1 (eq. 48), and the mass-normalised shapes Y = Lᵀ P (unit 2-norm).
+    pᴴ I p = 1 (eq. 48), and the mass-normalised shapes Y = Lᵀ P (unit 2-norm). The
+    companion matrix is solved for μ = λ/γ with γ = √‖K̃‖ (Fan–Lin–Van Dooren scaling), which
+    keeps the slow roots accurate when stiffnesses spread over many decades.
     """
     Li, Ct, Kt = mass_normalised(I, C, K)
-    lam, Z = np.linalg.eig(companion(Ct, Kt))
+    gamma = np.sqrt(np.maximum(np.linalg.norm(Kt, ord=2, axis=(-2, -1)), np.finfo(float).tiny))
+    g = gamma[..., None, None]
+    mu, Z = np.linalg.eig(companion(Ct / g, Kt / (g * g)))
+    lam = mu * gamma[..., None]
     n = Kt.shape[-1]
     Y = Z[..., :n, :]
     Y = Y / np.linalg.norm(Y, axis=-2, keepdims=True)
@@ -477,50 +485,56 @@ def classify(lam, I, C, K, rtol: float = DEFAULT_ROOT_RTOL) -> tuple[str, str]:
     "stable" (roots on the imaginary axis, all semisimple) or "unstable" (a root with Re λ > 0
     or a defective root on the axis, whose response grows like a power of t).
 
-    A root is on the axis when |Re λ| ≤ rtol · max|λ|; defective roots on the axis split by
-    about √ε_machine, so rtol must stay above that (default 1e-7). The geometric multiplicity
-    of an axis cluster is the null-space dimension of the mass-normalised I λ² + C λ + K.
+    A root is on the axis when |Re λ| ≤ rtol · |λ| (damping ratio below rtol) or when it is
+    zero to within rtol · max|λ|; defective roots split by about √ε_machine, so rtol must stay
+    above that (default 1e-7). The geometric multiplicity of a cluster of axis roots is the
+    null-space dimension of the mass-normalised Q(μ) = μ² E + μ C̃ + K̃ at the cluster's centre,
+    with singular values counted as zero up to what the cluster's spread ρ explains:
+    10 ρ (2|μ| + ‖C̃‖ + ρ) plus round-off.
     """
     lam = np.asarray(lam, complex)
     scale = float(np.max(np.abs(lam))) if lam.size else 0.0
-    tol = max(rtol * scale, np.finfo(float).tiny)
-    worst = int(np.argmax(lam.real))
-    if lam.real[worst] > tol:
+    zero_tol = max(rtol * scale, np.finfo(float).tiny)
+    axis_mask = (np.abs(lam.real) <= rtol * np.abs(lam)) | (np.abs(lam) <= zero_tol)
+    growing = np.flatnonzero((lam.real > 0) & ~axis_mask)
+    if growing.size:
+        worst = growing[np.argmax(lam.real[growing])]
         return "unstable", (f"a root with positive real part, λ = {_fmt_root(lam[worst])} 1/s "
                             f"(the disturbance grows as e^{lam.real[worst]:.4g} t)")
-    axis = np.flatnonzero(np.abs(lam.real) <= tol)
+    axis = np.flatnonzero(axis_mask)
     if axis.size == 0:
         slow = lam[np.argmax(lam.real)]
         return "asymptotically stable", (f"every root has Re λ < 0; slowest decay rate "
                                          f"s = {-slow.real:.4g} 1/s (τ = {-1.0 / slow.real:.4g} s)")
     _, Ct, Kt = mass_normalised(I, C, K)
     n = Kt.shape[-1]
-    order = axis[np.argsort(lam[axis].imag)]
-    clusters: list[list[int]] = []
-    for i in order:
-        if clusters and abs(lam[i] - lam[clusters[-1][-1]]) <= 10 * tol:
-            clusters[-1].append(int(i))
+    c_norm, k_norm = np.linalg.norm(Ct, 2), np.linalg.norm(Kt, 2)
+    zero = [int(i) for i in axis if abs(lam[i]) <= zero_tol]
+    clusters: list[tuple[list[int], float]] = [(zero, zero_tol)] if zero else []
+    for i in sorted((int(i) for i in axis if abs(lam[i]) > zero_tol), key=lambda i: lam[i].imag):
+        last = clusters[-1] if clusters and clusters[-1][0] is not zero else None
+        if last and abs(lam[i] - lam[last[0][-1]]) <= 10 * rtol * abs(lam[i]):
+            last[0].append(i)
         else:
-            clusters.append([int(i)])
-    for cl in clusters:
-        mu = 1j * float(np.mean(lam[cl].imag))
+            clusters.append(([i], 10 * rtol * abs(lam[i])))
+    for cl, rho in clusters:
+        mu = 1j * float(np.mean(lam[cl].imag)) if cl is not zero else 0j
         Q = mu * mu * np.eye(n) + mu * Ct + Kt
         sv = np.linalg.svd(Q, compute_uv=False)
-        size = max(abs(mu), scale)
-        null_tol = 1e-6 * (size * size + np.linalg.norm(Ct, 2) * size + np.linalg.norm(Kt, 2))
+        null_tol = (10 * rho * (2 * abs(mu) + c_norm + rho)
+                    + 100 * np.finfo(float).eps * (abs(mu) ** 2 + abs(mu) * c_norm + k_norm))
         geometric = int(np.sum(sv <= null_tol))
         if geometric < len(cl):
             return "unstable", (f"a defective root on the imaginary axis, λ ≈ {_fmt_root(mu)} 1/s "
                                 f"({len(cl)} roots, {geometric} mode shape(s)): the response grows like t"
                                 + (" (the object drifts freely: neither K nor C restrains it)"
-                                   if abs(mu) <= tol else ""))
-    count = sum(len(cl) for cl in clusters)
-    zero = sum(len(cl) for cl in clusters if abs(np.mean(lam[cl].imag)) <= tol)
+                                   if cl is zero else ""))
+    count = sum(len(cl) for cl, _ in clusters)
     parts = []
-    if count - zero:
-        parts.append(f"{count - zero} undamped root(s) on the imaginary axis (modes C does not damp)")
+    if count - len(zero):
+        parts.append(f"{count - len(zero)} undamped root(s) on the imaginary axis (modes C does not damp)")
     if zero:
-        parts.append(f"{zero} zero root(s): K does not restrain every direction, the object can "
+        parts.append(f"{len(zero)} zero root(s): K does not restrain every direction, the object can "
                      "settle at a displaced rest position")
     return "stable", "not asymptotically: " + "; ".join(parts)
 
@@ -547,10 +561,17 @@ def free_response(I, C, K, q0, qd0, t, lam=None, P=None) -> tuple[np.ndarray, np
     if lam is None or P is None:
         lam, P, _ = quadratic_eigen(I, C, K)
     Y = L_T @ P
-    Z = np.concatenate([Y, Y * lam], axis=0)  # mass-normalised [P; PΛ]
+    # [P; PΛ] in mass-normalised coordinates, velocities scaled by γ = √‖K̃‖ and columns
+    # normalised: its condition number then measures how close the modes are to parallel
+    # (defective), not the spread of the frequencies
+    gamma = float(np.sqrt(max(np.linalg.norm(Kt, 2), np.finfo(float).tiny)))
+    Z = np.concatenate([Y, Y * (lam / gamma)], axis=0)
+    norms = np.linalg.norm(Z, axis=0)
+    Z = Z / norms
     cond = float(np.linalg.cond(Z))
     if np.isfinite(cond) and cond <= MODAL_COND_LIMIT:
-        c = np.linalg.solve(Z, z0.astype(complex))
+        zs = np.concatenate([z0[:n], z0[n:] / gamma])
+        c = np.linalg.solve(Z, zs.astype(complex)) / norms
         e = np.exp(np.outer(t, lam)) * c  # (T, 2n)
         q = (e @ P.T).real
         qd = ((e * lam) @ P.T).real
@@ -882,13 +903,13 @@ def analyze(spec, options: dict) -> Group:
         rg.add("qdot", qd, np.broadcast_to(np.char.add(units_q, "/s"), qd.shape), "q̇(t)", labels=(None, labels_q))
         rg.add("q0", r.displacement, units_q, "q(0)", labels=(labels_q,))
         rg.add("qdot0", r.velocity, np.char.add(units_q, "/s"), "q̇(0)", labels=(labels_q,))
-    summary_attrs = "stiffness, dissipation, dissipation_note, F"
+    summary_attrs = "stiffness, dissipation, dissipation_note, slowest_decay_rate, F"
     if not planar:
         summary_attrs += ", rank_W, rank_J, rank_G"
     if messages:
         summary_attrs += ", warnings"
     root.attrs.update(
-        summary="matrices/K, matrices/C, matrices/I, roots/eigenvalues, pairs/s, pairs/tau, pairs/omega_n, pairs/zeta",
+        summary="matrices/K, matrices/C, roots/eigenvalues, pairs/s, pairs/tau, pairs/omega_n, pairs/zeta",
         summary_attrs=summary_attrs)
     return root
 

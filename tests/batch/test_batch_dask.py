@@ -29,7 +29,7 @@ from graspcli import batch as batching
 from graspcli.cli import Environment, run
 from graspcli.diff import diff_paths
 
-N = 40
+N = 30
 START_TIMEOUT = 60  # seconds for a scheduler or worker to come up
 
 

@@ -73,3 +73,12 @@ def test_gravity_spring_cone_picture_renders(tmp_path):
     code, _, err = call("plot", str(res), "--plot", "cone-gravity-spring", "-o", str(out))
     assert code == 0, err
     assert out.stat().st_size > 20_000
+
+
+def test_contact_dynamics_eigenvalue_picture_renders(tmp_path):
+    res = tmp_path / "cd.h5"
+    assert call("analyze", str(SPECS / "contact_dynamics_example5_ellipsoid.yaml"), "-o", str(res))[0] == 0
+    out = tmp_path / "eig.png"
+    code, _, err = call("plot", str(res), "--plot", "eigenvalues-contact-dynamics", "-o", str(out))
+    assert code == 0, err
+    assert out.stat().st_size > 20_000
