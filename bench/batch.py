@@ -71,7 +71,10 @@ def main(n: int = 200) -> None:
         except ImportError:
             print("graspcli batch --scheduler         skipped: pip install 'graspcli[distributed]'")
         else:
-            os.environ["PYTHONPATH"] = env["PYTHONPATH"]  # the workers import graspcli from this tree
+            # the scheduler (in this process) and the workers unpickle graspcli's tasks: they
+            # import graspcli from this tree
+            sys.path.insert(0, str(ROOT))
+            os.environ["PYTHONPATH"] = env["PYTHONPATH"]
             with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
                               host="127.0.0.1") as cluster:
                 for run in ("cold", "warm"):

@@ -39,18 +39,16 @@ import tempfile
 import threading
 import time
 from collections import deque
-from concurrent.futures import FIRST_COMPLETED, CancelledError, Executor, Future, wait
+from concurrent.futures import FIRST_COMPLETED, CancelledError, Executor, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable, Iterator, Sequence
+from typing import Callable, Iterator, Sequence
 
 import h5py
 import numpy as np
 
-from graspcli import FORMAT_VERSION, __version__
-from graspcli import pipeline
+from graspcli import FORMAT_VERSION, __version__, pipeline
 from graspcli.errors import ExitStatus, GraspcliError, NumericalError, SpecError
 from graspcli.io.hdf5 import write_result
 from graspcli.results import Array, Group
@@ -379,8 +377,9 @@ def _units_text(units) -> str:
 class LocalBackend:
     """``jobs`` worker processes on this machine (a ProcessPoolExecutor)."""
 
-    def __init__(self, jobs: int | None = None):
-        self.jobs = jobs or _cpu_count()
+    def __init__(self, jobs: int | None = None, specs: int | None = None):
+        # no more processes than specs: a worker without work is start-up time for nothing
+        self.jobs = max(1, min(jobs or _cpu_count(), specs or 1 << 30))
         self.executor: ProcessPoolExecutor | None = None
 
     def describe(self) -> str:
@@ -610,8 +609,10 @@ class _Coordinator:
         self.attempts: dict[int, int] = {}
         self.tasks: dict[int, SpecTask] = {}
         self.stopped = ""
+        self.stop = _Stop()
 
     def run(self, stop: _Stop) -> None:
+        self.stop = stop
         queue = deque(range(len(self.specs)))
         inflight: dict[Future, tuple[int, int]] = {}
         idle_since = time.monotonic()
@@ -640,7 +641,7 @@ class _Coordinator:
 
     def _top_up(self, queue: deque, inflight: dict) -> None:
         window = max(4 * self.backend.capacity(), 8)
-        while queue and len(inflight) < window and not self.stopped:
+        while queue and len(inflight) < window and not self.stopped and self.stop.signum is None:
             i = queue.popleft()
             task = self.tasks.get(i) or self._prepare(i)
             if task is None:

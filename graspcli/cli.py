@@ -262,7 +262,7 @@ def batch(paths: tuple[str, ...], outdir: Path, jobs: int | None, scheduler: str
     if jobs is not None and scheduler:
         raise click.UsageError("--jobs sets local workers; with --scheduler the cluster's workers run the specs")
     specs = batching.discover(paths)
-    backend = batching.DaskBackend(scheduler) if scheduler else batching.LocalBackend(jobs)
+    backend = batching.DaskBackend(scheduler) if scheduler else batching.LocalBackend(jobs, len(specs))
     display = _BatchDisplay(env)
     try:
         report = batching.run_batch(specs, outdir, backend, resume=resume, fail_fast=fail_fast,

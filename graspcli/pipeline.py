@@ -44,8 +44,21 @@ def analyze(spec: GraspSpec, names: tuple[str, ...] = ()) -> Group:
     root.attrs["spec_sha256"] = spec.sha256
     root.group("spec", "the spec as read", sha256=spec.sha256).add("text", np.array(spec.text), "", "YAML text")
     for name, options in selected_analyses(spec, names).items():
-        root.children[name] = ANALYZERS[name].analyze(spec, options)
+        try:
+            root.children[name] = ANALYZERS[name].analyze(spec, options)
+        except SpecError as exc:
+            raise locate(exc, spec) from None
     return root
+
+
+def locate(exc: SpecError, spec: GraspSpec) -> SpecError:
+    """An analyzer's SpecError with the spec file and the line/column of its field path."""
+    from graspcli.spec.load import nearest_position
+
+    exc.file = exc.file or spec.source
+    if exc.line is None and exc.path:
+        exc.line, exc.column = nearest_position(spec.positions, exc.path)
+    return exc
 
 
 def provenance(spec: GraspSpec, argv: list[str] | None = None) -> Group:

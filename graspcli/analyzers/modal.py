@@ -577,8 +577,9 @@ def free_response(I, C, K, q0, qd0, t, lam=None, P=None) -> tuple[np.ndarray, np
         qd = ((e * lam) @ P.T).real
         return q, qd, "modal", cond
     A = companion(Ct, Kt)
-    Et = scipy.linalg.expm(t[:, None, None] * A)
-    z = Et @ z0
+    z = np.empty((t.size, 2 * n))
+    for lo in range(0, t.size, 512):  # chunks bound the memory of the stacked exponentials
+        z[lo:lo + 512] = scipy.linalg.expm(t[lo:lo + 512, None, None] * A) @ z0
     Lit = Li.T
     return z[:, :n] @ Lit.T, z[:, n:] @ Lit.T, "matrix exponential", cond
 
@@ -849,8 +850,10 @@ def analyze(spec, options: dict) -> Group:
     root_labels = tuple(f"λ{i + 1}" for i in range(2 * n))
     eig = root.group("roots", "the 2n roots of det(I λ² + C λ + K) = 0 (eq. 49), in pairs (eq. 56)")
     eig.add("eigenvalues", lam, "1/s", "λ; pair p is roots 2p−1, 2p", labels=(root_labels,))
-    eig.add("mode_shapes", P, np.repeat(units_q[:, None], 2 * n, axis=1),
-            "column i: the modal column p_i of root i (eq. 48), pᴴ I p = 1, largest entry real > 0",
+    shape_units = np.where(units_q == "m", "1/√kg", "rad/(m·√kg)")
+    eig.add("mode_shapes", P, np.repeat(shape_units[:, None], 2 * n, axis=1),
+            "column i: the modal column p_i of root i (eq. 48), scaled to pᴴ I p = 1 (a displacement "
+            "is p times an amplitude in √kg·m), largest entry real > 0",
             labels=(labels_q, root_labels))
     rp = root_parameters(lam)
     eig.add("s", rp["s"], "1/s", "decay rate −Re λ", labels=(root_labels,))

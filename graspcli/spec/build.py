@@ -106,13 +106,17 @@ class Builder:
 
     def spec(self, text: str) -> GraspSpec:
         d = self.doc.data
-        gravity = np.array(d.get("gravity", [0.0, 0.0]), dtype=float)
+        gravity = self.vector(d["gravity"], "gravity") if "gravity" in d else np.zeros(2)
         obj = d.get("object", {})
         inertia = obj.get("inertia")
+        if isinstance(inertia, list):
+            inertia = self.matrix(inertia, "object.inertia")
+        elif inertia is not None:
+            inertia = np.asarray(self.number(inertia, "object.inertia", ge=0.0))
         body = ObjectBody(
             mass=self.number(obj.get("mass", 0.0), "object.mass", ge=0.0),
-            inertia=None if inertia is None else np.asarray(inertia, dtype=float),
-            com=None if obj.get("com") is None else np.asarray(obj["com"], dtype=float),
+            inertia=inertia,
+            com=None if obj.get("com") is None else self.vector(obj["com"], "object.com", "length"),
         )
         common = {"gravity": gravity, "object": body}
         models = {}
@@ -123,7 +127,7 @@ class Builder:
         return GraspSpec(
             name=d["name"], description=d.get("description", ""), source=self.file, text=text,
             sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(), gravity=gravity, object=body,
-            analyses=analyses, sections=models,
+            analyses=analyses, sections=models, positions=self.doc.positions,
         )
 
     def analyses(self, d: dict, models: dict) -> dict:

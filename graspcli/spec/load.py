@@ -34,13 +34,18 @@ class Document:
 
     def position(self, path: str) -> tuple[int | None, int | None]:
         """The position of ``path``, or of its nearest ancestor that has one."""
-        while True:
-            if path in self.positions:
-                return self.positions[path]
-            if not path:
-                return None, None
-            cut = max(path.rfind("."), path.rfind("["))
-            path = path[:cut] if cut > 0 else ""
+        return nearest_position(self.positions, path)
+
+
+def nearest_position(positions: dict, path: str) -> tuple[int | None, int | None]:
+    """(line, column) of ``path`` in ``positions``, or of its nearest ancestor that has one."""
+    while True:
+        if path in positions:
+            return positions[path]
+        if not path:
+            return None, None
+        cut = max(path.rfind("."), path.rfind("["))
+        path = path[:cut] if cut > 0 else ""
 
 
 def join_path(parent: str, key) -> str:
@@ -85,7 +90,17 @@ def _build(node, path: str, doc: Document, loader, file: str, counter: list[int]
         raise SpecError(f"YAML tag {node.tag!r} is not allowed (specs hold plain data only)",
                         file=file, path=path or None, line=line, column=col)
     if isinstance(node, yaml.MappingNode):
-        loader.flatten_mapping(node)
+        # merge keys (<<: *anchor): the mapping's own keys override merged ones, as YAML says;
+        # a key written twice in the mapping itself is an error (YAML would keep the last)
+        seen: set = set()
+        for knode, _ in node.value:
+            if knode.tag == "tag:yaml.org,2002:merge":
+                continue
+            if isinstance(knode, yaml.ScalarNode) and knode.value in seen:
+                raise SpecError(f"duplicate key {knode.value!r}", file=file, path=join_path(path, knode.value),
+                                line=knode.start_mark.line + 1, column=knode.start_mark.column + 1)
+            seen.add(getattr(knode, "value", None))
+        loader.flatten_mapping(node)  # merged pairs first, then the mapping's own
         out: dict = {}
         for knode, vnode in node.value:
             if not isinstance(knode, yaml.ScalarNode) or knode.tag not in _SAFE_TAGS:
@@ -95,9 +110,6 @@ def _build(node, path: str, doc: Document, loader, file: str, counter: list[int]
             if not isinstance(key, str):
                 key = str(key)
             child = join_path(path, key)
-            if key in out:
-                raise SpecError(f"duplicate key {key!r}", file=file, path=child,
-                                line=knode.start_mark.line + 1, column=knode.start_mark.column + 1)
             doc.positions[child] = (knode.start_mark.line + 1, knode.start_mark.column + 1)
             out[key] = _build(vnode, child, doc, loader, file, counter)
         return out

@@ -104,7 +104,7 @@ RESPONSE = obj({
     "velocity": {"type": "array", "items": QTY, "minItems": 3, "maxItems": 6,
                  "description": "q̇(0) in rad/s and m/s, same order; default 0."},
     "duration": quantity("Length of the time axis, s; > 0.", exclusiveMinimum=0),
-    "samples": {"type": "integer", "minimum": 2, "maximum": 1000000,
+    "samples": {"type": "integer", "minimum": 2, "maximum": 100000,
                 "description": f"Number of time samples including t = 0; default {DEFAULT_SAMPLES}."},
 }, ("duration",), "Free response q(t) from initial conditions (eqs. 50–55).")
 

@@ -98,6 +98,7 @@ class GraspSpec:
     object: ObjectBody
     analyses: Mapping[str, Mapping[str, Any]]  # analyzer name -> options
     sections: Mapping[str, Any] = field(default_factory=dict)  # section key -> its model
+    positions: Mapping[str, tuple[int, int]] = field(default_factory=dict, repr=False)  # field path -> (line, col)
 
     @property
     def planar(self) -> PlanarGrasp | None:

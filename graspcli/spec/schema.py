@@ -17,7 +17,7 @@ import jsonschema
 from graspcli import SPEC_FORMAT_VERSION
 from graspcli.errors import SpecError
 from graspcli.spec import sections
-from graspcli.spec.fields import obj, quantity
+from graspcli.spec.fields import LENGTH, obj, quantity
 from graspcli.spec.load import Document, join_path
 
 SCHEMA_ID = "https://graspcli.invalid/schemas/grasp-spec.schema.json"
@@ -36,16 +36,16 @@ def spec_schema() -> dict:
             "format_version": {"const": SPEC_FORMAT_VERSION, "description": "Spec format version."},
             "name": {"type": "string", "minLength": 1},
             "description": {"type": "string"},
-            "gravity": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 3,
+            "gravity": {"type": "array", "items": {"type": ["number", "string"]}, "minItems": 2, "maxItems": 3,
                         "description": "Gravitational acceleration in the base frame, m/s², e.g. [0, -9.81]. Default 0."},
             "object": obj({
                 "mass": quantity("kg; >= 0.", minimum=0),
-                "inertia": {"description": "kg·m²: a number (planar, about z) or a 3×3 matrix.",
-                            "anyOf": [{"type": "number", "minimum": 0},
-                                      {"type": "array", "items": {"type": "array", "items": {"type": "number"},
-                                                                  "minItems": 3, "maxItems": 3},
-                                       "minItems": 3, "maxItems": 3}]},
-                "com": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 3,
+                "inertia": {"description": "kg·m²: a number (planar, about z) or a 3×3 matrix (rows).",
+                            "type": ["number", "string", "array"], "minimum": 0,
+                            "items": {"type": "array", "items": {"type": ["number", "string"]},
+                                      "minItems": 3, "maxItems": 3},
+                            "minItems": 3, "maxItems": 3},
+                "com": {"type": "array", "items": LENGTH, "minItems": 2, "maxItems": 3,
                         "description": "Centre of mass, m, where a model takes it separately from the object frame."},
             }, (), "The grasped object."),
             **{section.KEY: section.SCHEMA for section in sections.SECTIONS},
@@ -84,11 +84,13 @@ def _describe_type(schema: dict) -> str:
     t = schema.get("type")
     if t == ["number", "string"]:
         return "a number or an expression string"
-    if isinstance(t, list):
-        return " or ".join(t)
+    names = {"object": "a mapping", "array": "a list", "number": "a number", "string": "a string",
+             "boolean": "true or false", "integer": "an integer"}
     if "anyOf" in schema:
         kinds = [s.get("type", "value") for s in schema["anyOf"]]
-        return " or ".join("an expression string" if k == "string" else f"a {k}" for k in kinds)
+        return " or ".join("an expression string" if k == "string" else names.get(k, str(k)) for k in kinds)
+    if isinstance(t, list):
+        return " or ".join(names.get(k, k) for k in t)
     return {"object": "a mapping", "array": "a list", "number": "a number", "string": "a string",
             "boolean": "true or false", "integer": "an integer"}.get(t, str(t))
 

@@ -338,3 +338,18 @@ def test_free_response_with_a_damped_zero_root_settles_at_a_displaced_position()
     q_ref, _ = integrate(I, C, K, np.zeros(2), np.array([0.0, 1.0]), t)
     assert np.abs(q - q_ref).max() <= 1e-8 * np.abs(q_ref).max()
     assert q[-1, 1] == pytest.approx(1.0, rel=1e-8)  # x(∞) = v0 m / c
+
+
+def test_a_lightly_damped_slow_mode_beside_a_very_stiff_one_stays_asymptotically_stable():
+    # proportional system, frequencies 1 and 1e5 rad/s, ζ = 0.01 each, in rotated coordinates;
+    # rounding K = Q Λ Qᵀ alone moves the unit eigenvalue by ~ε·1e10 ≈ 2e-6
+    Q, _ = np.linalg.qr(rng(50).normal(size=(3, 3)))
+    w = np.array([1.0, 3e3, 1e5])
+    K = Q @ np.diag(w ** 2) @ Q.T
+    C = Q @ np.diag(2 * 0.01 * w) @ Q.T
+    lam, _, Y = m.quadratic_eigen(np.eye(3), C, K)
+    slow = lam[np.argmin(np.abs(lam))]
+    assert slow.real == pytest.approx(-0.01, rel=1e-6)
+    assert abs(slow.imag) == pytest.approx(np.sqrt(1 - 1e-4), rel=1e-5)
+    assert m.classify(lam, np.eye(3), C, K)[0] == "asymptotically stable"
+    np.testing.assert_allclose(m.pair_parameters(lam[m.pair_roots(lam, Y)])["zeta"], 0.01, rtol=1e-5)

@@ -40,3 +40,8 @@ def test_parse_yaml_caps_alias_expansion():
 def test_parse_yaml_rejects_an_empty_document():
     with pytest.raises(SpecError, match="empty"):
         parse_yaml("", "f.yaml")
+
+
+def test_merge_keys_let_a_mapping_override_an_anchored_one():
+    doc = parse_yaml("base: &b {x: 1, y: 2}\nother:\n  <<: *b\n  y: 3\n", "f.yaml")
+    assert doc.data["other"] == {"x": 1, "y": 3}
