@@ -51,7 +51,7 @@ def available_plots(root: Group) -> list[str]:
             continue
         if any(isinstance(n, Array) and p.endswith("eigenvalues") and np.iscomplexobj(n.data) for p, n in g.walk()):
             names.append(f"eigenvalues-{name}")
-        if any(isinstance(n, Array) and p.endswith("/response") for p, n in g.walk()):
+        if "response/q" in g and "response/t" in g:
             names.append(f"response-{name}")
         if "sweep/min_eigenvalue" in g and "sweep/beta_g" in g:
             names.append(f"cone-{name}")
@@ -266,19 +266,28 @@ def _draw_complex_eigenvalues(ax, group: Group, name: str) -> None:
 
 
 def _draw_response(ax, group: Group, name: str) -> None:
-    resp = next(n for p, n in group.walk() if isinstance(n, Array) and p.endswith("/response"))
-    parent_path = next(p for p, n in group.walk() if n is resp).rsplit("/", 1)[0].lstrip("/")
-    parent = group[parent_path] if parent_path else group
-    t = np.asarray(parent["time"].data) if "time" in parent.children else np.arange(resp.data.shape[0])
-    q = np.asarray(resp.data).real
-    q = q.reshape(q.shape[0], -1)
-    labels = resp.labels[1] if resp.labels and len(resp.labels) > 1 and resp.labels[1] else None
+    """The stored free response q(t), rotations and translations on two y-axes."""
+    t = np.asarray(group["response/t"].data)
+    resp = group["response/q"]
+    q = np.asarray(resp.data).real.reshape(len(t), -1)
+    labels = resp.labels[1] if resp.labels and resp.labels[1] else tuple(f"q{k + 1}" for k in range(q.shape[1]))
+    units = np.asarray(resp.units) if not isinstance(resp.units, str) else np.full(q.shape, resp.units)
+    col_units = [str(units.reshape(q.shape)[0, k]) if units.size == q.size else str(resp.units)
+                 for k in range(q.shape[1])]
+    rotational = [u == "rad" or lab.startswith(("φ", "ζ")) for lab, u in zip(labels, col_units)]
+    twin = ax.twinx() if any(rotational) and not all(rotational) else None
     for k in range(q.shape[1]):
-        ax.plot(t, q[:, k], label=labels[k] if labels else f"q{k + 1}")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel(f"q ({_u(resp) if isinstance(resp.units, str) else 'SI, per coordinate'})")
-    ax.set_title(f"{name}: free response", fontsize=10)
-    ax.legend(fontsize=8)
+        target = twin if (twin is not None and rotational[k]) else ax
+        target.plot(t, q[:, k], "--" if rotational[k] else "-", label=labels[k])
+    ax.set_xlabel(f"t ({_u(group['response/t']) or 's'})")
+    ax.set_ylabel("translation (m)" if twin is not None else f"q ({col_units[0]})")
+    if twin is not None:
+        twin.set_ylabel("rotation (rad), dashed")
+        handles = ax.get_legend_handles_labels()[0] + twin.get_legend_handles_labels()[0]
+        ax.legend(handles, [h.get_label() for h in handles], fontsize=8, loc="upper right")
+    else:
+        ax.legend(fontsize=8)
+    ax.set_title(f"{name}: free response — {group.attrs.get('verdict', '')}", fontsize=10)
     ax.grid(True, alpha=0.3)
 
 

@@ -82,3 +82,13 @@ def test_contact_dynamics_eigenvalue_picture_renders(tmp_path):
     code, _, err = call("plot", str(res), "--plot", "eigenvalues-contact-dynamics", "-o", str(out))
     assert code == 0, err
     assert out.stat().st_size > 20_000
+
+
+def test_modal_eigenvalue_and_response_pictures_render(tmp_path):
+    res = tmp_path / "modal.h5"
+    assert call("analyze", str(SPECS / "modal_three_finger_cylinder.yaml"), "-o", str(res))[0] == 0
+    for which in ("eigenvalues-modal", "response-modal"):
+        out = tmp_path / f"{which}.png"
+        code, _, err = call("plot", str(res), "--plot", which, "-o", str(out))
+        assert code == 0, err
+        assert out.stat().st_size > 20_000
