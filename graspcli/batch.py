@@ -284,11 +284,16 @@ def file_rows(f: h5py.File) -> list[Row]:
 def key_figure(group: "_GroupView | _H5View") -> tuple[str, float, str]:
     """An analyzer's key figure: (path in the group, value, units).
 
-    The group's attr ``key_figure`` names it: a dataset path (its smallest real part is the
+    The group's attr ``margin`` (> 0 where stable, units in ``margin_units``) when it has one;
+    else its attr ``key_figure`` names it: a dataset path (its smallest real part is the
     figure) or a number (path ``@key_figure``). Without that attr: the smallest real part of
     the first dataset named ``eigenvalues`` depth-first, in the group's order (for the planar
     analyzers ``grasp/eigenvalues``). No such dataset: ("", nan, "").
     """
+    margin = group.attr("margin")
+    if isinstance(margin, (int, float, np.number)) and not isinstance(margin, (bool, np.bool_)):
+        units = group.attr("margin_units")
+        return "@margin", float(margin), units if isinstance(units, str) else ""
     named = group.attr("key_figure")
     if isinstance(named, str) and named:
         found = group.dataset(named)

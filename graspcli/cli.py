@@ -29,7 +29,8 @@ Examples:
   graspcli report ex1.h5                             re-render a stored result
   graspcli schema > grasp-spec.schema.json           the spec format (JSON Schema)
 
-Exit status: 0 done (whatever the verdict), 2 invalid input, 3 numerical failure, 1 other.
+Exit status: 0 done (whatever the verdict), 2 invalid input, 3 numerical failure, 1 other
+(for diff: 1 means the results differ).
 Units: SI throughout (m, rad, N, N·m, kg).
 """
 
@@ -349,7 +350,8 @@ def _row_text(row) -> str:
 
     if math.isnan(row.key_figure):
         return f"{row.analyzer} {row.verdict}"
-    name = "λmin" if row.key_figure_path.endswith("eigenvalues") else row.key_figure_path.rsplit("/", 1)[-1]
+    path = row.key_figure_path
+    name = "margin" if path == "@margin" else ("λmin" if path.endswith("eigenvalues") else path.rsplit("/", 1)[-1])
     return f"{row.analyzer} {row.verdict} ({name} {row.key_figure:.6g})"
 
 

@@ -233,7 +233,7 @@ def _point_figures(doc: Document, name: str, text: str, analyzer: str, values: d
         return f"failed: {exc.message}", False, math.nan, None
     lam = key_eigenvalues(group)
     margin = float(np.min(lam.real)) if lam is not None and lam.size else math.nan
-    if "margin" in group.attrs:
+    if "margin" in group.attrs:  # the analyzer's own stability margin (> 0 where stable)
         margin = float(group.attrs["margin"])
     return str(group.attrs.get("verdict", "")), bool(group.attrs.get("stable", False)), margin, lam
 

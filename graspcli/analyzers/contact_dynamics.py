@@ -414,6 +414,8 @@ def analyze(spec, options: dict) -> Group:
         summary_attrs="max_real_part, stability_tolerance, structural_zeros, structural_zeros_reason, "
                       "special_class, closed_form_verdict, equilibrium, dissipation",
         summary_tables="contacts")
+    # the figure batch summaries and sweeps report: > 0 where every deciding root decays
+    root.attrs.update(margin=-float(max_re), margin_name="−max Re λ of the remaining spectrum", margin_units="1/s")
     return root
 
 

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from graspcli.analyzers.planar import definiteness_verdict, sorted_eigh
+from graspcli.analyzers.eigen import definiteness_verdict, sorted_eigh
 from graspcli.errors import NumericalError, SpecError
 from graspcli.results import Group, stiffness_units
 
@@ -485,6 +485,9 @@ def analyze(spec, options: dict) -> Group:
         summary_attrs="stable_cone, stable_set, region, cog_beta_g_deg, verdict_reason, hessian_verdict, "
                       "equilibrium, decoupled, sweep_boundary_deg",
     )
+    # the figure batch summaries and sweeps report: > 0 where the Hessian is positive definite
+    root.attrs.update(margin=float(np.min(root["hessian/eigenvalues"].data)),
+                      margin_name="smallest eigenvalue of ∇²U(0)", margin_units="mixed (N/m, N/rad, N·m/rad)")
     return root
 
 

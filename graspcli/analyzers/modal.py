@@ -914,6 +914,9 @@ def analyze(spec, options: dict) -> Group:
     root.attrs.update(
         summary="matrices/K, matrices/C, roots/eigenvalues, pairs/s, pairs/tau, pairs/omega_n, pairs/zeta",
         summary_attrs=summary_attrs)
+    # the figure batch summaries and sweeps report: > 0 where every root decays
+    root.attrs.update(margin=float(root.attrs["slowest_decay_rate"]), margin_name="slowest decay rate s_min",
+                      margin_units="1/s")
     return root
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from graspcli.analyzers import eigen
 from graspcli.analyzers import planar as pl
 from graspcli.results import POSE_LABELS, POSE_UNITS, WRENCH_UNITS, Group, stiffness_units
 
@@ -37,8 +38,8 @@ def ratio_units(num: np.ndarray, den: np.ndarray) -> np.ndarray:
 
 def add_eigen(group: Group, H: np.ndarray, rtol: float, units_h=None) -> tuple[str, float]:
     """Add eigenvalues (descending), unit eigenvectors (columns) and the definiteness verdict."""
-    lam, V = pl.sorted_eigh(H)
-    verdict, tol = pl.definiteness_verdict(lam, rtol)
+    lam, V = eigen.sorted_eigh(H)
+    verdict, tol = eigen.definiteness_verdict(lam, rtol)
     group.add("stiffness", H, units_h if units_h is not None else stiffness_units(), labels=POSE2)
     group.add("eigenvalues", lam, EIGVAL_UNITS, "descending", labels=(EIG_LABELS,))
     group.add("eigenvectors", V, EIGVEC_UNITS, "column k belongs to eigenvalue k", labels=(POSE_LABELS, EIG_LABELS))
@@ -73,7 +74,7 @@ def finger_group(parent: Group, finger, fi: pl.FingerInputs, red: pl.FingerReduc
         if M.shape[-1] == 0:
             continue
         lam = np.linalg.eigvalsh(M)[..., ::-1]
-        verdict, _ = pl.definiteness_verdict(lam, rtol)
+        verdict, _ = eigen.definiteness_verdict(lam, rtol)
         verdicts.append(verdict)
         units = {"U_aa": "N/m", "schur": "N·m/rad (revolute joints; N/m prismatic)",
                  "U_tt": "mixed"}[name]
@@ -167,4 +168,7 @@ def grasp_result(spec, options: dict, contact: str, inputs, reds, G_o, G, balanc
     bad = [f.name for f, red in zip(spec.planar.fingers, reds)
            if fingers[f.name].attrs["conditions_verdict"] != "stable"]
     root.attrs["fingers_conditions_verdict"] = "stable" if not bad else "violated by " + ", ".join(bad)
+    # the figure batch summaries and sweeps report: > 0 where H is positive definite
+    root.attrs.update(margin=float(np.min(grasp["eigenvalues"].data)), margin_name="smallest eigenvalue of H",
+                      margin_units="mixed (N/m, N/rad, N·m/rad)")
     return root

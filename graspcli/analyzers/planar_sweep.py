@@ -13,6 +13,7 @@ import re
 
 import numpy as np
 
+from graspcli.analyzers import eigen
 from graspcli.analyzers import planar as pl
 
 _FIELD = re.compile(r"^planar\.fingers\[(\d+)\]\.(contact\.(kappa_object|kappa_finger|normal_force|tangential_force)"
@@ -70,7 +71,7 @@ def sweep_figures(spec, options: dict, contact: str, overrides: dict[str, np.nda
     ok = valid & np.all(np.isfinite(H), axis=(-1, -2))
     lam = np.full((n, 3), np.nan)
     if np.any(ok):
-        lam[ok] = pl.sorted_eigh(H[ok])[0]
+        lam[ok] = eigen.sorted_eigh(H[ok])[0]
     rtol = options.get("eigen_rtol", 1e-9)
     tol = rtol * np.nanmax(np.abs(lam), axis=-1, initial=0.0)
     verdict = np.where(np.all(lam > tol[:, None], axis=-1), "stable",

@@ -74,7 +74,7 @@ def test_summary_has_a_row_per_analyzer_with_the_smallest_eigenvalue_read_back_f
         group = root[r["analyzer"]]
         assert r["status"] == "ok" and r["error"] == "" and r["resumed"] == "no"
         assert r["verdict"] == group.attrs["verdict"]
-        assert r["key_figure_path"] == f"{r['analyzer']}/grasp/eigenvalues"
+        assert r["key_figure_path"] == "@margin"  # the analyzer's margin: the smallest eigenvalue of H
         # independent: the smallest eigenvalue of the stored stiffness matrix
         assert float(r["key_figure"]) == pytest.approx(np.linalg.eigvalsh(group["grasp/stiffness"].data).min(),
                                                        rel=1e-12, abs=1e-9)
@@ -174,7 +174,7 @@ def test_plain_log_lines_when_not_a_terminal(tmp_path):
     _, _, stderr = call(str(tmp_path / "specs"), "-o", str(tmp_path / "out"))
     lines = stderr.splitlines()
     assert len(lines) == 2 and all(line.startswith(("[1/2] ok", "[2/2] ok")) for line in lines)
-    assert "sliding unstable (λmin " in lines[0] and "rolling stable (λmin " in lines[0]
+    assert "sliding unstable (margin " in lines[0] and "rolling stable (margin " in lines[0]
     assert "\x1b[" not in stderr
 
 
