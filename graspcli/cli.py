@@ -154,9 +154,12 @@ def report(result: Path, fmt: str, detail: bool) -> None:
               help="text: stable fraction and boundaries; json: the whole result tree.")
 @click.option("--jobs", type=click.IntRange(1), default=1, show_default=True,
               help="Worker processes for fields that cannot be evaluated as stacked arrays.")
+@click.option("--scheduler", metavar="ADDRESS",
+              help="Evaluate point-by-point fields on the Dask cluster of this scheduler (pip install "
+                   "'graspcli[distributed]'; the workers need graspcli installed).")
 @click.option("--no-boundary", is_flag=True, help="Skip locating the stability boundary by bisection.")
 def sweep(spec: str, ranges: tuple[str, ...], lists: tuple[str, ...], output: Path | None,
-          analyzers: tuple[str, ...], fmt: str, jobs: int, no_boundary: bool) -> None:
+          analyzers: tuple[str, ...], fmt: str, jobs: int, scheduler: str | None, no_boundary: bool) -> None:
     """Run the spec's analyzers over a grid of field values and locate the stability boundary.
 
     \b
@@ -184,7 +187,18 @@ def sweep(spec: str, ranges: tuple[str, ...], lists: tuple[str, ...], output: Pa
         axes = [sw.make_axis(data, r, "range") for r in ranges] + [sw.make_axis(data, v, "values") for v in lists]
     except SpecError as exc:
         raise exc.with_file(model.source) from None
-    root = sw.run_sweep(model, axes, analyzers, jobs=jobs, locate_boundary=not no_boundary)
+    if scheduler:
+        from graspcli.batch import DaskBackend
+
+        backend = DaskBackend(scheduler)
+        try:
+            executor = backend.start()
+            root = sw.run_sweep(model, axes, analyzers, jobs=max(jobs, backend.capacity()), executor=executor,
+                                locate_boundary=not no_boundary)
+        finally:
+            backend.close()
+    else:
+        root = sw.run_sweep(model, axes, analyzers, jobs=jobs, locate_boundary=not no_boundary)
     root.children["provenance"] = pipeline.provenance(model)
     if output is not None:
         from graspcli.io.hdf5 import write_result

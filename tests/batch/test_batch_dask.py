@@ -165,3 +165,18 @@ def test_an_unreachable_scheduler_is_an_error_before_anything_is_written(tmp_pat
     with pytest.raises(batching.BatchSetupError, match="cannot reach the Dask scheduler"):
         batching.run_batch(batching.discover([str(specs[0])]), tmp_path / "out", backend)
     assert list((tmp_path / "out").iterdir()) == []
+
+
+def test_a_point_by_point_sweep_on_the_cluster_equals_the_local_sweep(cluster, tmp_path):
+    from conftest import SPECS
+
+    vary = ["--vary", "planar.fingers[0].base[0].tx=0.0249:0.0251:3", "--vary",
+            "fingers[*].contact.kappa_object=-50:100:4", "--analyzer", "rolling", "--no-boundary"]
+    local, remote = tmp_path / "local.h5", tmp_path / "remote.h5"
+    for out, extra in ((local, []), (remote, ["--scheduler", cluster.address])):
+        proc = subprocess.run([sys.executable, "-m", "graspcli", "sweep", str(SPECS / "example1.yaml"), *vary,
+                               "-o", str(out), *extra], env=process_env(), capture_output=True, text=True,
+                              timeout=180)
+        assert proc.returncode == 0, proc.stderr
+    result = diff_paths(remote, local)
+    assert result.same, result.differences[:5]
