@@ -50,6 +50,7 @@ import numpy as np
 
 from graspcli import FORMAT_VERSION, __version__, pipeline
 from graspcli.errors import ExitStatus, GraspcliError, NumericalError, SpecError
+from graspcli.io.atomic import write_bytes
 from graspcli.io.hdf5 import write_result
 from graspcli.results import Array, Group
 from graspcli.spec import load_spec, read_source
@@ -701,7 +702,7 @@ class _Coordinator:
                 target = self.outdir / self.specs[i].output
                 try:
                     target.parent.mkdir(parents=True, exist_ok=True)
-                    _write_atomic(target, outcome.data)
+                    write_bytes(target, outcome.data)
                 except OSError as exc:
                     outcome = Outcome(i, "error", error=f"cannot write {target}: {exc.strerror or exc}")
                 outcome.data = None
@@ -771,45 +772,6 @@ class _signals_to:
 # --- writing ---------------------------------------------------------------------------
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` so that the path holds the old file or the whole new one."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix="." + path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    try:
-        dfd = os.open(path.parent, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(dfd)
-    except OSError:
-        pass
-    finally:
-        os.close(dfd)
-
-
-_UMASK: int | None = None
-
-
-def _umask() -> int:
-    global _UMASK
-    if _UMASK is None:
-        _UMASK = os.umask(0)  # only readable by setting it; restored at once
-        os.umask(_UMASK)
-    return _UMASK
-
-
 def summary_table(report: BatchReport) -> list[dict]:
     """The summary rows (dicts keyed by :data:`SUMMARY_COLUMNS`), one per analyzer of each spec."""
     table = []
@@ -844,7 +806,7 @@ def write_summary(report: BatchReport, command: str) -> None:
     writer.writerow(SUMMARY_COLUMNS)
     for row in table:
         writer.writerow([_csv_value(row[c]) for c in SUMMARY_COLUMNS])
-    _write_atomic(report.outdir / SUMMARY_CSV, buf.getvalue().encode("utf-8"))
+    write_bytes(report.outdir / SUMMARY_CSV, buf.getvalue().encode("utf-8"))
 
     root = Group(attrs={"graspcli_version": __version__, "format_version": FORMAT_VERSION,
                         "kind": "batch-summary", "specs": len(report.specs),

@@ -15,13 +15,12 @@ result carries), so a plot can be made long after the analysis:
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from graspcli.errors import SpecError
+from graspcli.io.atomic import replacing
 from graspcli.results import Array, Group
 
 FORMATS = (".png", ".svg", ".pdf")
@@ -88,15 +87,8 @@ def save_figure(fig, path: Path) -> None:
     suffix = path.suffix.lower()
     if suffix not in FORMATS:
         raise SpecError(f"unsupported figure type {suffix!r} (use {', '.join(FORMATS)})", file=str(path))
-    fd, tmp = tempfile.mkstemp(dir=path.parent or Path("."), prefix=f".{path.name}.", suffix=suffix)
-    os.close(fd)
-    try:
+    with replacing(path, suffix=suffix) as tmp:
         fig.savefig(tmp, format=suffix[1:])
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 # --- the planar grasp ------------------------------------------------------------------------

@@ -19,8 +19,6 @@ Because a group's description lives in its attribute namespace, a group attr nam
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import Union
 
@@ -29,6 +27,7 @@ import numpy as np
 
 from graspcli import FORMAT_VERSION
 from graspcli.errors import ResultFileError
+from graspcli.io.atomic import replacing
 from graspcli.results import Array, Group
 
 __all__ = ["write_result", "read_result", "COMPRESS_ABOVE"]
@@ -62,26 +61,9 @@ def write_result(root: Group, path: Union[str, Path]) -> None:
     if version != FORMAT_VERSION or isinstance(version, bool):
         raise ValueError(f"root attr format_version is {version!r}; this graspcli writes {FORMAT_VERSION}")
 
-    fd, tmp_name = tempfile.mkstemp(dir=path.parent, prefix="." + path.name, suffix=".tmp")
-    tmp = Path(tmp_name)
-    try:
-        os.close(fd)  # h5py opens the file by name
+    with replacing(path) as tmp:
         with h5py.File(tmp, "w", track_order=True) as f:
             _write_group_contents(f, root, attrs, "/")
-            f.flush()
-        # mkstemp creates the file 0600; give it the mode a plain open() would have.
-        os.chmod(tmp, _default_file_mode())
-        with open(tmp, "r+b") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        # BaseException: a Ctrl-C half-way must not leave a partial temporary file behind.
-        try:
-            tmp.unlink()
-        except FileNotFoundError:
-            pass
-        raise
-    _fsync_dir(path.parent)
 
 
 def read_result(path: Union[str, Path]) -> Group:
@@ -187,28 +169,6 @@ def _write_attrs(h5obj: Union[h5py.Group, h5py.File], attrs: dict, where: str) -
 def _check_name(name: object, where: str) -> None:
     if not isinstance(name, str) or not name or "/" in name or name == ".":
         raise ValueError(f"{where}: {name!r} is not a valid child name (non-empty, no '/')")
-
-
-def _default_file_mode() -> int:
-    # The umask can only be read by setting it; the CLI is single-threaded, so the brief
-    # window in which it is 0 is harmless.
-    umask = os.umask(0)
-    os.umask(umask)
-    return 0o666 & ~umask
-
-
-def _fsync_dir(folder: Path) -> None:
-    # Makes the rename itself durable; not possible (nor needed) on every platform.
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
 
 
 # --- reading ---------------------------------------------------------------------------

@@ -12,7 +12,7 @@ import pytest
 
 from graspcli import FORMAT_VERSION
 from graspcli.errors import ResultFileError
-from graspcli.io import hdf5
+from graspcli.io import atomic, hdf5
 from graspcli.io.hdf5 import read_result, write_result
 from graspcli.results import Group, stiffness_units
 
@@ -197,7 +197,7 @@ def test_write_result_removes_the_temporary_file_when_the_rename_fails(tmp_path,
     def failing_replace(src, dst):
         raise PermissionError("target is busy")
 
-    monkeypatch.setattr(hdf5.os, "replace", failing_replace)
+    monkeypatch.setattr(atomic.os, "replace", failing_replace)
     with pytest.raises(PermissionError):
         write_result(sample_tree, tmp_path / "run.h5")
     assert list(tmp_path.iterdir()) == []
@@ -207,8 +207,8 @@ def test_write_result_fsyncs_the_file_before_renaming_it(tmp_path, monkeypatch):
     sample_tree = make_sample_tree()
     events = []
     real_fsync, real_replace = os.fsync, os.replace
-    monkeypatch.setattr(hdf5.os, "fsync", lambda fd: (events.append("fsync"), real_fsync(fd))[1])
-    monkeypatch.setattr(hdf5.os, "replace", lambda a, b: (events.append("replace"), real_replace(a, b))[1])
+    monkeypatch.setattr(atomic.os, "fsync", lambda fd: (events.append("fsync"), real_fsync(fd))[1])
+    monkeypatch.setattr(atomic.os, "replace", lambda a, b: (events.append("replace"), real_replace(a, b))[1])
     write_result(sample_tree, tmp_path / "run.h5")
     assert events.index("fsync") < events.index("replace")
 
