@@ -62,7 +62,7 @@ def cli() -> None:
     """
 
 
-ANALYZER_HELP = "Run only this analyzer (repeatable): sliding, rolling, gravity-spring, contact-dynamics, modal. Default: those the spec names."
+ANALYZER_HELP = "Run only this analyzer (repeatable): sliding, rolling, gravity-spring, contact-dynamics, modal. Default: those the spec names under analyses, or every one its model sections support."
 
 
 @cli.command()
@@ -85,39 +85,42 @@ def analyze(spec: str, output: Path | None, analyzers: tuple[str, ...], fmt: str
 
     env = _env()
     if output is not None:
-        _check_writable(output)
+        _check_writable(output, spec)
     model = load_spec(spec)
     root = pipeline.analyze(model, analyzers)
     root.children["provenance"] = pipeline.provenance(model)
-    if output is not None:
-        from graspcli.io.hdf5 import write_result
-
-        write_result(root, output)
-    _emit(root, fmt, env, detail)
-    if output is not None and fmt == "text":
-        env.stderr.print(f"wrote {output}")
+    _write_and_emit(root, output, fmt, env, detail)
 
 
 @cli.command()
 @click.argument("specs", nargs=-1, required=True, metavar="SPEC...")
 def validate(specs: tuple[str, ...]) -> None:
-    """Check spec files (schema and semantic checks) without analyzing them.
+    """Check spec files: schema, semantic checks, and the checks each analyzer makes of its
+    input (e.g. wrench equilibrium), without writing anything.
 
-    Prints one line per file; exits 2 when any is invalid.
+    Prints one line per file and goes on after a bad one; exits 2 when any is invalid,
+    3 when the only failures are numerical.
     """
+    from graspcli import pipeline
+    from graspcli.errors import NumericalError
     from graspcli.spec import load_spec
 
     env = _env()
-    bad = 0
+    invalid = numerical = 0
     for s in specs:
         try:
-            load_spec(s)
-            env.stdout.print(f"ok       {s}")
+            pipeline.analyze(load_spec(s))
+            env.stdout.print(f"ok         {s}", markup=False, highlight=False, soft_wrap=True)
         except SpecError as exc:
-            bad += 1
-            env.stdout.print(f"invalid  {exc}", markup=False)
-    if bad:
+            invalid += 1
+            env.stdout.print(f"invalid    {exc.with_file(s)}", markup=False, highlight=False, soft_wrap=True)
+        except NumericalError as exc:
+            numerical += 1
+            env.stdout.print(f"numerical  {s}: {exc}", markup=False, highlight=False, soft_wrap=True)
+    if invalid:
         raise SystemExit(int(ExitStatus.INVALID_INPUT))
+    if numerical:
+        raise SystemExit(int(ExitStatus.NUMERICAL))
 
 
 @cli.command()
@@ -136,7 +139,7 @@ def schema() -> None:
               help="text report or the JSON tree.")
 @click.option("--detail", is_flag=True, help="Report every matrix, not just the verdicts and grasp matrices.")
 def report(result: Path, fmt: str, detail: bool) -> None:
-    """Re-render a result file written by `graspcli analyze -o`."""
+    """Re-render a result file: from `analyze -o`, `sweep -o`, or a batch's files and summary.h5."""
     from graspcli.io.hdf5 import read_result
 
     _emit(read_result(result), fmt, _env(), detail)
@@ -170,43 +173,33 @@ def sweep(spec: str, ranges: tuple[str, ...], lists: tuple[str, ...], output: Pa
     Curvatures, contact forces and joint stiffnesses of planar grasps are evaluated as stacked
     arrays (fast); other fields point by point (--jobs to spread them over processes).
     """
-    import yaml
-
     from graspcli import pipeline
     from graspcli import sweep as sw
     from graspcli.spec import load_spec
 
     env = _env()
     if not ranges and not lists:
-        raise SpecError("give at least one --vary PATH=START:STOP:N or --values PATH=v1,v2")
+        raise click.UsageError("give at least one --vary PATH=START:STOP:N or --values PATH=v1,v2")
+    if scheduler and jobs != 1:
+        raise click.UsageError("--jobs sets local workers; with --scheduler the cluster's workers run the points")
     if output is not None:
-        _check_writable(output)
+        _check_writable(output, spec)
     model = load_spec(spec)
-    data = yaml.safe_load(model.text)
-    try:
-        axes = [sw.make_axis(data, r, "range") for r in ranges] + [sw.make_axis(data, v, "values") for v in lists]
-    except SpecError as exc:
-        raise exc.with_file(model.source) from None
+    axes = sw.make_axes(model, ranges, lists)
     if scheduler:
         from graspcli.batch import DaskBackend
 
         backend = DaskBackend(scheduler)
         try:
             executor = backend.start()
-            root = sw.run_sweep(model, axes, analyzers, jobs=max(jobs, backend.capacity()), executor=executor,
+            root = sw.run_sweep(model, axes, analyzers, jobs=max(1, backend.capacity()), executor=executor,
                                 locate_boundary=not no_boundary)
         finally:
             backend.close()
     else:
         root = sw.run_sweep(model, axes, analyzers, jobs=jobs, locate_boundary=not no_boundary)
     root.children["provenance"] = pipeline.provenance(model)
-    if output is not None:
-        from graspcli.io.hdf5 import write_result
-
-        write_result(root, output)
-    _emit(root, fmt, env)
-    if output is not None and fmt == "text":
-        env.stderr.print(f"wrote {output}")
+    _write_and_emit(root, output, fmt, env)
 
 
 @cli.command()
@@ -234,9 +227,10 @@ def plot(result: Path, output: Path | None, which: str | None, list_only: bool) 
             env.stdout.print(name, markup=False)
         return
     output = output or result.with_suffix(".png")
-    _check_writable(output)
+    _check_writable(output, str(result))
+    plotting.check_figure_path(output)
     fig = plotting.make_figure(root, which)
-    plotting.save_figure(fig, output)
+    _writing(output, lambda: plotting.save_figure(fig, output))
     env.stderr.print(f"wrote {output}")
 
 
@@ -486,12 +480,45 @@ def _emit(root, fmt: str, env: Environment, detail: bool = False) -> None:
         (render_report if detail else render_summary)(root, env.stdout)
 
 
-def _check_writable(output: Path) -> None:
+def _write_and_emit(root, output: Path | None, fmt: str, env: Environment, detail: bool = False) -> None:
+    """Write the result file (if asked) and print the report or JSON. JSON is encoded first, so
+    a tree that cannot be encoded fails before any file is written."""
+    text = None
+    if fmt == "json":
+        from graspcli.io.jsonio import result_to_json
+
+        text = result_to_json(root) + "\n"
+    if output is not None:
+        from graspcli.io.hdf5 import write_result
+
+        _writing(output, lambda: write_result(root, output))
+    if text is not None:
+        env.stdout.file.write(text)
+        env.stdout.file.flush()
+    else:
+        _emit(root, fmt, env, detail)
+        if output is not None:
+            env.stderr.print(f"wrote {output}")
+
+
+def _writing(output: Path, write) -> None:
+    """Run ``write``; an operating-system refusal is the user's to fix (exit 2), not a crash."""
+    try:
+        write()
+    except OSError as exc:
+        raise SpecError(f"cannot write: {exc.strerror or exc}", file=str(output)) from None
+
+
+def _check_writable(output: Path, *inputs: str) -> None:
+    """Refuse an output that cannot be written or that would replace one of the inputs."""
     parent = output.parent if str(output.parent) else Path(".")
     if not parent.is_dir():
         raise SpecError(f"cannot write the result: folder {str(parent)!r} does not exist", file=str(output))
     if output.is_dir():
         raise SpecError("cannot write the result: is a directory", file=str(output))
+    for given in inputs:
+        if given != "-" and output.exists() and Path(given).exists() and os.path.samefile(output, given):
+            raise SpecError("the output would replace the input file; choose another -o", file=str(output))
 
 
 def main(argv: list[str] | None = None, env: Environment | None = None) -> None:
@@ -501,9 +528,18 @@ def main(argv: list[str] | None = None, env: Environment | None = None) -> None:
 
 def run(argv: list[str] | None = None, env: Environment | None = None) -> int:
     """Run the CLI and return the exit status instead of exiting (for tests and embedding)."""
+    import warnings
+
     env = env or Environment()
+    previous = _terminate_as_exception()
     try:
-        cli.main(args=argv, prog_name="graspcli", standalone_mode=False, obj=env)
+        with warnings.catch_warnings():
+            # overflow/invalid-value warnings of absurd inputs: the analysis reports the failure itself
+            warnings.filterwarnings("ignore", category=RuntimeWarning, module=r"graspcli\..*")
+            cli.main(args=argv, prog_name="graspcli", standalone_mode=False, obj=env)
+    except Terminated:
+        env.stderr.print("terminated")
+        return 143
     except GraspcliError as exc:
         env.stderr.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
         return int(exc.exit_status)
@@ -524,4 +560,36 @@ def run(argv: list[str] | None = None, env: Environment | None = None) -> int:
         env.stderr.print(f"internal error: {type(exc).__name__}: {exc} (set GRASPCLI_DEBUG=1 for the traceback)",
                          markup=False)
         return int(ExitStatus.ERROR)
+    finally:
+        _restore_sigterm(previous)
     return int(ExitStatus.OK)
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised where the process is so that temporary files are cleaned up."""
+
+
+def _terminate_as_exception():
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def raise_terminated(signum, frame):
+        raise Terminated()
+
+    try:
+        return signal.signal(signal.SIGTERM, raise_terminated)
+    except (ValueError, OSError):
+        return None
+
+
+def _restore_sigterm(previous) -> None:
+    import signal
+
+    if previous is not None:
+        try:
+            signal.signal(signal.SIGTERM, previous)
+        except (ValueError, OSError):
+            pass

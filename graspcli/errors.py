@@ -50,6 +50,8 @@ class SpecError(GraspcliError):
         return self
 
     def __str__(self) -> str:
+        if self.file is None and self.path is None and self.line is None:
+            return self.message  # an error of the command line, not of a file
         where = self.file or "<spec>"
         if self.line is not None:
             where += f":{self.line}"

@@ -16,7 +16,7 @@ import numpy as np
 
 from graspcli import FORMAT_VERSION, __version__
 from graspcli.analyzers import ANALYZERS
-from graspcli.errors import SpecError
+from graspcli.errors import NumericalError, SpecError
 from graspcli.results import Group
 from graspcli.spec.model import GraspSpec
 
@@ -48,6 +48,9 @@ def analyze(spec: GraspSpec, names: tuple[str, ...] = ()) -> Group:
             root.children[name] = ANALYZERS[name].analyze(spec, options)
         except SpecError as exc:
             raise locate(exc, spec) from None
+        except (np.linalg.LinAlgError, FloatingPointError) as exc:
+            # e.g. an SVD that does not converge on absurd magnitudes: a numerical failure
+            raise NumericalError(f"{name}: {exc} (are the spec's magnitudes sensible?)") from None
     return root
 
 

@@ -82,11 +82,16 @@ def make_figure(root: Group, which: str | None = None):
     return fig
 
 
+def check_figure_path(path: Path) -> None:
+    """The figure type is known from the suffix (checked before anything is drawn)."""
+    if path.suffix.lower() not in FORMATS:
+        raise SpecError(f"unsupported figure type {path.suffix.lower()!r} (use {', '.join(FORMATS)})", file=str(path))
+
+
 def save_figure(fig, path: Path) -> None:
     """Write the figure atomically (temporary file in the same folder, then rename)."""
+    check_figure_path(path)
     suffix = path.suffix.lower()
-    if suffix not in FORMATS:
-        raise SpecError(f"unsupported figure type {suffix!r} (use {', '.join(FORMATS)})", file=str(path))
     with replacing(path, suffix=suffix) as tmp:
         fig.savefig(tmp, format=suffix[1:])
 

@@ -35,6 +35,7 @@ from graspcli.spec.load import Document, join_path, parse_yaml
 from graspcli.spec.model import GraspSpec
 
 CHUNK = 50_000  # points per vectorized evaluation: bounds the memory of the stacked matrices
+MAX_POINTS = 10_000_000  # a grid larger than this would not fit the figures in memory
 BISECTION_STEPS = 40
 
 _TOKEN = re.compile(r"([^.\[\]]+)|\[(\d+|\*)\]")
@@ -44,7 +45,7 @@ FIELD_UNITS = {
     "kappa_object": "1/m", "kappa_finger": "1/m", "normal_force": "N", "tangential_force": "N",
     "stiffness": "N·m/rad or N/m", "damping": "N·m·s/rad or N·s/m", "mass": "kg", "tx": "m", "ty": "m",
     "rz": "rad", "r": "m", "r_g": "m", "alpha": "rad", "beta": "rad", "alpha_g": "rad", "beta_g": "rad",
-    "k_x": "N/m", "k_y": "N/m", "k_z": "N/m", "force": "N", "rolling_resistance": "m",
+    "k_x": "N/m", "k_y": "N/m", "k_z": "N/m", "force": "N", "rolling_resistance": "m·s",
 }
 
 
@@ -69,6 +70,7 @@ class SweepFigures:
     margin_name: str = "smallest eigenvalue"
     margin_units: str = ""
     eigen_units: str = ""
+    messages: np.ndarray | None = None  # (P,) str: why a point is invalid or failed ("" elsewhere)
 
 
 # --- parsing ------------------------------------------------------------------------------
@@ -118,8 +120,10 @@ def resolve(data: dict, path: str) -> list[str]:
     parts = parse_path(path)
     found = _expand(data, parts, "") if parts[0] in data else []
     if not found:
-        candidates = [key for key, value in data.items() if isinstance(value, dict)
-                      and _expand(value, parts, key)]
+        reachable = [key for key, value in data.items() if isinstance(value, dict) and _expand(value, parts, key)]
+        candidates = [key for key in reachable if any(_known_field(p) for p in _expand(data[key], parts, key))]
+        if not candidates and len(reachable) == 1:
+            _check_leaf(_expand(data[reachable[0]], parts, reachable[0])[0])  # says "did you mean"
         if len(candidates) == 1:
             found = _expand(data[candidates[0]], parts, candidates[0])
         elif len(candidates) > 1:
@@ -128,6 +132,13 @@ def resolve(data: dict, path: str) -> list[str]:
         raise SpecError(f"field path {path!r} matches nothing in the spec")
     _check_leaf(found[0])
     return found
+
+
+def _known_field(concrete: str) -> bool:
+    """Whether the spec format has a field at this concrete path."""
+    from graspcli.spec.schema import field_schema
+
+    return bool(field_schema(parse_path(concrete)))
 
 
 def _check_leaf(concrete: str) -> None:
@@ -143,6 +154,9 @@ def _check_leaf(concrete: str) -> None:
         close = difflib.get_close_matches(str(parts[-1]), allowed, n=1, cutoff=0.6)
         hint = f" (did you mean {close[0]!r}?)" if close else f" (allowed: {', '.join(allowed)})"
         raise SpecError(f"field path {concrete!r} matches nothing in the spec: unknown key {parts[-1]!r}{hint}")
+    types = field_schema(parts).get("type")  # None where the schema does not say (if/then, anyOf)
+    if types is not None and "number" not in (types if isinstance(types, list) else [types]):
+        raise SpecError(f"field path {concrete!r} is not a number field (a sweep varies numbers)")
 
 
 def set_value(data: dict, concrete: str, value: float) -> None:
@@ -154,8 +168,9 @@ def set_value(data: dict, concrete: str, value: float) -> None:
     node[parts[-1]] = float(value)
 
 
-def parse_range(text: str) -> np.ndarray:
-    """``START:STOP:N`` (linear) or ``START:STOP:Nlog`` (log-spaced) → values."""
+def parse_range(text: str, kind: str | None = None) -> np.ndarray:
+    """``START:STOP:N`` (linear) or ``START:STOP:Nlog`` (log-spaced) → values (SI; ``kind``
+    "angle" or "length" lets START and STOP carry a unit, e.g. ``0 deg:90 deg:10``)."""
     from graspcli.spec.expr import ExpressionError, parse_quantity
 
     pieces = text.split(":")
@@ -164,12 +179,14 @@ def parse_range(text: str) -> np.ndarray:
     log = pieces[2].strip().endswith("log")
     count = pieces[2].strip()[:-3] if log else pieces[2].strip()
     try:
-        start, stop = parse_quantity(pieces[0]), parse_quantity(pieces[1])
+        start, stop = parse_quantity(pieces[0], kind), parse_quantity(pieces[1], kind)
         n = int(count)
     except (ExpressionError, ValueError) as exc:
         raise SpecError(f"cannot read range {text!r}: {exc}") from None
     if n < 2:
         raise SpecError(f"a range needs N >= 2 points, got {n}")
+    if n > MAX_POINTS:
+        raise SpecError(f"a range of {n} points is more than the {MAX_POINTS} a sweep takes")
     if log:
         if start <= 0 or stop <= 0:
             raise SpecError(f"a log-spaced range needs START, STOP > 0, got {text!r}")
@@ -177,12 +194,12 @@ def parse_range(text: str) -> np.ndarray:
     return np.linspace(start, stop, n)
 
 
-def parse_values(text: str) -> np.ndarray:
-    """``v1,v2,...`` → values."""
+def parse_values(text: str, kind: str | None = None) -> np.ndarray:
+    """``v1,v2,...`` → values (SI; see :func:`parse_range` for ``kind``)."""
     from graspcli.spec.expr import ExpressionError, parse_quantity
 
     try:
-        values = [parse_quantity(v.strip()) for v in text.split(",") if v.strip()]
+        values = [parse_quantity(v.strip(), kind) for v in text.split(",") if v.strip()]
     except ExpressionError as exc:
         raise SpecError(f"cannot read values {text!r}: {exc}") from None
     if not values:
@@ -195,10 +212,61 @@ def make_axis(data: dict, assignment: str, kind: str) -> Axis:
     if "=" not in assignment:
         raise SpecError(f"expected PATH=..., got {assignment!r}")
     path, _, spec = assignment.partition("=")
-    values = parse_range(spec) if kind == "range" else parse_values(spec)
     targets = resolve(data, path.strip())
-    leaf = parse_path(targets[0])[-1]
-    return Axis(path=path.strip(), targets=targets, values=values, units=FIELD_UNITS.get(str(leaf), ""))
+    unit_kind = _unit_kind(targets[0])
+    values = parse_range(spec, unit_kind) if kind == "range" else parse_values(spec, unit_kind)
+    units = {"angle": "rad", "length": "m"}.get(unit_kind or "") or field_units(targets[0])
+    return Axis(path=path.strip(), targets=targets, values=values, units=units)
+
+
+_UNIT_IN_TEXT = re.compile(r"(?:,|in)\s+(1/m|m·s|kg·m²|N·m·s/rad|N·s/m|N·m/rad|N/m|N·m|kg|m/s²|rad|1/s|N|m)\b")
+
+
+def field_units(concrete: str) -> str:
+    """The SI units of a spec field: as its schema description states them ("…, N/m"), else by
+    the field's name (:data:`FIELD_UNITS`); "" when neither says."""
+    from graspcli.spec.schema import field_schema
+
+    parts = parse_path(concrete)
+    for depth in (len(parts), len(parts) - 1):
+        m = _UNIT_IN_TEXT.search(str(field_schema(parts[:depth]).get("description", "")))
+        if m:
+            return m.group(1)
+    names = [p for p in parts if isinstance(p, str) and p != "*"]
+    return FIELD_UNITS.get(names[-1], "") if names else ""
+
+
+def make_axes(spec: GraspSpec, ranges: tuple[str, ...] = (), lists: tuple[str, ...] = ()) -> list[Axis]:
+    """The axes of ``--vary`` ranges and ``--values`` lists over the fields of ``spec``."""
+    data = parse_yaml(spec.text, spec.source).data
+    try:
+        axes = [make_axis(data, r, "range") for r in ranges] + [make_axis(data, v, "values") for v in lists]
+    except SpecError as exc:
+        raise exc.with_file(spec.source) from None
+    seen: dict[str, str] = {}
+    for axis in axes:
+        for target in axis.targets:
+            if target in seen:
+                raise SpecError(f"{target} is varied twice (by {seen[target]!r} and {axis.path!r})")
+            seen[target] = axis.path
+    total = int(np.prod([len(a.values) for a in axes]))
+    if total > MAX_POINTS:
+        raise SpecError(f"the grid has {total} points, more than the {MAX_POINTS} a sweep takes; use fewer points")
+    return axes
+
+
+def _unit_kind(concrete: str) -> str | None:
+    """"angle" or "length" when the field's schema is the angle or length quantity."""
+    from graspcli.spec.fields import ANGLE, LENGTH
+    from graspcli.spec.schema import field_schema
+
+    schema = field_schema(parse_path(concrete))
+    units = field_units(concrete)
+    if schema == ANGLE or "carry a unit: rad" in str(schema.get("description", "")) or units == "rad":
+        return "angle"
+    if schema == LENGTH or "carry a unit: m" in str(schema.get("description", "")) or units == "m":
+        return "length"
+    return None
 
 
 # --- evaluation ---------------------------------------------------------------------------
@@ -218,36 +286,43 @@ def _variant(doc: Document, values: dict[str, float]) -> Document:
     return Document(data=data, positions=doc.positions)
 
 
-def _point_figures(doc: Document, name: str, text: str, analyzer: str, values: dict[str, float]):
-    """Analyze one variant; returns (verdict, stable, margin, eigenvalues or None)."""
+def _point_figures(doc: Document, name: str, text: str, analyzer: str, values: dict[str, float]) -> dict:
+    """Analyze one variant: verdict, stable, margin, eigenvalues (or None), message, and the
+    names/units of margin and eigenvalues. A point the spec builder or the analyzer rejects
+    is verdict "invalid", a numerical breakdown "failed"; the message says why."""
     from graspcli.analyzers import ANALYZERS
 
+    out = {"verdict": "invalid", "stable": False, "margin": math.nan, "eigenvalues": None, "message": ""}
     try:
         spec = spec_from_document(_variant(doc, values), name, text)
         options = dict(spec.analyses.get(analyzer, {}))
-        options.setdefault("allow_unbalanced", True)
         group = ANALYZERS[analyzer].analyze(spec, options)
     except SpecError as exc:
-        return f"invalid: {exc.message}", False, math.nan, None
-    except NumericalError as exc:
-        return f"failed: {exc.message}", False, math.nan, None
-    lam = key_eigenvalues(group)
+        return {**out, "message": f"{exc.path}: {exc.message}" if exc.path else exc.message}
+    except (NumericalError, np.linalg.LinAlgError) as exc:
+        return {**out, "verdict": "failed", "message": str(exc)}
+    lam, lam_units = key_eigenvalues(group, with_units=True)
     margin = float(np.min(lam.real)) if lam is not None and lam.size else math.nan
     if "margin" in group.attrs:  # the analyzer's own stability margin (> 0 where stable)
         margin = float(group.attrs["margin"])
-    return str(group.attrs.get("verdict", "")), bool(group.attrs.get("stable", False)), margin, lam
+    return {"verdict": str(group.attrs.get("verdict", "")), "stable": bool(group.attrs.get("stable", False)),
+            "margin": margin, "eigenvalues": lam, "message": "", "eigen_units": lam_units,
+            "margin_name": str(group.attrs.get("margin_name", "smallest eigenvalue")),
+            "margin_units": str(group.attrs.get("margin_units", lam_units))}
 
 
-def key_eigenvalues(group: Group):
+def key_eigenvalues(group: Group, with_units: bool = False):
     """The analyzer's key eigenvalues: the dataset its ``key_figure`` attr names, else the first
-    dataset called ``eigenvalues`` (depth-first)."""
+    dataset called ``eigenvalues`` (depth-first); with ``with_units`` also their units."""
     path = group.attrs.get("key_figure")
-    if isinstance(path, str) and path in group:
-        return np.asarray(group[path].data)
-    for p, node in group.walk():
-        if p.endswith("/eigenvalues") and not isinstance(node, Group):
-            return np.asarray(node.data)
-    return None
+    node = group[path] if isinstance(path, str) and path in group else None
+    if node is None:
+        node = next((n for p, n in group.walk() if p.endswith("/eigenvalues") and not isinstance(n, Group)), None)
+    lam = None if node is None else np.asarray(node.data)
+    if not with_units:
+        return lam
+    units = "" if node is None else (node.units if isinstance(node.units, str) else "mixed")
+    return lam, units
 
 
 def _chunk_task(args):
@@ -295,26 +370,37 @@ def _run_chunks(pool, spec, doc, analyzer, rows, jobs):
     return out
 
 
-def _figures_from_points(results) -> SweepFigures:
-    verdict = np.array([r[0] for r in results], dtype=str)
-    stable = np.array([r[1] for r in results], dtype=bool)
-    margin = np.array([r[2] for r in results], dtype=float)
-    sizes = {r[3].size for r in results if r[3] is not None}
+def _figures_from_points(results: list[dict]) -> SweepFigures:
+    verdict = np.array([r["verdict"] for r in results], dtype=str)
+    stable = np.array([r["stable"] for r in results], dtype=bool)
+    margin = np.array([r["margin"] for r in results], dtype=float)
+    messages = np.array([r["message"] for r in results], dtype=str)
+    sizes = {r["eigenvalues"].size for r in results if r["eigenvalues"] is not None}
     eig = None
     if len(sizes) == 1:
         k = sizes.pop()
-        complex_ = any(np.iscomplexobj(r[3]) for r in results if r[3] is not None)
+        complex_ = any(np.iscomplexobj(r["eigenvalues"]) for r in results if r["eigenvalues"] is not None)
         eig = np.full((len(results), k), np.nan, dtype=complex if complex_ else float)
         for i, r in enumerate(results):
-            if r[3] is not None:
-                eig[i] = r[3].ravel()
-    return SweepFigures(verdict=verdict, stable=stable, margin=margin, eigenvalues=eig)
+            if r["eigenvalues"] is not None:
+                eig[i] = r["eigenvalues"].ravel()
+    meta = next((r for r in results if "margin_name" in r), {})
+    return SweepFigures(verdict=verdict, stable=stable, margin=margin, eigenvalues=eig, messages=messages,
+                        margin_name=meta.get("margin_name", "smallest eigenvalue"),
+                        margin_units=meta.get("margin_units", ""), eigen_units=meta.get("eigen_units", ""))
 
 
 def _concat(parts: list[SweepFigures]) -> SweepFigures:
     first = parts[0]
-    eig = None if first.eigenvalues is None else np.concatenate([p.eigenvalues for p in parts])
-    return SweepFigures(
+    widths = {p.eigenvalues.shape[-1] for p in parts if p.eigenvalues is not None}
+    eig = None
+    if len(widths) == 1:  # a chunk without any valid point may carry None: NaN rows
+        k = widths.pop()
+        dtype = np.result_type(*[p.eigenvalues for p in parts if p.eigenvalues is not None])
+        eig = np.concatenate([p.eigenvalues if p.eigenvalues is not None
+                              else np.full((len(p.verdict), k), np.nan, dtype=dtype) for p in parts])
+    msgs = None if any(p.messages is None for p in parts) else np.concatenate([p.messages for p in parts])
+    return SweepFigures(messages=msgs, 
         verdict=np.concatenate([p.verdict for p in parts]), stable=np.concatenate([p.stable for p in parts]),
         margin=np.concatenate([p.margin for p in parts]), eigenvalues=eig, margin_name=first.margin_name,
         margin_units=first.margin_units, eigen_units=first.eigen_units)
@@ -322,7 +408,8 @@ def _concat(parts: list[SweepFigures]) -> SweepFigures:
 
 # --- boundary ------------------------------------------------------------------------------
 
-def boundaries(spec, doc, analyzer, axes, grid_stable: np.ndarray, jobs=1, executor=None) -> list[np.ndarray]:
+def boundaries(spec, doc, analyzer, axes, grid_stable: np.ndarray, jobs=1, executor=None,
+               grid_valid: np.ndarray | None = None) -> list[np.ndarray]:
     """Per axis k: the points (M, n_axes) where stability changes along axis k, refined by
     bisection on axis k's value; other coordinates are those of the grid line."""
     shape = grid_stable.shape
@@ -333,7 +420,9 @@ def boundaries(spec, doc, analyzer, axes, grid_stable: np.ndarray, jobs=1, execu
             out.append(np.zeros((0, len(axes))))
             continue
         s = np.moveaxis(grid_stable, k, -1)
-        change = s[..., 1:] != s[..., :-1]
+        ok = np.moveaxis(grid_valid, k, -1) if grid_valid is not None else np.ones_like(s)
+        # an edge of the valid input (e.g. a force reaching 0) is not a stability boundary
+        change = (s[..., 1:] != s[..., :-1]) & ok[..., 1:] & ok[..., :-1]
         idx = np.argwhere(change)
         if idx.size == 0:
             out.append(np.zeros((0, len(axes))))
@@ -387,11 +476,15 @@ def run_sweep(spec: GraspSpec, axes: list[Axis], analyzers: tuple[str, ...] = ()
         g.add("stable", figs.stable.reshape(grid_shape), "", "stable per point")
         g.add("margin", figs.margin.reshape(grid_shape), figs.margin_units or "mixed",
               f"{figs.margin_name} per point (> 0 where stable)")
+        if figs.messages is not None and np.any(figs.messages != ""):
+            g.add("message", figs.messages.reshape(grid_shape), "", "why a point is invalid or failed")
         if figs.eigenvalues is not None:
             g.add("eigenvalues", figs.eigenvalues.reshape(grid_shape + figs.eigenvalues.shape[-1:]),
                   figs.eigen_units or "mixed", "eigenvalues per point (last axis)")
         if locate_boundary:
-            found = boundaries(spec, doc, name, axes, figs.stable.reshape(grid_shape), jobs=jobs, executor=executor)
+            valid = ~np.isin(figs.verdict, ("invalid", "failed")).reshape(grid_shape)
+            found = boundaries(spec, doc, name, axes, figs.stable.reshape(grid_shape), jobs=jobs, executor=executor,
+                               grid_valid=valid)
             bg = g.group("boundary", "points where stability changes, refined by bisection along each axis")
             texts = []
             for k, pts in enumerate(found):

@@ -537,3 +537,359 @@ def add_special_class(root: Group, sc: dict, remaining: np.ndarray, opts: dict) 
     g.add("eigenvalues", pair, "1/s", "closed form (notes: m F_n (−κ ± sqrt(κ² − 2(1/k − r)/(m F_n))) "
           + ("" if opts["dissipation"] == "coupled" else "local variant ") + "beside the remaining spectrum",
           labels=(None, ("closed form", "numerical")))
+
+
+# --- vectorized sweeps ---------------------------------------------------------------------
+#
+# ``graspcli sweep`` over the section's physical leaves — curvatures (every form, the ellipsoid
+# form with its on-surface checks), forces, rolling resistances, the inertia (every form, masses
+# included) and the centre of mass — evaluates all points as one stack through the kernels
+# above; the contact geometry (positions, normals, tangents) fixes the frames, R0 and the
+# structural zeros, and a sweep over it (or over anything outside the section) is evaluated
+# point by point. Each point gets what the per-point path gives: the builder's checks become
+# masks ("invalid"), the analyzer's NumericalErrors become "failed", each with a message.
+
+SWEEP_MARGIN = {"margin_name": "−max Re λ of the remaining spectrum", "margin_units": "1/s", "eigen_units": "1/s"}
+
+
+def sweep(spec, options: dict, overrides: dict):
+    """SweepFigures of the analyzer at every point of ``overrides`` (field path → (P,) values),
+    or None when a path is not one of the leaves listed above."""
+    from graspcli.sweep import SweepFigures
+
+    with np.errstate(all="ignore"):  # invalid points compute garbage that is masked out below
+        grasp = batched_grasp(spec, overrides)
+        if grasp is None:
+            return None
+        figures = batched_figures(grasp, {**DEFAULTS, **options})
+    return SweepFigures(**figures, **SWEEP_MARGIN)
+
+
+class BatchedGrasp:
+    """The grasp at P points: the fixed geometry, the swept model arrays (SI units, as in
+    :class:`graspcli.spec.contact_dynamics.ContactDynamicsGrasp`) and why a point is invalid
+    input ("" where it is valid). Invalid points carry the spec's own values, so that every
+    kernel stays defined on the whole stack."""
+
+    def __init__(self, frames, positions, K_object, K_finger, force, rolling_resistance, center_of_mass,
+                 inertia, messages):
+        self.frames = frames  # (2, 3, 3) C_i, columns x_i, y_i, z_i in the object frame
+        self.positions = positions  # (2, 3) m
+        self.K_object = K_object  # (P, 2, 2, 2) 1/m
+        self.K_finger = K_finger  # (P, 2, 2, 2) 1/m
+        self.force = force  # (P, 2, 3) N in C_i
+        self.rolling_resistance = rolling_resistance  # (P, 2) m·s
+        self.center_of_mass = center_of_mass  # (P, 3) m
+        self.inertia = inertia  # (P, 3, 3) kg·m²
+        self.messages = messages  # (P,) object: the first check a point fails, "" if none
+
+
+def batched_grasp(spec, overrides: dict) -> BatchedGrasp | None:
+    """The section's model with the overridden leaves as (P,) arrays, checked point by point as
+    the section's builder checks them; None if a path is not a leaf that can be swept."""
+    from graspcli.sweep import parse_path
+
+    leaves = {}
+    for path, values in overrides.items():
+        parts = parse_path(path)
+        if parts[0] != SECTION:
+            return None
+        leaves[tuple(parts[1:])] = np.asarray(values, dtype=float)
+    if not leaves:
+        return None
+    return _SweptSection(spec, leaves).grasp()
+
+
+def symmetric_positive_definite(M: np.ndarray, rtol: float):
+    """(½(M + Mᵀ), symmetric within rtol·max|M|, positive definite), batched over (...): the
+    builder's check of an inertia, kg·m²."""
+    scale = np.max(np.abs(M), axis=(-2, -1))
+    Mt = np.swapaxes(M, -1, -2)
+    symmetric = np.all(np.abs(M - Mt) <= rtol * scale[..., None, None], axis=(-2, -1))
+    Ms = 0.5 * (M + Mt)
+    return Ms, symmetric, np.linalg.eigvalsh(Ms)[..., 0] > 0
+
+
+def equilibrium_balanced(C: np.ndarray, positions: np.ndarray, com: np.ndarray, F: np.ndarray,
+                         rtol: float) -> np.ndarray:
+    """Whether the forces are in equilibrium (see :func:`equilibrium_residual`), batched over the
+    points: C (2, 3, 3), positions (2, 3) m fixed; com (..., 3) m, F (..., 2, 3) N in C_i."""
+    F_obj = np.einsum("cij,...cj->...ci", C, F)
+    arms = positions - com[..., None, :]
+    net_force = F_obj.sum(-2)
+    net_torque = np.cross(arms, F_obj).sum(-2)
+    U, sigma, _ = np.linalg.svd(C[:, :, 2].T)
+    normals = U[:, :int(np.sum(sigma > 1e-9 * sigma[0]))]  # basis of span(z1, z2): friction takes it
+    residual = net_torque - (net_torque @ normals) @ normals.T
+    f_scale = np.max(np.linalg.norm(F, axis=-1), axis=-1)
+    t_scale = f_scale * np.maximum(np.max(np.linalg.norm(arms, axis=-1), axis=-1), 1e-300)
+    return ((np.linalg.norm(net_force, axis=-1) / f_scale <= rtol)
+            & (np.linalg.norm(residual, axis=-1) / t_scale <= rtol))
+
+
+def _eigenvalues_rows(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues of each matrix of the stack X (P, n, n) and whether they converged; a stack
+    with one failure is redone row by row so that only that point fails."""
+    try:
+        return np.linalg.eigvals(X), np.ones(len(X), dtype=bool)
+    except np.linalg.LinAlgError:
+        lam = np.full(X.shape[:-1], np.nan, dtype=complex)
+        ok = np.zeros(len(X), dtype=bool)
+        for p in range(len(X)):
+            try:
+                lam[p], ok[p] = np.linalg.eigvals(X[p]), True
+            except np.linalg.LinAlgError:
+                pass
+        return lam, ok
+
+
+def batched_figures(g: BatchedGrasp, opts: dict) -> dict:
+    """verdict, stable, margin (−max Re λ of the remaining spectrum, 1/s), all eigenvalues of A
+    (1/s) and messages at every point: the steps of :func:`analyze`, on the stack of points."""
+    C, pos = g.frames, g.positions
+    F = g.force
+    K_r = relative_curvature(g.K_object, g.K_finger)
+    r = lever_arm(C, pos, g.center_of_mass[:, None, :])
+    T = attractive_torque_matrix(K_r, F) + repulsive_torque_matrix(r, F)
+    rate = rolling_resistance_rate(g.rolling_resistance, F)
+    R0, _ = contact_frames_transform(C[0], pos[0], C[1], pos[1])
+    R22 = R0[:2, :2]
+    M11, M22 = acceleration_maps(inertia_in_contact_frame(g.inertia, C[0]), R0)
+    dissipation = opts["dissipation"]
+    A = dynamics_matrix(M11, M22, R22, T[:, 0], T[:, 1], rate[:, 0], rate[:, 1], dissipation)
+
+    # analyze's order: non-finite A (failed), equilibrium (invalid), then the separation (failed)
+    messages = g.messages.copy()
+    invalid = messages != ""
+    failed = ~invalid & ~np.all(np.isfinite(A), axis=(-2, -1))
+    messages[failed] = "the dynamics matrix A has non-finite entries"
+    if not opts["allow_unbalanced"]:
+        unbalanced = ~invalid & ~failed & ~equilibrium_balanced(C, pos, g.center_of_mass, F, opts["equilibrium_rtol"])
+        messages[unbalanced] = (f"{SECTION}.contacts: the contact forces are not in equilibrium; adjust the "
+                                f"forces or set analyses.{NAME}.allow_unbalanced: true")
+        invalid |= unbalanced
+    A = np.where((invalid | failed)[:, None, None], 0.0, A)  # keep the stacked linear algebra finite
+
+    k = int(structural_null_count(R22, opts["geometry_rtol"]))
+    W = structural_null_directions(R22, k)
+    # coupled: S = blkdiag(E, E) is the same at every point; local: it depends on A's D blocks
+    S = structural_complement(rigid_rotation_basis(R0, k), W, A if dissipation == "local" else A[0], dissipation)
+    A_red = restrict(A, S)
+    inseparable = ~invalid & ~failed & ~(invariance_residual(A, S) <= INVARIANCE_LIMIT)
+    messages[inseparable] = "the structural zero eigenvalues could not be separated exactly"
+    failed |= inseparable
+
+    ok = ~invalid & ~failed
+    n = len(ok)
+    lam_all = np.full((n, 8), np.nan, dtype=complex)
+    lam = np.full((n, A_red.shape[-1]), np.nan, dtype=complex)
+    if np.any(ok):
+        lam_ok, conv_all = _eigenvalues_rows(A[ok])
+        red_ok, conv_red = _eigenvalues_rows(A_red[ok])
+        lam_all[ok], lam[ok] = sorted_spectrum(lam_ok), sorted_spectrum(red_ok)
+        diverged = np.flatnonzero(ok)[~(conv_all & conv_red)]
+        failed[diverged] = True
+        messages[diverged] = "eigenvalues of A did not converge"
+        ok = ~invalid & ~failed
+    lam_all[~ok] = np.nan
+    max_re = np.max(lam.real, axis=-1)
+    tol = opts["stability_rtol"] * np.max(np.abs(lam), axis=-1)
+    verdict = np.where(max_re > tol, "unstable", np.where(max_re < -tol, "stable", "borderline"))
+    verdict = np.where(invalid, "invalid", np.where(failed, "failed", verdict)).astype(str)
+    return {"verdict": verdict, "stable": verdict == "stable", "margin": np.where(ok, -max_re, np.nan),
+            "eigenvalues": lam_all, "messages": messages.astype(str)}
+
+
+def _field_path(parts: tuple) -> str:
+    return SECTION + "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in parts)
+
+
+class _SweptSection:
+    """The raw section data of a spec with some leaves replaced by (P,) arrays, turned into a
+    :class:`BatchedGrasp` with the checks of :mod:`graspcli.spec.contact_dynamics`."""
+
+    def __init__(self, spec, leaves: dict):
+        from graspcli.spec.build import Builder
+        from graspcli.spec.load import parse_yaml
+
+        doc = parse_yaml(spec.text, spec.source)
+        self.builder = Builder(doc, spec.source)  # evaluates the raw values that are not swept
+        self.raw = doc.data[SECTION]
+        self.model = spec.sections[SECTION]
+        self.body = spec.object
+        self.leaves = leaves
+        self.used: set = set()
+        self.n = len(next(iter(leaves.values())))
+        self.messages = np.full(self.n, "", dtype=object)
+
+    # -- leaves ---------------------------------------------------------------------------
+
+    def touched(self, *prefixes: tuple) -> bool:
+        return any(key[:len(p)] == p for key in self.leaves for p in prefixes)
+
+    def value(self, parts: tuple, kind: str | None = None, default: float | None = None) -> np.ndarray:
+        """(P,) values of the leaf at ``parts`` (below the section): swept, else as given, else
+        ``default``. A swept value that is not finite makes its point invalid."""
+        if parts in self.leaves:
+            self.used.add(parts)
+            v = self.leaves[parts]
+            finite = self.require(np.isfinite(v), f"{_field_path(parts)}: expected a finite number")
+            return np.where(finite, v, 1.0)
+        node = self.raw
+        try:
+            for part in parts:
+                node = node[part]
+        except (KeyError, IndexError, TypeError):
+            return np.full(self.n, float(default))
+        return np.full(self.n, self.builder.number(node, _field_path(parts), kind))
+
+    def require(self, ok: np.ndarray, why: str) -> np.ndarray:
+        """Mark the points where ``ok`` is False invalid (the first reason of each is kept)."""
+        self.messages[~ok & (self.messages == "")] = why
+        return ok
+
+    def keep(self, ok: np.ndarray, why: str, values: np.ndarray, model: np.ndarray) -> np.ndarray:
+        """``values`` where ``ok``, the spec's own value elsewhere (those points are invalid)."""
+        self.require(ok, why)
+        return np.where(ok.reshape(ok.shape + (1,) * (values.ndim - 1)), values, model)
+
+    # -- the grasp, in the builder's order ------------------------------------------------
+
+    def grasp(self) -> BatchedGrasp | None:
+        m = self.model
+        n = self.n
+        inertia = self.inertia()
+        com = (np.stack([self.value(("center_of_mass", j), "length") for j in range(3)], -1)
+               if self.touched(("center_of_mass",)) else np.broadcast_to(m.center_of_mass, (n, 3)))
+        K_o, K_f, F, kappa = [], [], [], []
+        for i, c in enumerate(m.contacts):
+            Ko = self.curvature(i, "object_curvature", c.K_object)
+            Kf = self.curvature(i, "finger_curvature", c.K_finger)
+            ok = np.linalg.eigvalsh(Ko + Kf)[..., 0] > 0
+            why = (f"{_field_path(('contacts', i, 'finger_curvature'))}: the relative curvature K_r = K_object "
+                   "+ K_finger must be positive definite for a single point of contact")
+            K_o.append(self.keep(ok, why, Ko, c.K_object))
+            K_f.append(self.keep(ok, why, Kf, c.K_finger))
+            F.append(self.force(i, c.force))
+            kappa.append(self.rolling_resistance(i, c.rolling_resistance))
+        if inertia is None or self.used != set(self.leaves):
+            return None
+        C = np.stack([c.frame for c in m.contacts])
+        pos = np.stack([c.position for c in m.contacts])
+        return BatchedGrasp(C, pos, np.stack(K_o, 1), np.stack(K_f, 1), np.stack(F, 1), np.stack(kappa, 1),
+                            com, inertia, self.messages)
+
+    def curvature(self, i: int, which: str, model: np.ndarray) -> np.ndarray:
+        """(P, 2, 2) curvature of contact i's object or finger surface, 1/m."""
+        from graspcli.spec import contact_dynamics as sec
+
+        key = ("contacts", i, which)
+        spec = self.raw["contacts"][i][which]
+        if not self.touched(key) or isinstance(spec, str):
+            return np.broadcast_to(model, (self.n, 2, 2))
+        form = next(f for f in sec.CURVATURE_FORMS if f in spec)
+        v = lambda *p, kind=None, default=None: self.value(key + p, kind, default)  # noqa: E731
+        where = _field_path(key + (form,))
+        if form in ("sphere", "cylinder"):
+            R = v(form, kind="length")
+            ok, why = R != 0, f"{where}: the radius must be nonzero (use 'flat' for a plane)"
+            R = np.where(ok, R, 1.0)
+            K = (np.eye(2) / R[:, None, None] if form == "sphere"
+                 else sec.principal_curvature_matrix(0.0, 1.0 / R, v("axis", kind="angle", default=0.0)))
+        elif form == "principal":
+            ok, why = np.ones(self.n, dtype=bool), ""
+            K = sec.principal_curvature_matrix(v("principal", 0), v("principal", 1),
+                                               v("direction", kind="angle", default=0.0))
+        elif form == "matrix":
+            K = np.stack([np.stack([v("matrix", a, b) for b in range(2)], -1) for a in range(2)], -2)
+            scale = np.maximum(np.max(np.abs(K), axis=(-2, -1)), 1e-300)
+            ok = np.abs(K[:, 0, 1] - K[:, 1, 0]) <= sec.SYMMETRY_RTOL * scale
+            why = f"{where}: a curvature matrix is symmetric"
+            K = 0.5 * (K + np.swapaxes(K, -1, -2))
+        elif form == "ellipsoid":
+            K, ok = self.ellipsoid_curvature(i, key)
+            why = ""  # ellipsoid_curvature gave the reasons
+        else:  # {flat: true} has no numeric leaf
+            return np.broadcast_to(model, (self.n, 2, 2))
+        return self.keep(ok, why, K, model)
+
+    def ellipsoid_curvature(self, i: int, key: tuple) -> tuple[np.ndarray, np.ndarray]:
+        """The ellipsoid form with the builder's checks: semi-axes > 0, the position on the
+        surface and the normal its outward normal (within GEOMETRY_TOL)."""
+        from graspcli.spec import contact_dynamics as sec
+
+        c = self.model.contacts[i]
+        where = _field_path(key + ("ellipsoid",))
+        axes = np.stack([self.value(key + ("ellipsoid", j), "length") for j in range(3)], -1)
+        center = np.stack([self.value(key + ("center", j), "length", default=0.0) for j in range(3)], -1)
+        ok = self.require(np.all(axes > 0, axis=-1), f"{where}: the semi-axes must be > 0")
+        axes = np.where(ok[:, None], axes, 1.0)
+        q = c.position - center
+        level = np.sqrt(np.sum((q / axes) ** 2, axis=-1))
+        ok &= self.require(np.abs(level - 1.0) <= sec.GEOMETRY_TOL,
+                           f"{where}: the contact position is not on the ellipsoid")
+        grad = q / axes ** 2
+        normal = grad / np.linalg.norm(grad, axis=-1, keepdims=True)
+        ok &= self.require(np.linalg.norm(normal - c.frame[:, 2], axis=-1) <= sec.GEOMETRY_TOL,
+                           f"{_field_path(('contacts', i, 'normal'))}: the contact's normal is not the "
+                           "ellipsoid's outward normal at the position")
+        return sec.ellipsoid_curvature(axes, center, c.position, c.frame), ok
+
+    def force(self, i: int, model: np.ndarray) -> np.ndarray:
+        """(P, 3) force of finger i on the object in C_i, N: F_z < 0 (or F_n > 0)."""
+        key = ("contacts", i)
+        c = self.raw["contacts"][i]
+        if not self.touched(key + ("force",), key + ("normal_force",), key + ("tangential_force",)):
+            return np.broadcast_to(model, (self.n, 3))
+        if "force" in c:  # a swept normal_force beside it is invalid everywhere: left unused
+            F = np.stack([self.value(key + ("force", j)) for j in range(3)], -1)
+            return self.keep(F[:, 2] < 0, f"{_field_path(key + ('force', 2))}: F_z must be < 0 (the finger pushes)",
+                             F, model)
+        Fn = self.value(key + ("normal_force",))
+        zero = np.zeros(self.n)
+        Ft = [self.value(key + ("tangential_force", j)) if "tangential_force" in c else zero for j in range(2)]
+        return self.keep(Fn > 0, f"{_field_path(key + ('normal_force',))}: must be > 0",
+                         np.stack([Ft[0], Ft[1], -Fn], -1), model)
+
+    def rolling_resistance(self, i: int, model: float) -> np.ndarray:
+        """(P,) κ_f of contact i, m·s (>= 0): its own, else the section's."""
+        own = ("contacts", i, "rolling_resistance")
+        shared = ("rolling_resistance",)
+        if shared in self.leaves:  # the schema bounds it even where no contact uses it
+            self.require(self.value(shared) >= 0, f"{_field_path(shared)}: must be >= 0")
+        key = own if own in self.leaves or "rolling_resistance" in self.raw["contacts"][i] else shared
+        if key not in self.leaves:
+            return np.full(self.n, model)
+        kappa = self.value(key)
+        return self.keep(kappa >= 0, f"{_field_path(key)}: must be >= 0", kappa, np.full(self.n, model))
+
+    def inertia(self) -> np.ndarray | None:
+        """(P, 3, 3) inertia about the centre of mass, kg·m², symmetric positive definite; None
+        for a swept leaf the given form does not have."""
+        from graspcli.spec import contact_dynamics as sec
+
+        model = self.model.inertia
+        if not self.touched(("inertia",)):
+            return np.broadcast_to(model, (self.n, 3, 3))
+        spec = self.raw["inertia"]
+        key = ("inertia",)
+        where = _field_path(key)
+        if isinstance(spec, list):
+            M = np.stack([np.stack([self.value(key + (a, b)) for b in range(3)], -1) for a in range(3)], -2)
+        else:
+            form = next(f for f in ("principal", "ellipsoid", "box") if f in spec)
+            M = np.zeros((self.n, 3, 3))
+            if form == "principal":
+                for j in range(3):
+                    M[:, j, j] = self.value(key + (form, j))
+            else:
+                dims = np.stack([self.value(key + (form, j), "length") for j in range(3)], -1)
+                mass = self.value(key + ("mass",), default=self.body.mass)
+                self.require(np.all(dims > 0, axis=-1), f"{where}.{form}: the dimensions must be > 0")
+                self.require(mass > 0, f"{where}.mass: must be > 0")
+                a2 = dims ** 2
+                s = a2.sum(-1, keepdims=True) - a2  # b²+c², a²+c², a²+b²
+                M[:, range(3), range(3)] = mass[:, None] * s / (5.0 if form == "ellipsoid" else 12.0)
+        Ms, symmetric, definite = symmetric_positive_definite(M, sec.SYMMETRY_RTOL)
+        self.require(symmetric, f"{where}: the inertia matrix must be symmetric")
+        return self.keep(definite, f"{where}: the inertia matrix must be positive definite", Ms, model)

@@ -28,3 +28,11 @@ def definiteness_verdict(eigenvalues: np.ndarray, rtol: float) -> tuple[str, flo
     if np.any(lam < -tol):
         return "unstable", tol
     return "not guaranteed", tol
+
+
+def definiteness_verdicts(eigenvalues: np.ndarray, rtol: float) -> np.ndarray:
+    """:func:`definiteness_verdict` for a stack of eigenvalue vectors (..., k) → (...) str."""
+    lam = np.asarray(eigenvalues, float)
+    tol = np.maximum(rtol * np.max(np.abs(lam), axis=-1), np.finfo(float).tiny)[..., None]
+    return np.where(np.all(lam > tol, axis=-1), "stable",
+                    np.where(np.any(lam < -tol, axis=-1), "unstable", "not guaranteed"))

@@ -10,11 +10,16 @@ M = r_g m g (N·m) normalises the stiffness sums: a = A/M, …, s = S/M.
 
 Kernels are pure numpy on stacks: leading batch shape ``(...)``, fingers on the last axis of
 per-finger inputs (``r``, ``alpha`` ``(..., n)``; ``k``, ``delta`` ``(..., n, 3)``).
+``sweep`` (end of the module) is the vectorized hook of ``graspcli sweep``: all grid points of
+swept stiffnesses, states, contacts, COG and mass as one stack.
 """
 
 from __future__ import annotations
 
 import math
+import re
+from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -579,3 +584,329 @@ def _sweep(root: Group, grasp, opts, sums, M, tilde, r, alpha, k, delta) -> None
     sw.attrs.update(points=n, boundary_beta_g=boundary, boundary_beta_g_deg=math.degrees(boundary),
                     agree=bool(np.all(by_theorem == by_eigen)), equilibrium_at_each_point=bool(grasp.solve_delta_z))
     root.attrs["sweep_boundary_deg"] = math.degrees(boundary)
+
+
+
+# --- vectorized sweep (``graspcli sweep``) ------------------------------------------------------
+#
+# The hook stacks the sweep's P points along the kernels' leading batch axis and gives, at every
+# point, what graspcli.sweep's point-by-point path (spec rebuilt, then analyze) gives: the same
+# builder checks ("invalid"), the same equilibrium test (with solve_delta_z, δ_z re-solved at each
+# point's COG, mass, stiffnesses and contacts), the same Theorem 1 and eigenvalue verdicts, the
+# same breakdowns ("failed").
+
+#: The fields the hook stacks; any other field (or one given in the other form, e.g. cog.r when
+#: the COG is a point) makes it return None, and the sweep runs point by point.
+_SWEPT_FIELD = re.compile(
+    r"^gravity_spring\.(?:fingers\[(?P<i>\d+)\]\.(?:(?P<vec>stiffness|displacement|force)\[(?P<j>\d+)\]"
+    r"|contact\.(?:(?P<polar>r|alpha)|point\[(?P<pj>\d+)\]))"
+    r"|cog\.(?:(?P<cog>r|alpha|beta)|point\[(?P<cj>\d+)\]))$")
+MASS_FIELD = "object.mass"
+#: The builder's slack on 0 ≤ β_g ≤ π (spec/gravity_spring.py, _cog).
+BETA_SLACK = 1e-12
+NOT_BALANCED = f"{SECTION}.fingers: the grasp is not in equilibrium (eqs. 5–6)"
+NOT_FINITE = "the Hessian or the Schur complement is not finite"
+ILL_CONDITIONED = "Theorem 1 and the eigenvalues of the Hessian disagree: the Hessian is too ill-conditioned to decide"
+
+
+@dataclass
+class SweptGrasp:
+    """The grasp at each of P sweep points as the section builder would build it (SI).
+
+    ``message`` says why the builder would reject a point ("" where it would not). δ_z is as
+    given (0 for a 2-item state), not yet solved.
+    """
+
+    r: np.ndarray  # (P, n) m
+    alpha: np.ndarray  # (P, n) rad
+    k: np.ndarray  # (P, n, 3) N/m
+    delta: np.ndarray  # (P, n, 3) m, > 0 compression
+    mass: np.ndarray  # (P,) kg
+    cog_r: np.ndarray  # (P,) m
+    cog_alpha: np.ndarray  # (P,) rad
+    cog_beta: np.ndarray  # (P,) rad, clamped to [0, π] as the builder does
+    g: float  # m/s²
+    message: np.ndarray  # (P,) str
+
+    @property
+    def valid(self) -> np.ndarray:
+        return self.message == ""
+
+    def take(self, idx) -> "SweptGrasp":
+        """The points ``idx`` only."""
+        return SweptGrasp(**{name: v if name == "g" else v[idx] for name, v in vars(self).items()})
+
+
+def _raw_vector(items: list, size: int, kind: str | None) -> np.ndarray:
+    """Spec items in SI as the builder reads them, zero-padded to ``size``."""
+    from graspcli.spec.expr import parse_quantity
+
+    v = np.zeros(size)
+    for j, item in enumerate(items):
+        v[j] = parse_quantity(item, kind)
+    return v
+
+
+@lru_cache(maxsize=8)
+def _document(text: str, source: str):
+    """The spec's parsed document, read-only (the bisection of a sweep asks for it ~40 times)."""
+    from graspcli.spec.load import parse_yaml
+
+    return parse_yaml(text, source)
+
+
+def swept_grasp(grasp, data: dict, overrides: dict[str, np.ndarray]) -> SweptGrasp | None:
+    """The grasp ``grasp`` (the built model of ``data``, the spec's plain data) with the fields
+    ``overrides`` maps to (P,) value arrays; None when a field is not one the hook stacks.
+
+    Forces given in the spec stay the given quantity: δ̄_i = −K_i⁻¹ R_giᵀ f_i is recomputed
+    wherever k_i, α_i or f_i change, as the builder would.
+    """
+    from graspcli.spec.gravity_spring import COLLINEAR_RTOL
+
+    n_pts = len(next(iter(overrides.values())))
+    raw_fingers, raw_cog = data[SECTION]["fingers"], data[SECTION]["cog"]
+    n = len(grasp.fingers)
+    r, alpha = np.tile(grasp.r, (n_pts, 1)), np.tile(grasp.alpha, (n_pts, 1))
+    k, delta = np.tile(grasp.stiffness, (n_pts, 1, 1)), np.tile(grasp.displacement, (n_pts, 1, 1))
+    mass = np.full(n_pts, grasp.mass)
+    cog_r, cog_alpha, cog_beta = (np.full(n_pts, v) for v in (grasp.cog_r, grasp.cog_alpha, grasp.cog_beta))
+    message = np.full(n_pts, "", dtype=object)
+
+    def reject(bad, why: str) -> None:  # the first reason a point fails is the one it keeps
+        message[bad & (message == "")] = why
+
+    points: dict[int, np.ndarray] = {}  # contacts given as points, (P, 2)
+    forces: dict[int, np.ndarray] = {}  # states given as forces, (P, 3)
+    restate: set[int] = set()  # fingers whose δ̄ follows from a changed force, k or α
+    moved = False
+    cog_p = None
+    for path, values in overrides.items():
+        values = np.asarray(values, float)
+        reject(~np.isfinite(values), f"{path}: expected a finite number")
+        if path == MASS_FIELD:
+            mass = values.copy()
+            reject(~(mass > 0), f"{path}: must be > 0 for the gravity-spring model")
+            continue
+        m = _SWEPT_FIELD.match(path)
+        if m is None:
+            return None
+        if m["i"] is not None:
+            i = int(m["i"])
+            if i >= n:
+                return None
+            raw = raw_fingers[i]
+            state = "displacement" if "displacement" in raw else "force"
+            if m["vec"] == "stiffness":
+                j = int(m["j"])
+                if j > 2:
+                    return None
+                k[:, i, j] = values
+                reject(~(values > 0), f"{path}: must be > 0")
+                restate.add(i)
+            elif m["vec"] is not None:
+                j = int(m["j"])
+                if m["vec"] != state or j >= len(raw[state]):
+                    return None
+                if state == "displacement":
+                    delta[:, i, j] = values
+                else:
+                    if i not in forces:
+                        forces[i] = np.tile(_raw_vector(raw["force"], 3, None), (n_pts, 1))
+                    forces[i][:, j] = values
+                    restate.add(i)
+            elif m["polar"] is not None:
+                if "point" in raw["contact"]:
+                    return None
+                if m["polar"] == "r":
+                    r[:, i] = values
+                    reject(~(values > 0), f"{path}: must be > 0")
+                else:
+                    alpha[:, i] = values
+                restate.add(i)
+                moved = True
+            else:
+                j = int(m["pj"])
+                if "point" not in raw["contact"] or j > 1:
+                    return None
+                if i not in points:
+                    points[i] = np.tile(_raw_vector(raw["contact"]["point"], 2, "length"), (n_pts, 1))
+                points[i][:, j] = values
+                restate.add(i)
+                moved = True
+        elif m["cog"] is not None:
+            if "point" in raw_cog:
+                return None
+            if m["cog"] == "r":
+                cog_r = values.copy()
+                reject(~(values > 0), f"{path}: must be > 0")
+            elif m["cog"] == "alpha":
+                cog_alpha = values.copy()
+            else:
+                reject(~((values >= -BETA_SLACK) & (values <= math.pi + BETA_SLACK)),
+                       f"{path}: expected 0 ≤ β_g ≤ π (the polar angle from the upward vertical)")
+                cog_beta = np.clip(values, 0.0, math.pi)
+        else:
+            j = int(m["cj"])
+            if "point" not in raw_cog or j > 2:
+                return None
+            if cog_p is None:
+                cog_p = np.tile(_raw_vector(raw_cog["point"], 3, "length"), (n_pts, 1))
+            cog_p[:, j] = values
+    for i, p in points.items():
+        r[:, i], alpha[:, i] = np.hypot(p[:, 0], p[:, 1]), np.arctan2(p[:, 1], p[:, 0])
+        reject(~(r[:, i] > 0), f"{SECTION}.fingers[{i}].contact.point: the contact must not be at the common "
+               "point C of the radial springs (r_i > 0)")
+    for i in restate:
+        raw = raw_fingers[i]
+        if "force" not in raw:
+            continue  # a given displacement stays as given
+        f = forces[i] if i in forces else np.tile(_raw_vector(raw["force"], 3, None), (n_pts, 1))
+        local = f if raw.get("force_frame", "base") == "spring" else \
+            np.einsum("...ji,...j->...i", spring_rotations(alpha[:, i]), f)
+        delta[:, i] = -local / k[:, i]
+        if len(raw["force"]) == 2:
+            delta[:, i, 2] = 0.0  # solved by the analyzer
+    if cog_p is not None:
+        cog_r = np.linalg.norm(cog_p, axis=-1)
+        reject(~(cog_r > 0), f"{SECTION}.cog.point: the centre of gravity must not be at C (r_g > 0)")
+        rho = np.hypot(cog_p[:, 0], cog_p[:, 1])
+        cog_alpha = np.where(rho > 0, np.arctan2(cog_p[:, 1], cog_p[:, 0]), 0.0)
+        cog_beta = np.arctan2(rho, cog_p[:, 2])
+    if moved:  # the builder's collinearity check, on the points that pass the others
+        sel = np.flatnonzero(message == "")
+        xy = contact_points(r[sel], alpha[sel])[..., :2]
+        s = np.linalg.svd(xy - xy.mean(axis=-2, keepdims=True), compute_uv=False)
+        bad = np.zeros(n_pts, dtype=bool)
+        bad[sel] = ~(s[:, -1] > COLLINEAR_RTOL * s[:, 0])
+        reject(bad, f"{SECTION}.fingers: the contacts are collinear (expected n ≥ 3 contacts not on one line)")
+    return SweptGrasp(r=r, alpha=alpha, k=k, delta=delta, mass=mass, cog_r=cog_r, cog_alpha=cog_alpha,
+                      cog_beta=cog_beta, g=grasp.g, message=message)
+
+
+def balanced_states(forces, residual, r, cog_r, mass, g, rtol: float) -> np.ndarray:
+    """Is each state in equilibrium within tolerance (the test of ``_check_equilibrium``, batched)?
+
+    ‖Σf + mg‖ ≤ rtol F_s and ‖moment‖ ≤ rtol F_s L with F_s = max(m g, max |f_i|) (N) and
+    L = max(max r_i, r_g) (m); ``forces`` (..., n, 3) N, ``residual`` (..., 6) N and N·m,
+    ``r`` (..., n) m, ``cog_r``, ``mass`` (...) m, kg, ``g`` m/s²; bool (...).
+    """
+    f_scale = np.maximum(np.asarray(mass, float) * g, np.max(np.linalg.norm(forces, axis=-1), axis=-1))
+    reach = np.maximum(np.max(r, axis=-1), cog_r)
+    f_tol, m_tol = rtol * f_scale, rtol * f_scale * reach
+    return ((np.linalg.norm(residual[..., :3], axis=-1) <= f_tol)
+            & (np.linalg.norm(residual[..., 3:], axis=-1) <= m_tol))
+
+
+def theorem1_verdicts(params, tilde, x, rtol: float) -> np.ndarray:
+    """Theorem 1 (eqs. 28–29) with margins, batched: "stable" (c̃ > rtol·c_scale and ẽ2 − x >
+    rtol·x_scale), "unstable" (either below minus its tolerance) or "marginal"; (...) str.
+
+    c_scale = max(|c|, |ηᵀK̃⁻¹η|), x_scale = max(1, |ã|, |b̃|, |d̃|), as the per-point verdict;
+    ``params`` a … s (..., 12), ``tilde`` (ã, b̃, c̃, d̃) (..., 4), ``x`` = cos β_g (...), all 1.
+    """
+    params, tilde = np.asarray(params, float), np.asarray(tilde, float)
+    e2 = quadratic_roots(tilde[..., 0], tilde[..., 1], tilde[..., 3])[..., 0]
+    c_scale = np.maximum(np.maximum(np.abs(params[..., 2]), np.abs(coupling_term(params))), np.finfo(float).tiny)
+    x_scale = np.maximum(1.0, np.max(np.abs(tilde[..., [0, 1, 3]]), axis=-1))
+    mc, mx = tilde[..., 2], e2 - np.asarray(x, float)
+    stable = (mc > rtol * c_scale) & (mx > rtol * x_scale)
+    unstable = (mc < -rtol * c_scale) | (mx < -rtol * x_scale)
+    return np.where(stable, "stable", np.where(unstable, "unstable", "marginal"))
+
+
+def scaled_definiteness_verdicts(H, rtol: float) -> np.ndarray:
+    """:func:`scaled_definiteness`'s verdict on a stack of 6×6 Hessians (..., 6, 6) over (m, rad):
+    "stable", "unstable" or "not guaranteed" (...)."""
+    tiny = np.finfo(float).tiny
+    s_p = np.maximum(np.trace(H[..., :3, :3], axis1=-2, axis2=-1) / 3, tiny)
+    s_phi = np.maximum(np.max(np.abs(H[..., 3:, 3:]), axis=(-2, -1)), tiny)
+    D = np.concatenate([np.repeat(s_p[..., None] ** -0.5, 3, -1), np.repeat(s_phi[..., None] ** -0.5, 3, -1)], -1)
+    lam = np.linalg.eigvalsh(D[..., :, None] * H * D[..., None, :])
+    tol = np.maximum(rtol * np.max(np.abs(lam), axis=-1), tiny)[..., None]
+    return np.where(np.all(lam > tol, axis=-1), "stable",
+                    np.where(np.any(lam < -tol, axis=-1), "unstable", "not guaranteed"))
+
+
+def swept_delta(sg: SweptGrasp, solve: bool) -> np.ndarray:
+    """δ̄ at every point (P, n, 3) m, δ_z re-solved for equilibrium at each point's COG when ``solve``."""
+    if not solve:
+        return sg.delta
+    delta = sg.delta.copy()
+    p_g = cog_point(sg.cog_r, sg.cog_alpha, sg.cog_beta)
+    delta[..., 2] = vertical_equilibrium_delta_z(sg.r, sg.alpha, sg.k, sg.delta, p_g, sg.mass, sg.g)
+    return delta
+
+
+def swept_verdicts(sg: SweptGrasp, solve: bool, opts: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """At points that pass the builder's checks: the analyzer's verdict ("invalid" where it would
+    reject the state as no equilibrium, "failed" where it would break down), the descending
+    eigenvalues of ∇²U(0) (P, 6; mixed units; nan where invalid or failed) and why ("" elsewhere)."""
+    n_pts = len(sg.mass)
+    verdict = np.full(n_pts, "failed", dtype=object)
+    message = np.full(n_pts, NOT_FINITE, dtype=object)
+    lam = np.full((n_pts, 6), np.nan)
+    if n_pts == 0:
+        return verdict, lam, message
+    rtol = float(opts["eigen_rtol"])
+    delta = swept_delta(sg, solve)
+    p_c, p_g = contact_points(sg.r, sg.alpha), cog_point(sg.cog_r, sg.cog_alpha, sg.cog_beta)
+    forces = finger_forces(sg.alpha, sg.k, delta)
+    residual = equilibrium_residual(p_c, forces, p_g, sg.mass, sg.g)
+    balanced = balanced_states(forces, residual, sg.r, sg.cog_r, sg.mass, sg.g, float(opts["equilibrium_rtol"]))
+    rejected = ~balanced & (not opts.get("allow_unbalanced", False))  # the analyzer checks this first
+    verdict[rejected], message[rejected] = "invalid", NOT_BALANCED
+    M = gravity_effect(sg.cog_r, sg.mass, sg.g)
+    params = normalised_parameters(stiffness_sums(sg.r, sg.alpha, sg.k, delta), M)
+    x = np.cos(sg.cog_beta)
+    H = hessian(*hessian_blocks(params, M, x))
+    tilde = schur_parameters(params)
+    ok = ~rejected & np.all(np.isfinite(H), axis=(-2, -1)) & np.all(np.isfinite(tilde), axis=-1)
+    sel = np.flatnonzero(ok)
+    theorem = theorem1_verdicts(params[sel], tilde[sel], x[sel], rtol)
+    eigen = scaled_definiteness_verdicts(H[sel], rtol)
+    conflict = ((theorem == "stable") & (eigen == "unstable")) | ((theorem == "unstable") & (eigen == "stable"))
+    found = np.where(balanced[sel], theorem, "not an equilibrium").astype(object)
+    found[conflict] = "failed"
+    verdict[sel] = found
+    message[sel] = np.where(conflict, ILL_CONDITIONED, "")
+    decided = sel[~conflict]
+    # sorted_eigh's eigenvalues; eigh, not eigvalsh, so they are the per-point path's to the bit
+    lam[decided] = np.linalg.eigh(H[decided])[0][..., ::-1]
+    return verdict, lam, message
+
+
+def sweep(spec, options: dict, overrides: dict):
+    """Vectorized figures over swept stiffnesses, initial states (displacements, forces), contacts,
+    the COG and the object mass; None when another field is swept (then point by point).
+
+    Per point the same as graspcli.sweep's point-by-point path: the verdict ("invalid" where the
+    spec builder or the equilibrium check would reject the point, "failed" where the analyzer
+    would raise NumericalError), ``stable``, the ``margin`` attr (the smallest eigenvalue of
+    ∇²U(0)) and ``hessian/eigenvalues``. The messages name the field and the rule, not verbatim
+    the builder's text.
+    """
+    from graspcli.spec.gravity_spring import DEFAULT_OPTIONS
+    from graspcli.sweep import SweepFigures
+
+    if not overrides:
+        return None
+    opts = {**DEFAULT_OPTIONS, **options}
+    grasp = spec.sections[SECTION]
+    # non-finite sums and bad points are expected here: each becomes an invalid or failed point
+    with np.errstate(all="ignore"):
+        sg = swept_grasp(grasp, _document(spec.text, spec.source).data, overrides)
+        if sg is None:
+            return None
+        message = sg.message.copy()
+        verdict = np.where(message == "", "", "invalid").astype(object)
+        lam = np.full((len(message), 6), np.nan)
+        idx = np.flatnonzero(message == "")
+        try:
+            verdict[idx], lam[idx], message[idx] = swept_verdicts(sg.take(idx), grasp.solve_delta_z, opts)
+        except np.linalg.LinAlgError:
+            return None
+    verdict = verdict.astype(str)
+    return SweepFigures(verdict=verdict, stable=verdict == "stable", margin=np.min(lam, axis=-1), eigenvalues=lam,
+                        margin_name="smallest eigenvalue of ∇²U(0)", margin_units=EIGVAL_UNITS,
+                        eigen_units=EIGVAL_UNITS, messages=message.astype(str))

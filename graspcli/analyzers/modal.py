@@ -17,10 +17,16 @@ Conventions (docs/modal.md "Conventions"):
   ω_n = |λ| (rad/s), ζ = −Re λ / |λ|, τ = 1/s (s; negative: e-folding time of a growing root).
 
 Kernels are pure numpy on stacks (leading batch shape ``(...)``); the classification, root
-pairing and response functions work on one system (n ≤ 6, not a hot path).
+pairing and response functions work on one system (n ≤ 6, not a hot path), with stacked
+counterparts (:func:`pair_roots_batched`, :func:`classify_batched`) for ``graspcli sweep``:
+:func:`sweep` evaluates grids over stiffness, damping, mass and inertia leaves in one stacked
+solve, with the same verdicts, margins and roots as :func:`analyze` point by point.
 """
 
 from __future__ import annotations
+
+import functools
+import re
 
 import numpy as np
 import scipy.linalg
@@ -133,20 +139,22 @@ def contact_jacobian(frames, tip, prismatic) -> np.ndarray:
 def joint_space_inertia(frames, masses, coms, inertias, prismatic) -> np.ndarray:
     """M_θ = Σ_links m Jvᵀ Jv + Jωᵀ (R J_c Rᵀ) Jω (eq. 37 over the joint rates), ``(..., N, N)``.
 
-    Link j is carried by joint j (D–H frame j); ``masses`` (N,) kg, ``coms`` (N, 3) m and
-    ``inertias`` (N, 3, 3) kg·m² (about the centroid) in frame j. Units: kg·m²/rad² (revolute
-    rows/columns), kg (prismatic).
+    Link j is carried by joint j (D–H frame j); ``masses`` (..., N) kg (a batch of mass sets
+    for sweeps), ``coms`` (N, 3) m and ``inertias`` (N, 3, 3) kg·m² (about the centroid) in
+    frame j. Units: kg·m²/rad² (revolute rows/columns), kg (prismatic).
     """
     frames = np.asarray(frames, float)
+    masses = np.asarray(masses, float)
     N = frames.shape[-3] - 1
-    M = np.zeros(frames.shape[:-3] + (N, N))
+    M = np.zeros(np.broadcast_shapes(frames.shape[:-3], masses.shape[:-1]) + (N, N))
     for j in range(N):
-        if masses[j] == 0.0 and not np.any(inertias[j]):
+        m = masses[..., j, None, None]
+        if not np.any(m) and not np.any(inertias[j]):
             continue
         Jv, Jw = point_jacobian(frames, coms[j], prismatic, upto=j + 1)
         R = frames[..., j + 1, :3, :3]
         Ic = R @ inertias[j] @ np.swapaxes(R, -1, -2)
-        M = M + masses[j] * np.swapaxes(Jv, -1, -2) @ Jv + np.swapaxes(Jw, -1, -2) @ Ic @ Jw
+        M = M + m * np.swapaxes(Jv, -1, -2) @ Jv + np.swapaxes(Jw, -1, -2) @ Ic @ Jw
     return M
 
 
@@ -299,22 +307,24 @@ def planar_damping(dq_de, damping) -> np.ndarray:
 def planar_link_inertia(frames, masses, coms, prismatic, dq_de) -> np.ndarray:
     """Σ_j m_j (J_gj ∂q/∂ε)ᵀ (J_gj ∂q/∂ε): the links' point masses moving with the reduced
     motion (eq. 37), (..., 3, 3) on ε. ``frames`` (..., N, 3, 3) planar joint frames in the
-    base frame, ``coms`` (N, 2) m in their own frame, ``masses`` (N,) kg."""
+    base frame, ``coms`` (N, 2) m in their own frame, ``masses`` (..., N) kg."""
     frames = np.asarray(frames, float)
+    masses = np.asarray(masses, float)
     N = frames.shape[-3]
     prismatic = np.asarray(prismatic, bool)
     out = np.zeros(frames.shape[:-3] + (3, 3))
     origins = frames[..., :2, 2]
     xaxes = frames[..., :2, 0]
     for j in range(N):
-        if masses[j] == 0.0:
+        m = masses[..., j, None, None]
+        if not np.any(m):
             continue
         c = np.einsum("...ij,j->...i", frames[..., j, :2, :], np.append(coms[j], 1.0))
         rel = c[..., None, :] - origins  # (..., N, 2)
         turn = np.stack([-rel[..., 1], rel[..., 0]], axis=-1)  # Ω (c − o_k)
         cols = np.where(prismatic[:, None], xaxes, turn) * (np.arange(N) <= j)[:, None]
         V = np.swapaxes(cols, -1, -2) @ dq_de  # (..., 2, 3) com velocity per ε rate
-        out = out + masses[j] * np.swapaxes(V, -1, -2) @ V
+        out = out + m * np.swapaxes(V, -1, -2) @ V
     return out
 
 
@@ -498,9 +508,7 @@ def classify(lam, I, C, K, rtol: float = DEFAULT_ROOT_RTOL) -> tuple[str, str]:
     axis_mask = (np.abs(lam.real) <= rtol * np.abs(lam)) | (np.abs(lam) <= zero_tol)
     growing = np.flatnonzero((lam.real > 0) & ~axis_mask)
     if growing.size:
-        worst = growing[np.argmax(lam.real[growing])]
-        return "unstable", (f"a root with positive real part, λ = {_fmt_root(lam[worst])} 1/s "
-                            f"(the disturbance grows as e^{lam.real[worst]:.4g} t)")
+        return "unstable", _growing_reason(lam[growing[np.argmax(lam.real[growing])]])
     axis = np.flatnonzero(axis_mask)
     if axis.size == 0:
         slow = lam[np.argmax(lam.real)]
@@ -525,18 +533,31 @@ def classify(lam, I, C, K, rtol: float = DEFAULT_ROOT_RTOL) -> tuple[str, str]:
                     + 100 * np.finfo(float).eps * (abs(mu) ** 2 + abs(mu) * c_norm + k_norm))
         geometric = int(np.sum(sv <= null_tol))
         if geometric < len(cl):
-            return "unstable", (f"a defective root on the imaginary axis, λ ≈ {_fmt_root(mu)} 1/s "
-                                f"({len(cl)} roots, {geometric} mode shape(s)): the response grows like t"
-                                + (" (the object drifts freely: neither K nor C restrains it)"
-                                   if cl is zero else ""))
+            return "unstable", _defective_reason(mu, len(cl), geometric, cl is zero)
     count = sum(len(cl) for cl, _ in clusters)
+    return "stable", _semisimple_reason(count - len(zero), len(zero))
+
+
+# the reasons classify() gives, shared with classify_batched()
+def _growing_reason(z) -> str:
+    return (f"a root with positive real part, λ = {_fmt_root(z)} 1/s "
+            f"(the disturbance grows as e^{z.real:.4g} t)")
+
+
+def _defective_reason(mu, roots: int, shapes: int, at_zero: bool) -> str:
+    return (f"a defective root on the imaginary axis, λ ≈ {_fmt_root(mu)} 1/s "
+            f"({roots} roots, {shapes} mode shape(s)): the response grows like t"
+            + (" (the object drifts freely: neither K nor C restrains it)" if at_zero else ""))
+
+
+def _semisimple_reason(undamped: int, zero: int) -> str:
     parts = []
-    if count - len(zero):
-        parts.append(f"{count - len(zero)} undamped root(s) on the imaginary axis (modes C does not damp)")
+    if undamped:
+        parts.append(f"{undamped} undamped root(s) on the imaginary axis (modes C does not damp)")
     if zero:
-        parts.append(f"{len(zero)} zero root(s): K does not restrain every direction, the object can "
+        parts.append(f"{zero} zero root(s): K does not restrain every direction, the object can "
                      "settle at a displaced rest position")
-    return "stable", "not asymptotically: " + "; ".join(parts)
+    return "not asymptotically: " + "; ".join(parts)
 
 
 def _fmt_root(z: complex) -> str:
@@ -665,7 +686,7 @@ def spatial_model(model, spec) -> dict:
     else:  # series
         if "J_blocks" in h and "K_c_blocks" in h and "K_theta_blocks" in h and h["P"] is not None:
             Jb, Kqb = _padded(h["J_blocks"], h["K_theta_blocks"])
-            S = series_contact_stiffness(Jb, np.stack(h["K_c_blocks"]), Kqb)
+            S = series_contact_stiffness(Jb, np.stack(np.broadcast_arrays(*h["K_c_blocks"]), axis=-3), Kqb)
             K = assemble_contacts(h["P"], S)
             out["contact_series_stiffness"] = S
         else:
@@ -696,17 +717,20 @@ def spatial_model(model, spec) -> dict:
 
 
 def _padded(J_blocks, K_blocks) -> tuple[np.ndarray, np.ndarray]:
-    """Per-contact Jacobians (k, 3, m) and joint stiffness (k, m, m), padded to a common m with
-    zero Jacobian columns and unit stiffness (a padded joint then adds no compliance)."""
+    """Per-contact Jacobians (k, 3, m) and joint stiffness (..., k, m, m), padded to a common m
+    with zero Jacobian columns and unit stiffness (a padded joint then adds no compliance); the
+    stiffness blocks may carry a batch shape (sweeps)."""
     m = max(b.shape[-1] for b in J_blocks)
     k = len(J_blocks)
+    batch = np.broadcast_shapes(*(np.shape(Kb)[:-2] for Kb in K_blocks))
     J = np.zeros((k, 3, m))
-    Kq = np.broadcast_to(np.eye(m), (k, m, m)).copy()
+    Kq = np.broadcast_to(np.eye(m), batch + (k, m, m)).copy()
     for i, (Jb, Kb) in enumerate(zip(J_blocks, K_blocks)):
         n = Jb.shape[-1]
         J[i, :, :n] = Jb
-        Kq[i, :n, :n] = Kb
-    if all(np.allclose(Kb, np.diag(np.diag(Kb))) for Kb in K_blocks):
+        Kq[..., i, :n, :n] = Kb
+    J = np.broadcast_to(J, batch + J.shape)  # series_contact_stiffness tells diagonal K_q by ndim
+    if all(np.allclose(Kb, Kb * np.eye(Kb.shape[-1])) for Kb in K_blocks):
         return J, np.diagonal(Kq, axis1=-2, axis2=-1).copy()
     return J, Kq
 
@@ -1019,3 +1043,559 @@ def _joint_kinds(model) -> tuple[str, ...] | None:
     if model.jacobian is None and model.contacts and all(c.finger is not None for c in model.contacts):
         return tuple(kd for c in model.contacts for kd in c.finger.kinds)
     return model.joint_kinds
+
+
+# --------------------------------------------------------------------------------------------
+# Sweeps (graspcli/sweep.py): analyze()'s figures at P points as stacked arrays
+#
+# The hook varies the leaf values that enter K, C and I — joint and contact stiffness and
+# damping, link masses, joint-space inertia, the object's mass and inertia, and (source
+# planar) the planar section's curvatures, contact forces and joint gains — with the geometry
+# (W, J, G, the planar chains) fixed. The spec builder's checks on those leaves are repeated
+# per point ("invalid"), a breakdown per point is "failed". Any other field returns None and
+# sweep.py evaluates point by point.
+
+def pair_roots_batched(lam, Y) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`pair_roots` on a stack of systems: the same pairs in the same order.
+
+    ``lam`` (B, 2n), ``Y`` (B, n, 2n) as from :func:`quadratic_eigen`. Returns the pair indices
+    (B, n, 2) and a mask (B,) of the systems whose roots pair up (where it is False,
+    :func:`pair_roots` raises NumericalError). Ties are broken as there: by position after a
+    stable sort on the same keys.
+    """
+    lam = np.asarray(lam, complex)
+    B, m = lam.shape
+    n = m // 2
+    rows = np.arange(B)
+    re, im = lam.real, lam.imag
+    free = np.ones((B, m), bool)
+    first = np.zeros((B, n), int)
+    second = np.zeros((B, n), int)
+    count = np.zeros(B, int)
+    ok = np.ones(B, bool)
+    # complex roots, Im λ > 0 in order of (−Im λ, Re λ), each with the nearest free conjugate
+    by_imag = np.lexsort((re, -im), axis=-1)
+    for t in range(m):
+        a = by_imag[:, t]
+        active = im[rows, a] > 0
+        if not np.any(active):
+            break
+        cand = free & (im < 0)
+        dist = np.where(cand, np.abs(lam - np.conj(lam[rows, a])[:, None]), np.inf)
+        b = np.argmin(dist, axis=-1)
+        ok &= ~active | np.isfinite(dist[rows, b])
+        slot = np.minimum(count, n - 1)
+        first[rows, slot] = np.where(active, a, first[rows, slot])
+        second[rows, slot] = np.where(active, b, second[rows, slot])
+        free[rows, a] &= ~active
+        free[rows, b] &= ~active
+        count += active
+    # real roots, by descending Re λ, greedily by the alignment of their mass-normalised shapes
+    n_real = free.sum(axis=-1)
+    ok &= n_real % 2 == 0
+    by_real = np.lexsort((-re, ~free), axis=-1)  # the free roots first, as sorted(free, key=−Re)
+    Yr = np.take_along_axis(Y, by_real[:, None, :], axis=-1)
+    align = np.abs(np.swapaxes(Yr.conj(), -1, -2) @ Yr)
+    pos = np.arange(m)
+    left = pos[None, :] < n_real[:, None]  # positions in by_real still to pair
+    align[:, pos, pos] = -1.0
+    for _ in range(n):
+        active = left.sum(axis=-1) >= 2
+        if not np.any(active):
+            break
+        masked = np.where(left[:, :, None] & left[:, None, :], align, -np.inf)
+        i, j = np.divmod(np.argmax(masked.reshape(B, m * m), axis=-1), m)
+        a, b = by_real[rows, i], by_real[rows, j]
+        a, b = np.where(re[rows, b] > re[rows, a], b, a), np.where(re[rows, b] > re[rows, a], a, b)
+        slot = np.minimum(count, n - 1)
+        first[rows, slot] = np.where(active, a, first[rows, slot])
+        second[rows, slot] = np.where(active, b, second[rows, slot])
+        left[rows, i] &= ~active
+        left[rows, j] &= ~active
+        count += active
+    la, lb = lam[rows[:, None], first], lam[rows[:, None], second]
+    order = np.lexsort((-(la + lb).real, np.sqrt(np.abs(la * lb))), axis=-1)
+    pairs = np.stack([np.take_along_axis(first, order, -1), np.take_along_axis(second, order, -1)], axis=-1)
+    return pairs, ok & (count == n)
+
+
+def classify_batched(lam, I, C, K, rtol: float = DEFAULT_ROOT_RTOL) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`classify` on a stack of systems: (B,) classifications and the verdicts analyze()
+    gives ("asymptotically stable", or "<classification>: <reason>" with classify's reason).
+
+    ``lam`` (B, 2n) the roots (in analyze's pair order: the reasons name the first root of
+    the kind found), I, C, K (B, n, n). Roots on the imaginary axis are grouped and tested as
+    there — clusters of nearby roots by ascending Im λ, the zero roots first; a cluster is
+    defective when the null space of Q(μ) = μ² E + μ C̃ + K̃ (mass-normalised) at its centre
+    is smaller than the cluster — with one stacked SVD over every cluster of every system.
+    """
+    lam = np.asarray(lam, complex)
+    B, m = lam.shape
+    mag = np.abs(lam)
+    zero_tol = np.maximum(rtol * np.max(mag, axis=-1, initial=0.0), np.finfo(float).tiny)
+    axis = (np.abs(lam.real) <= rtol * mag) | (mag <= zero_tol[:, None])
+    growing = (lam.real > 0) & ~axis
+    grows = np.any(growing, axis=-1)
+    settles = ~grows & np.any(axis, axis=-1)
+    kind = np.where(grows, "unstable", np.where(settles, "stable", "asymptotically stable")).astype(object)
+    verdict = kind.copy()
+    worst = np.argmax(np.where(growing, lam.real, -np.inf), axis=-1)
+    for b in np.flatnonzero(grows):
+        verdict[b] = "unstable: " + _growing_reason(lam[b, worst[b]])
+    sel = np.flatnonzero(settles)
+    if sel.size == 0:
+        return kind, verdict
+    L, on, tol = lam[sel], axis[sel], zero_tol[sel]
+    S = sel.size
+    n = K.shape[-1]
+    _, Ct, Kt = mass_normalised(I[sel], C[sel], K[sel])
+    c_norm = np.linalg.norm(Ct, 2, axis=(-2, -1))
+    k_norm = np.linalg.norm(Kt, 2, axis=(-2, -1))
+    zero = on & (np.abs(L) <= tol[:, None])
+    # the non-zero axis roots by ascending Im λ; a root joins the previous one's cluster when
+    # within 10·rtol·|λ| of it, and a cluster's spread ρ is set by its first root
+    ranked = np.argsort(np.where(on & ~zero, L.imag, np.inf), axis=-1, kind="stable")
+    Ls = np.take_along_axis(L, ranked, -1)
+    member = np.take_along_axis(on & ~zero, ranked, -1)
+    near = np.abs(Ls - np.roll(Ls, 1, axis=-1)) <= 10 * rtol * np.abs(Ls)
+    near[:, 0] = False
+    start = member & ~near
+    cluster = np.cumsum(start, axis=-1) - 1
+    # column 0: the zero cluster; columns 1…m: the others in order
+    onehot = member[:, :, None] & (cluster[:, :, None] == np.arange(m))  # (S, roots, clusters)
+    size = np.concatenate([zero.sum(-1)[:, None], onehot.sum(axis=1)], axis=-1)
+    imag_sum = np.where(onehot, Ls.imag[:, :, None], 0.0).sum(axis=1)
+    mu = np.concatenate([np.zeros((S, 1)), imag_sum / np.maximum(size[:, 1:], 1)], axis=-1) * 1j
+    first = np.where(onehot & start[:, :, None], np.abs(Ls)[:, :, None], 0.0).sum(axis=1)
+    rho = np.concatenate([tol[:, None], 10 * rtol * first], axis=-1)
+    s_i, c_i = np.nonzero(size > 0)
+    mu_k = mu[s_i, c_i]
+    Q = mu_k[:, None, None] * mu_k[:, None, None] * np.eye(n) + mu_k[:, None, None] * Ct[s_i] + Kt[s_i]
+    sv = np.linalg.svd(Q, compute_uv=False)
+    a_mu, r = np.abs(mu_k), rho[s_i, c_i]
+    null_tol = (10 * r * (2 * a_mu + c_norm[s_i] + r)
+                + 100 * np.finfo(float).eps * (a_mu ** 2 + a_mu * c_norm[s_i] + k_norm[s_i]))
+    shapes = np.zeros((S, m + 1), int)
+    shapes[s_i, c_i] = np.sum(sv <= null_tol[:, None], axis=-1)
+    defective = (size > 0) & (shapes < size)
+    bad = np.argmax(defective, axis=-1)
+    for k, b in enumerate(sel):
+        c = bad[k]
+        if defective[k, c]:
+            kind[b] = "unstable"
+            verdict[b] = "unstable: " + _defective_reason(mu[k, c], int(size[k, c]), int(shapes[k, c]), c == 0)
+        else:
+            verdict[b] = "stable: " + _semisimple_reason(int(size[k, 1:].sum()), int(size[k, 0]))
+    return kind, verdict
+
+
+def positive_definite(M, rtol: float = DEFAULT_EIGEN_RTOL) -> np.ndarray:
+    """Whether :func:`definiteness` calls each matrix of a stack "positive definite", ``(...)``."""
+    lam = np.linalg.eigvalsh(equilibrate(M))
+    scale = np.max(np.abs(lam), axis=-1)
+    return (scale > 0) & np.all(lam > (rtol * scale)[..., None], axis=-1)
+
+
+def sweep_figures(I, C, K, usable, eig_rtol: float = DEFAULT_EIGEN_RTOL, root_rtol: float = DEFAULT_ROOT_RTOL):
+    """What :func:`analyze` reports at each of P systems I q̈ + C q̇ + K q = 0 (..., n, n):
+    verdict (str; "failed" where analyze raises NumericalError, "" where not ``usable``),
+    stable, margin = slowest decay rate (1/s), the 2n roots in analyze's pair order (1/s; NaN
+    where not computed; None if none is) and why a point failed ("" elsewhere). Returns None
+    when the stacked eigen solve breaks down.
+    """
+    usable = np.asarray(usable, bool)
+    P = usable.shape[0]
+    n = K.shape[-1]
+    shape = (P, n, n)
+    I, C, K = (np.broadcast_to(M, shape) for M in (I, C, K))
+    verdict = np.full(P, "", dtype=object)
+    why = np.full(P, "", dtype=object)
+    stable = np.zeros(P, bool)
+    margin = np.full(P, np.nan)
+    idx = np.flatnonzero(usable)
+    finite = np.all(np.isfinite(I[idx]) & np.isfinite(C[idx]) & np.isfinite(K[idx]), axis=(-2, -1))
+    verdict[idx[~finite]], why[idx[~finite]] = "failed", "K, C or I has non-finite entries"
+    idx = idx[finite]
+    pd = positive_definite(I[idx], eig_rtol) if idx.size else np.zeros(0, bool)
+    verdict[idx[~pd]], why[idx[~pd]] = "failed", "the inertia matrix I is not positive definite"
+    idx = idx[pd]
+    if idx.size == 0:
+        return verdict.astype(str), stable, margin, None, why.astype(str)
+    try:
+        lam, _, Y = quadratic_eigen(I[idx], C[idx], K[idx])
+    except (NumericalError, np.linalg.LinAlgError):
+        return None
+    pairs, paired = pair_roots_batched(lam, Y)
+    verdict[idx[~paired]], why[idx[~paired]] = "failed", "the roots of eq. (49) do not pair up"
+    lam = np.take_along_axis(lam, pairs.reshape(len(idx), 2 * n), axis=-1)[paired]
+    idx = idx[paired]
+    roots = np.full((P, 2 * n), np.nan, dtype=lam.dtype)
+    roots[idx] = lam
+    margin[idx] = np.min(-lam.real, axis=-1)
+    kind, said = classify_batched(lam, I[idx], C[idx], K[idx], root_rtol)
+    verdict[idx] = said
+    stable[idx] = kind != "unstable"
+    return verdict.astype(str), stable, margin, roots, why.astype(str)
+
+
+def sweep(spec, options: dict, overrides: dict):
+    """Vectorized figures over swept stiffness, damping, mass and inertia leaves (None:
+    evaluate point by point). ``overrides`` maps concrete field paths to (P,) values."""
+    from graspcli.sweep import SweepFigures
+
+    model = spec.sections[SECTION]
+    n_points = len(next(iter(overrides.values())))
+    overrides = {path: np.asarray(v, float) for path, v in overrides.items()}
+    if any(path.startswith("object.") for path in overrides) and not set(spec.sections) <= {SECTION, "planar"}:
+        return None  # the object fields are checked by the other sections' builders too
+    build = _planar_sweep_system if model.source == "planar" else _spatial_sweep_system
+    with np.errstate(all="ignore"):  # what invalid points compute is discarded
+        try:
+            system = build(spec, model, overrides, n_points)
+        except NumericalError:  # a breakdown the stacked kernels do not localise to points
+            return None
+        if system is None:
+            return None
+        I, C, K, checks = system
+        invalid = checks.messages != ""
+        failed = ~invalid & (checks.failures != "")
+        got = sweep_figures(I, C, K, ~invalid & ~failed, options.get("eigen_rtol", DEFAULT_EIGEN_RTOL),
+                            options.get("root_rtol", DEFAULT_ROOT_RTOL))
+    if got is None:
+        return None
+    verdict, stable, margin, roots, why = got
+    verdict = np.where(invalid, "invalid", np.where(failed, "failed", verdict)).astype(str)
+    why = np.where(invalid, checks.messages, np.where(failed, checks.failures, why)).astype(str)
+    return SweepFigures(verdict=verdict, stable=stable & ~invalid & ~failed, margin=margin, eigenvalues=roots,
+                        margin_name="slowest decay rate s_min", margin_units="1/s", eigen_units="1/s",
+                        messages=why)
+
+
+@functools.lru_cache(maxsize=8)
+def _written(text: str, source: str) -> dict:
+    """The spec data as written (before building): which form a matrix was given in and which
+    joints take joint_defaults decide what a swept leaf changes. Read-only."""
+    from graspcli.spec.load import parse_yaml
+
+    return parse_yaml(text, source).data
+
+
+_INDEX = re.compile(r"\[(\d+)\]")
+
+
+class _Leaves:
+    """Batched copies (P, ...) of model leaf arrays with the swept values written in; per
+    point the first spec-builder check it fails (``messages``, "" if none) and any numerical
+    breakdown found while assembling (``failures``)."""
+
+    def __init__(self, n_points: int):
+        self.n = n_points
+        self.arrays: dict = {}
+        self.messages = np.full(n_points, "", dtype=object)
+        self.failures = np.full(n_points, "", dtype=object)
+        self.whole: set = set()
+        self.entries: set = set()
+        self.definite: dict = {}  # key → (kind "pd" | "psd", field path): eigenvalue checks at the end
+
+    def reject(self, bad, why: str) -> None:
+        bad = np.broadcast_to(bad, (self.n,))
+        self.messages[bad & (self.messages == "")] = why
+
+    def array(self, key, base) -> np.ndarray:
+        if key not in self.arrays:
+            base = np.asarray(base, float)
+            self.arrays[key] = np.broadcast_to(base, (self.n,) + base.shape).copy()
+        return self.arrays[key]
+
+    def bound(self, values, strict: bool, path: str) -> None:
+        self.reject(~((values > 0) if strict else (values >= 0)), f"{path}: must be {'>' if strict else '>='} 0")
+
+    def diagonal(self, key, base, j: int, values) -> bool:
+        """A per-joint value: diagonal entry j of the finger's (diagonal) matrix."""
+        if base is None or j >= np.shape(base)[-1] or key in self.whole:
+            return False
+        self.array(key, base)[:, j, j] = values
+        self.entries.add(key)
+        return True
+
+    def square(self, key, base, written, suffix: str, values, path: str, *, pd: bool = False,
+               psd: bool = False) -> bool:
+        """One swept entry of a "diagonal or full" matrix field (spec/modal.py square_matrix):
+        the whole field (a number: that times E), an entry of the diagonal list, or a diagonal
+        entry of the full matrix (then the builder's eigenvalue test). False for what the hook
+        does not vectorize: off-diagonal entries (the symmetry check), a change of form."""
+        if base is None or written is None:
+            return False
+        n = np.shape(base)[-1]
+        idx = [int(i) for i in _INDEX.findall(suffix)]
+        if not idx:
+            if key in self.whole or key in self.entries:
+                return False
+            self.array(key, base)[...] = values[:, None, None] * np.eye(n)
+            self.whole.add(key)
+            self.bound(values, pd, path)
+            return True
+        if key in self.whole or not isinstance(written, list) or any(i >= n for i in idx):
+            return False
+        rows = [isinstance(v, list) for v in written]
+        if len(idx) == 1 and not any(rows):
+            self.bound(values, pd, path)
+        elif len(idx) == 2 and all(rows) and idx[0] == idx[1]:
+            if pd or (psd and key not in self.definite):
+                self.definite[key] = ("pd" if pd else "psd", path[:len(path) - len(suffix)])
+        else:
+            return False
+        self.array(key, base)[:, idx[0], idx[0]] = values
+        self.entries.add(key)
+        return True
+
+    def check_definite(self) -> None:
+        """The builder's eigenvalue tests of the swept full matrices: smallest eigenvalue > 0
+        ("pd"), ≥ −1e-12·max|M| ("psd")."""
+        for key, (kind, path) in self.definite.items():
+            M = self.arrays[key]
+            low = np.linalg.eigvalsh(M)[..., 0]
+            if kind == "pd":
+                self.reject(~(low > 0), f"{path}: the matrix must be positive definite")
+            self.reject(low < -1e-12 * np.max(np.abs(M), axis=(-2, -1)),
+                        f"{path}: the matrix must be positive semidefinite")
+
+
+_SPATIAL_FIELD = re.compile(
+    r"^modal\.(?:contacts\[(?P<c>\d+)\]\.(?:"
+    r"finger\.joints\[(?P<j>\d+)\]\.(?P<joint>stiffness|damping|mass)"
+    r"|finger\.joint_defaults\.(?P<default>stiffness|damping)"
+    r"|finger\.joint_(?P<fsq>stiffness|damping|inertia)(?P<fidx>(?:\[\d+\])*)"
+    r"|(?P<csq>stiffness|damping)(?P<cidx>(?:\[\d+\])*))"
+    r"|(?P<hsq>joint_stiffness|joint_damping|joint_inertia|contact_stiffness|contact_damping)"
+    r"(?P<hidx>(?:\[\d+\])*))$")
+_OBJECT_FIELD = re.compile(r"^object\.(?:(?P<mass>mass)|inertia(?P<idx>(?:\[\d+\])*))$")
+
+
+def _object_leaves(spec, leaves: _Leaves, path: str, values, planar: bool) -> bool:
+    """object.mass (> 0) and object.inertia: the number about z (planar, > 0) or a diagonal
+    entry of the 3 × 3 tensor (spatial; symmetric and positive definite, see
+    :func:`_swept_body`)."""
+    m = _OBJECT_FIELD.match(path)
+    if m is None:
+        return False
+    body = spec.object
+    if m["mass"]:
+        leaves.array("mass", body.mass)[:] = values
+        leaves.bound(values, True, path)
+        return True
+    idx = [int(i) for i in _INDEX.findall(m["idx"])]
+    if planar:
+        if idx or body.inertia is None or np.ndim(body.inertia) != 0:
+            return False
+        leaves.array("inertia", body.inertia)[:] = values
+        leaves.bound(values, True, path)
+        return True
+    if len(idx) != 2 or idx[0] != idx[1] or idx[0] > 2 or np.shape(body.inertia) != (3, 3):
+        return False
+    leaves.array("inertia", body.inertia)[:, idx[0], idx[0]] = values
+    return True
+
+
+def _swept_body(spec, leaves: _Leaves):
+    """The object body with the swept mass and inertia (and the spatial builder's checks of
+    the inertia tensor: symmetric, positive definite)."""
+    import dataclasses
+
+    body = spec.object
+    if "inertia" in leaves.arrays and np.ndim(body.inertia) == 2:
+        J = leaves.arrays["inertia"]
+        scale = np.max(np.abs(J), axis=(-2, -1))
+        symmetric = np.all(np.abs(J - np.swapaxes(J, -1, -2)) <= 1e-12 * scale[:, None, None], axis=(-2, -1))
+        leaves.reject(~symmetric, "object.inertia: the inertia tensor must be symmetric")
+        lam = np.linalg.eigvalsh(J)
+        leaves.reject(~(lam[:, 0] > 1e-12 * np.maximum(lam[:, -1], 0.0)),
+                      "object.inertia: the inertia tensor is singular or not positive definite")
+    return dataclasses.replace(body, mass=leaves.arrays.get("mass", body.mass),
+                               inertia=leaves.arrays.get("inertia", body.inertia))
+
+
+def _defaults_first(overrides: dict) -> list[str]:
+    # a joint given its own value by another swept field keeps it over joint_defaults
+    return sorted(overrides, key=lambda p: ".joint_defaults." not in p)
+
+
+def _spatial_sweep_system(spec, model, overrides: dict, n_points: int):
+    """I, C, K (P, 6, 6) of the spatial sources with the swept leaves, and the checks (_Leaves);
+    None when a field is not one the hook vectorizes."""
+    import dataclasses
+
+    wm = _written(spec.text, spec.source).get(SECTION, {})
+    leaves = _Leaves(n_points)
+    series = model.source == "series"
+    contacts = model.contacts
+    for path in _defaults_first(overrides):
+        values = overrides[path]
+        if path.startswith("object."):
+            if not _object_leaves(spec, leaves, path, values, planar=False):
+                return None
+            continue
+        m = _SPATIAL_FIELD.match(path)
+        if m is None:
+            return None
+        if m["hsq"]:
+            key = m["hsq"]
+            if not leaves.square(("hand", key), getattr(model, key), wm.get(key), m["hidx"], values, path,
+                                 pd=series and key in ("joint_stiffness", "contact_stiffness"),
+                                 psd=key in ("joint_damping", "joint_inertia", "contact_damping")):
+                return None
+            continue
+        c = int(m["c"])
+        if c >= len(contacts):
+            return None
+        contact, wc = contacts[c], wm.get("contacts", [])[c]
+        if m["csq"]:
+            key = m["csq"]
+            if not leaves.square(("contact", c, key), getattr(contact, key), wc.get(key), m["cidx"], values, path,
+                                 pd=series and key == "stiffness", psd=key == "damping"):
+                return None
+            continue
+        finger, wf = contact.finger, wc.get("finger", {})
+        if finger is None:
+            return None
+        if m["fsq"]:
+            attr = m["fsq"]
+            if not leaves.square(("finger", c, attr), getattr(finger, attr), wf.get(f"joint_{attr}"), m["fidx"],
+                                 values, path, psd=attr != "stiffness"):
+                return None
+            continue
+        if finger.dh is None:
+            return None
+        attr = m["joint"] or m["default"]
+        leaves.bound(values, False, path)
+        if attr == "mass":
+            j = int(m["j"])
+            if finger.inertia is not None or j >= finger.n_joints:
+                return None  # joint_inertia given: link masses would be a second source of M_θ
+            leaves.array(("finger", c, "link_masses"), finger.link_masses)[:, j] = values
+            continue
+        if f"joint_{attr}" in wf:
+            return None  # per-joint values beside the finger's matrix: an input error
+        joints = [int(m["j"])] if m["joint"] else [j for j, jd in enumerate(wf.get("joints", [])) if attr not in jd]
+        for j in joints:
+            if not leaves.diagonal(("finger", c, attr), getattr(finger, attr), j, values):
+                return None
+    if series:  # the series model inverts K_c and K_q: both positive definite
+        for key in leaves.arrays:
+            if key[0] in ("finger", "contact") and key[2] == "stiffness":
+                where = f"{SECTION}.contacts[{key[1]}]" + (".finger" if key[0] == "finger" else ".stiffness")
+                leaves.definite[key] = ("pd", where)
+    leaves.check_definite()
+    body = _swept_body(spec, leaves)
+
+    swept: dict = {}
+    for key, A in leaves.arrays.items():
+        if key[0] in ("finger", "contact"):
+            swept.setdefault(key[:2], {})[key[2]] = A
+    new_contacts = []
+    for c, contact in enumerate(contacts):
+        changes = dict(swept.get(("contact", c), {}))
+        if ("finger", c) in swept:
+            changes["finger"] = dataclasses.replace(contact.finger, **swept[("finger", c)])
+        new_contacts.append(dataclasses.replace(contact, **changes) if changes else contact)
+    hand = {key[1]: A for key, A in leaves.arrays.items() if key[0] == "hand"}
+    data = spatial_model(dataclasses.replace(model, contacts=tuple(new_contacts), **hand),
+                         dataclasses.replace(spec, object=body))
+    return data["I"], data["C"], data["K"], leaves
+
+
+_PLANAR_FIELD = re.compile(r"^planar\.fingers\[(?P<i>\d+)\]\.(?:contact\.(?P<contact>kappa_object|kappa_finger|"
+                           r"normal_force|tangential_force)|joints\[(?P<j>\d+)\]\.(?P<joint>stiffness|damping|mass)"
+                           r"|joint_defaults\.(?P<default>stiffness|damping|mass))$")
+
+
+def _planar_sweep_system(spec, model, overrides: dict, n_points: int):
+    """I, C, K (P, 3, 3) of the planar source with the swept leaves, as :func:`planar_model`
+    assembles them, and the checks (_Leaves: the planar and modal builders', the equilibrium,
+    a singular internal stiffness U_tt); None when a field is not one the hook vectorizes."""
+    import dataclasses
+
+    from graspcli import kinematics as kin
+    from graspcli.analyzers import planar as pl
+    from graspcli.analyzers.planar_sweep import batched_inputs
+
+    grasp = spec.planar
+    written = _written(spec.text, spec.source).get("planar", {}).get("fingers", [])
+    leaves = _Leaves(n_points)
+    stacked = {}  # the fields planar_sweep.batched_inputs stacks: curvatures, forces, stiffness
+    gains = {}  # (finger, "damping" | "mass") → (P, N)
+    for path in _defaults_first(overrides):
+        values = overrides[path]
+        if path.startswith("object."):
+            if not _object_leaves(spec, leaves, path, values, planar=True):
+                return None
+            continue
+        m = _PLANAR_FIELD.match(path)
+        if m is None or int(m["i"]) >= len(grasp.fingers):
+            return None
+        i = int(m["i"])
+        finger = grasp.fingers[i]
+        if m["contact"]:
+            stacked[path] = values
+            continue
+        attr = m["joint"] or m["default"]
+        leaves.bound(values, attr == "stiffness", path)  # the schema's: stiffness > 0, damping, mass >= 0
+        joints = [int(m["j"])] if m["joint"] else [j for j, jd in enumerate(written[i].get("joints", []))
+                                                   if attr not in jd]
+        if any(j >= len(finger.joints) for j in joints):
+            return None
+        for j in joints:
+            if attr == "stiffness":
+                stacked[f"planar.fingers[{i}].joints[{j}].stiffness"] = values
+            else:
+                base = np.array([getattr(jt, attr) for jt in finger.joints])
+                gains.setdefault((i, attr), np.broadcast_to(base, (n_points, base.size)).copy())[:, j] = values
+    inputs = batched_inputs(spec, stacked)
+    if inputs is None:
+        return None
+    gravity = np.asarray(spec.gravity, float)[:2]
+    frames = [kin.chain_frames(f.base, [jt.fixed for jt in f.joints]) for f in grasp.fingers]
+    coms = [np.stack([jt.com for jt in f.joints]) for f in grasp.fingers]
+    for i, fi in enumerate(inputs):
+        if (i, "mass") in gains and np.any(gravity):
+            # the link weights' τ_g and S_g (Appendix B.1) are linear in the masses
+            masses = gains[(i, "mass")]
+            tau, S_g = 0.0, 0.0
+            for j, unit in enumerate(np.eye(fi.n_joints)):
+                t_j, s_j = pl.gravity_joint_terms(frames[i], unit, coms[i], gravity, fi.prismatic)
+                tau = tau + masses[:, j, None] * t_j
+                S_g = S_g + masses[:, j, None, None] * s_j
+            inputs[i] = dataclasses.replace(fi, tau_g=tau, S_g=S_g)
+    for i, fi in enumerate(inputs):
+        where = f"planar.fingers[{i}]"
+        leaves.reject(~(fi.kappa_o + fi.kappa_f > 0), f"{where}.contact: kappa_object + kappa_finger must be > 0")
+        leaves.reject(~(fi.w[..., 0] < 0), f"{where}.contact.normal_force: must be > 0")
+        leaves.reject(~np.all(fi.stiffness > 0, axis=-1), f"{where}.joints: stiffness must be > 0")
+        if model.contact_model == "sliding":
+            leaves.reject(fi.w[..., 1] != 0.0, f"{where}.contact.tangential_force: frictionless sliding contact "
+                          "carries no tangential force (eq. 35)")
+    body = _swept_body(spec, leaves)
+    # planar.full_hessian takes its batch shape from J, w and κ, not from the joint gains or S_g:
+    # κ_o with the sweep's shape lets swept joint gains alone stack too
+    inputs = [dataclasses.replace(fi, kappa_o=np.broadcast_to(fi.kappa_o, (n_points,))) for fi in inputs]
+    reds = [pl.reduce_finger(fi, model.contact_model, strict=False) for fi in inputs]
+    K = sum(r.H for r in reds)
+    singular = ~np.all(np.isfinite(K), axis=(-2, -1))
+    leaves.failures[singular] = f"a finger's internal {model.contact_model} stiffness U_tt is singular"
+    # planar_model checks the equilibrium after the reduction: a breakdown there comes first
+    G_o = np.asarray(body.mass, float)[..., None] * pl.object_wrench(1.0, grasp.object_pose, spec.gravity)
+    Gw = G_o + sum(r.G for r in reds)
+    if not model.allow_unbalanced:
+        leaves.reject(~singular & ~pl.balanced(Gw, inputs, model.equilibrium_rtol),
+                      "planar.fingers: the planar grasp is not in wrench equilibrium (a modal analysis linearises "
+                      "about an equilibrium; set modal.allow_unbalanced: true to go on)")
+    C = np.zeros((3, 3))
+    I_f = np.zeros((3, 3))
+    for i, (finger, fi, red) in enumerate(zip(grasp.fingers, inputs, reds)):
+        D = red.dx_de[..., 5:, :]
+        C = C + planar_damping(D, gains.get((i, "damping"), np.array([jt.damping for jt in finger.joints])))
+        masses = gains.get((i, "mass"), np.array([jt.mass for jt in finger.joints]))
+        if model.finger_inertia and np.any(masses):
+            I_f = I_f + planar_link_inertia(frames[i], masses, coms[i], fi.prismatic, D)
+    I = planar_object_inertia(body.mass, body.inertia) + I_f
+    return I, C, K, leaves

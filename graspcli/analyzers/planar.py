@@ -203,7 +203,8 @@ def redundancy_basis(J: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]
 def full_hessian(fi: FingerInputs) -> np.ndarray:
     """W on x = (ε, α_o, α_f, q_d): S_κ on (ζ, α_o, α_f), S_a + S_g + S_f on q_d (eq. 31)."""
     N = fi.n_joints
-    batch = np.broadcast_shapes(fi.J.shape[:-2], fi.w.shape[:-1], fi.kappa_o.shape, fi.kappa_f.shape)
+    batch = np.broadcast_shapes(fi.J.shape[:-2], fi.w.shape[:-1], fi.kappa_o.shape, fi.kappa_f.shape,
+                                fi.stiffness.shape[:-1], fi.S_g.shape[:-2])
     W = np.zeros(batch + (5 + N, 5 + N))
     W[..., 2:5, 2:5] = s_kappa(fi.w, fi.p_o, fi.kappa_o, fi.kappa_f)
     S = np.einsum("...n,nm->...nm", fi.stiffness, np.eye(N)) + fi.S_g + s_f(fi.J, fi.prismatic, fi.w)
@@ -342,6 +343,21 @@ def weighted_stiffness(H: np.ndarray, weights) -> np.ndarray:
     if M.ndim == 1:
         M = np.diag(M)
     return np.swapaxes(M, -1, -2) @ H @ M
+
+
+def grasp_wrench(fingers: list[FingerInputs], G_o: np.ndarray) -> np.ndarray:
+    """G = G_o + Σ_i B_o^Lfᵀ w_i (eq. 56a), batched: N, N, N·m."""
+    return G_o + sum(np.einsum("...ji,...j->...i", fi.B, fi.w) for fi in fingers)
+
+
+def balanced(G: np.ndarray, fingers: list[FingerInputs], rtol: float) -> np.ndarray:
+    """Whether G is zero within rtol of the largest contact force (and that force times the
+    largest contact distance for the moment), batched over the leading shape."""
+    force = np.max(np.stack(np.broadcast_arrays(*[np.linalg.norm(fi.w[..., :2], axis=-1) for fi in fingers])),
+                   axis=0)
+    reach = max(float(np.max(np.linalg.norm(fi.tip_in_object[..., :2, 2], axis=-1))) for fi in fingers)
+    moment = force * max(reach, 1e-12)
+    return (np.all(np.abs(G[..., :2]) <= rtol * force[..., None], axis=-1)) & (np.abs(G[..., 2]) <= rtol * moment)
 
 
 def equilibrium_scale(fingers: list[FingerInputs]) -> tuple[float, float]:

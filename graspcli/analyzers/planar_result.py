@@ -1,7 +1,9 @@
 """Result trees of the planar analyzers: one layout for sliding and rolling (README "Output").
 
-Turns finger reductions into ``/sliding`` or ``/rolling`` groups with units on every array;
-no numbers are computed here beyond unit bookkeeping.
+Checks the planar spec suits the contact model (equilibrium, no tangential force under
+sliding), runs the finger reductions and turns them into ``/sliding`` or ``/rolling`` groups
+with units on every array; the numbers themselves come from :mod:`graspcli.analyzers.planar`
+and :mod:`graspcli.analyzers.eigen`.
 """
 
 from __future__ import annotations
@@ -36,13 +38,14 @@ def ratio_units(num: np.ndarray, den: np.ndarray) -> np.ndarray:
     return out.astype(str)
 
 
-def add_eigen(group: Group, H: np.ndarray, rtol: float, units_h=None) -> tuple[str, float]:
+def add_eigen(group: Group, H: np.ndarray, rtol: float, units_h=None, units_lam: str = EIGVAL_UNITS,
+              units_v: str = EIGVEC_UNITS) -> tuple[str, float]:
     """Add eigenvalues (descending), unit eigenvectors (columns) and the definiteness verdict."""
     lam, V = eigen.sorted_eigh(H)
     verdict, tol = eigen.definiteness_verdict(lam, rtol)
     group.add("stiffness", H, units_h if units_h is not None else stiffness_units(), labels=POSE2)
-    group.add("eigenvalues", lam, EIGVAL_UNITS, "descending", labels=(EIG_LABELS,))
-    group.add("eigenvectors", V, EIGVEC_UNITS, "column k belongs to eigenvalue k", labels=(POSE_LABELS, EIG_LABELS))
+    group.add("eigenvalues", lam, units_lam, "descending", labels=(EIG_LABELS,))
+    group.add("eigenvectors", V, units_v, "column k belongs to eigenvalue k", labels=(POSE_LABELS, EIG_LABELS))
     group.attrs.update(verdict=verdict, stable=verdict == "stable", eigen_tolerance=tol)
     return verdict, tol
 
@@ -127,10 +130,9 @@ def planar_setup(spec, options: dict, contact: str):
     inputs = [pl.finger_inputs(f, grasp.object_pose, spec.gravity) for f in grasp.fingers]
     reds = [pl.reduce_finger(fi, contact) for fi in inputs]
     G_o = pl.object_wrench(spec.object.mass, grasp.object_pose, spec.gravity)
-    G = G_o + sum(r.G for r in reds)
-    f_scale, m_scale = pl.equilibrium_scale(inputs)
+    G = pl.grasp_wrench(inputs, G_o)
     rtol = options.get("equilibrium_rtol", 1e-6)
-    balanced = bool(np.all(np.abs(G[:2]) <= rtol * f_scale) and abs(G[2]) <= rtol * m_scale)
+    balanced = bool(pl.balanced(G, inputs, rtol))
     if not balanced and not options.get("allow_unbalanced", False):
         raise SpecError(
             f"the grasp is not in wrench equilibrium: G = ({G[0]:.4g} N, {G[1]:.4g} N, {G[2]:.4g} N·m) "
@@ -155,7 +157,8 @@ def grasp_result(spec, options: dict, contact: str, inputs, reds, G_o, G, balanc
         wg = grasp.group("weighted", "H_M = Mᵀ H M for ε = M ε' (eq. 69)")
         wg.add("M", np.diag(options["weights"]), "m, m, rad per unit of ε'")
         add_eigen(wg, pl.weighted_stiffness(H, options["weights"]), rtol,
-                  units_h="J per (unit of ε')²")
+                  units_h="J per (unit of ε')²", units_lam="J per (unit of ε')²",
+                  units_v="1 (unit vectors over ε' = M⁻¹ ε)")
     root.attrs.update(verdict=verdict, stable=verdict == "stable", eigen_tolerance=tol, equilibrium=balanced)
     root.attrs.update(
         summary="grasp/wrench, grasp/stiffness, grasp/eigenvalues, grasp/eigenvectors"

@@ -59,25 +59,34 @@ def sweep_figures(spec, options: dict, contact: str, overrides: dict[str, np.nda
     if inputs is None:
         return None
     n = len(next(iter(overrides.values())))
-    valid = np.ones(n, dtype=bool)
+    messages = np.full(n, "", dtype=object)
+
+    def reject(mask, why: str) -> None:
+        messages[mask & (messages == "")] = why
+
     for fi in inputs:
-        valid &= np.broadcast_to((fi.kappa_o + fi.kappa_f > 0) & (fi.w[..., 0] < 0), (n,))
-        valid &= np.broadcast_to(np.all(fi.stiffness > 0, axis=-1), (n,))
+        reject(~np.broadcast_to(fi.kappa_o + fi.kappa_f > 0, (n,)), "kappa_object + kappa_finger must be > 0")
+        reject(~np.broadcast_to(fi.w[..., 0] < 0, (n,)), "normal_force must be > 0")
+        reject(~np.broadcast_to(np.all(fi.stiffness > 0, axis=-1), (n,)), "stiffness must be > 0")
         if contact == "sliding":
-            valid &= np.broadcast_to(fi.w[..., 1] == 0, (n,))
+            reject(~np.broadcast_to(fi.w[..., 1] == 0, (n,)), "frictionless sliding contact carries no tangential force")
+    G_o = pl.object_wrench(spec.object.mass, spec.planar.object_pose, spec.gravity)
+    G = np.broadcast_to(pl.grasp_wrench(inputs, G_o), (n, 3))
+    if not options.get("allow_unbalanced", False):
+        reject(~np.broadcast_to(pl.balanced(G, inputs, options.get("equilibrium_rtol", 1e-6)), (n,)),
+               "the grasp is not in wrench equilibrium")
+    valid = messages == ""
     H = np.zeros((n, 3, 3))
     for fi in inputs:
         H = H + pl.reduce_finger(fi, contact, strict=False).H
     ok = valid & np.all(np.isfinite(H), axis=(-1, -2))
+    messages[valid & ~ok] = "a finger's internal stiffness U_tt is singular"
     lam = np.full((n, 3), np.nan)
+    verdict = np.where(valid, "failed", "invalid").astype(object)
     if np.any(ok):
         lam[ok] = eigen.sorted_eigh(H[ok])[0]
-    rtol = options.get("eigen_rtol", 1e-9)
-    tol = rtol * np.nanmax(np.abs(lam), axis=-1, initial=0.0)
-    verdict = np.where(np.all(lam > tol[:, None], axis=-1), "stable",
-                       np.where(np.any(lam < -tol[:, None], axis=-1), "unstable", "not guaranteed"))
-    verdict = np.where(valid, verdict, "invalid")
-    verdict = np.where(valid & ~ok, "failed", verdict)
+        verdict[ok] = eigen.definiteness_verdicts(lam[ok], options.get("eigen_rtol", 1e-9))
     return SweepFigures(verdict=verdict.astype(str), stable=verdict == "stable", margin=lam[:, -1],
                         eigenvalues=lam, margin_name="smallest eigenvalue of H",
-                        margin_units="mixed (N/m, N/rad, N·m/rad)", eigen_units="mixed (N/m, N/rad, N·m/rad)")
+                        margin_units="mixed (N/m, N/rad, N·m/rad)", eigen_units="mixed (N/m, N/rad, N·m/rad)",
+                        messages=messages.astype(str))

@@ -94,7 +94,7 @@ def read_result(path: Union[str, Path]) -> Group:
             version = _attr_value(f.attrs["format_version"], "/format_version")
             if version != FORMAT_VERSION or isinstance(version, bool):
                 raise ResultFileError(
-                    f"{path}: written by format version {version}, this graspcli reads {FORMAT_VERSION}"
+                    f"{path}: written by format version {version!r}, this graspcli reads {FORMAT_VERSION!r}"
                 )
             return _read_group(f, "")
     except ResultFileError as exc:

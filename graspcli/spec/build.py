@@ -26,7 +26,11 @@ from graspcli.spec.schema import validate_document
 def read_source(source: str) -> tuple[str, str]:
     """The text of a spec file (``-`` for standard input) and the name used in messages."""
     if source == "-":
-        return sys.stdin.read(), "<stdin>"
+        data = sys.stdin.buffer.read() if hasattr(sys.stdin, "buffer") else sys.stdin.read().encode("utf-8")
+        try:
+            return data.decode("utf-8"), "<stdin>"
+        except UnicodeDecodeError as exc:
+            raise SpecError(f"not UTF-8 text (byte {exc.start})", file="<stdin>") from None
     path = Path(source)
     if not path.exists():
         raise SpecError("no such file", file=source)
@@ -123,6 +127,7 @@ class Builder:
         for section in sections.SECTIONS:
             if section.KEY in d:
                 models[section.KEY] = section.build(self, d[section.KEY], section.KEY, common)
+        self.require_model(models)
         analyses = self.analyses(d, models)
         return GraspSpec(
             name=d["name"], description=d.get("description", ""), source=self.file, text=text,
@@ -134,7 +139,9 @@ class Builder:
         given = d.get("analyses")
         owner = {name: section for section in sections.SECTIONS for name in section.ANALYZER_OPTIONS}
         if given is None:
-            return {name: {} for name, section in owner.items() if section.KEY in models}
+            # every analyzer the model supports, unless its section says the model does not suit it
+            return {name: {} for name, section in owner.items() if section.KEY in models
+                    and name in getattr(section, "default_analyzers", lambda m: (name,))(models[section.KEY])}
         out = {}
         for name, opts in given.items():
             path = join_path("analyses", name)
@@ -145,3 +152,8 @@ class Builder:
         if not out:
             raise self.error("names no analyzer (expected one or more of: " + ", ".join(owner) + ")", "analyses")
         return out
+
+    def require_model(self, models: dict) -> None:
+        if not models:
+            keys = ", ".join(section.KEY for section in sections.SECTIONS)
+            raise SpecError(f"the spec has no model section (expected one of: {keys})", file=self.file)

@@ -31,6 +31,9 @@ UNITS = {
 _TOKEN = re.compile(r"\s*(?:(\d+\.?\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?)|([A-Za-z_]+)|(.))")
 
 
+MAX_DEPTH = 100  # nesting of parentheses and signs; deeper is not a number anyone writes
+
+
 class ExpressionError(ValueError):
     """A string that is not a valid quantity; the message says what was expected."""
 
@@ -61,6 +64,7 @@ class _Parser:
         self.toks = tokens
         self.i = 0
         self.text = text
+        self.depth = 0
 
     def peek(self):
         return self.toks[self.i] if self.i < len(self.toks) else (None, None)
@@ -93,6 +97,15 @@ class _Parser:
         return v
 
     def factor(self) -> float:
+        self.depth += 1
+        if self.depth > MAX_DEPTH:
+            raise ExpressionError(f"expression nested too deeply: {self.text[:40]!r}…")
+        try:
+            return self._factor()
+        finally:
+            self.depth -= 1
+
+    def _factor(self) -> float:
         kind, val = self.take()
         if kind == "op" and val in "+-":
             f = self.factor()
@@ -125,7 +138,10 @@ def parse_quantity(value, kind: str | None = None) -> float:
     if isinstance(value, bool):
         raise ExpressionError(f"expected a number, got {value!r}")
     if isinstance(value, (int, float)):
-        v = float(value)
+        try:
+            v = float(value)
+        except OverflowError:
+            raise ExpressionError(f"number too large: {str(value)[:20]}…") from None
     elif isinstance(value, str):
         toks = _tokens(value)
         factor = 1.0
@@ -140,7 +156,10 @@ def parse_quantity(value, kind: str | None = None) -> float:
         if not toks:
             raise ExpressionError(f"expected a number or expression, got {value!r}")
         p = _Parser(toks, value)
-        v = p.expr()
+        try:
+            v = p.expr()
+        except OverflowError:
+            raise ExpressionError(f"number too large in {value[:40]!r}") from None
         if p.i != len(toks):
             raise ExpressionError(f"unexpected {toks[p.i][1]!r} in {value!r}")
         v *= factor

@@ -53,3 +53,9 @@ def vector(n: int, description: str, item: dict | None = None) -> dict:
 def matrix(n: int, m: int, description: str) -> dict:
     """An ``n`` × ``m`` matrix as a list of rows of quantities."""
     return {"type": "array", "items": vector(m, "a row"), "minItems": n, "maxItems": n, "description": description}
+
+
+#: A name that becomes a group name in the result files: not empty, no "/", not "." or "..",
+#: and not a word the JSON layout reserves.
+NAME = {"type": "string", "pattern": r"^(?!\.{1,2}$)(?!(attrs|description)$)[^/]+$",
+        "description": "A name (it names a group in the result file): no '/', not '.', 'attrs' or 'description'."}

@@ -59,7 +59,10 @@ def parse_yaml(text: str, file: str) -> Document:
     """Parse ``text`` into a :class:`Document`; raise SpecError naming file, line and column."""
     if len(text.encode("utf-8", "surrogatepass")) > MAX_BYTES:
         raise SpecError(f"spec is larger than {MAX_BYTES // 1_000_000} MB", file=file)
-    loader = yaml.SafeLoader(text)
+    try:
+        loader = yaml.SafeLoader(text)
+    except yaml.YAMLError as exc:  # e.g. a control character the reader refuses
+        raise SpecError(f"malformed YAML: {' '.join(str(exc).split())}", file=file) from None
     try:
         node = loader.get_single_node()
     except yaml.MarkedYAMLError as exc:
@@ -96,10 +99,13 @@ def _build(node, path: str, doc: Document, loader, file: str, counter: list[int]
         for knode, _ in node.value:
             if knode.tag == "tag:yaml.org,2002:merge":
                 continue
-            if isinstance(knode, yaml.ScalarNode) and knode.value in seen:
+            if not isinstance(knode, yaml.ScalarNode):
+                raise SpecError("mapping keys must be plain strings", file=file, path=path or None,
+                                line=knode.start_mark.line + 1, column=knode.start_mark.column + 1)
+            if knode.value in seen:
                 raise SpecError(f"duplicate key {knode.value!r}", file=file, path=join_path(path, knode.value),
                                 line=knode.start_mark.line + 1, column=knode.start_mark.column + 1)
-            seen.add(getattr(knode, "value", None))
+            seen.add(knode.value)
         loader.flatten_mapping(node)  # merged pairs first, then the mapping's own
         out: dict = {}
         for knode, vnode in node.value:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from graspcli import kinematics as kin
-from graspcli.spec.fields import ANGLE, LENGTH, POINT2, TRANSFORM, obj, quantity
+from graspcli.spec.fields import ANGLE, LENGTH, NAME, POINT2, TRANSFORM, obj, quantity
 from graspcli.spec.load import join_path
 from graspcli.spec.model import Joint, PlanarContact, PlanarFinger, PlanarGrasp
 
@@ -41,7 +41,7 @@ CONTACT = obj({
 }, ("kappa_object", "kappa_finger", "normal_force"), "The contact of the fingertip with the object.")
 
 FINGER = obj({
-    "name": {"type": "string", "minLength": 1},
+    "name": NAME,
     "base": {**TRANSFORM, "description": "Finger base frame A_i0^b in the base frame. Omit it to place the "
              "base so that the chain meets its contact."},
     "joint_defaults": obj({
@@ -73,6 +73,14 @@ OPTIONS = obj({
 
 
 ANALYZER_OPTIONS = {"sliding": OPTIONS, "rolling": OPTIONS}
+
+
+def default_analyzers(grasp: PlanarGrasp) -> tuple[str, ...]:
+    """Both contact models, but only rolling when a finger carries a tangential force (which
+    frictionless sliding cannot)."""
+    if any(f.contact.tangential_force != 0.0 for f in grasp.fingers):
+        return ("rolling",)
+    return ("sliding", "rolling")
 
 
 def build_options(b, name: str, opts: dict, path: str) -> dict:

@@ -70,14 +70,33 @@ def _validator() -> jsonschema.Draft7Validator:
 
 
 def field_schema(path: list) -> dict:
-    """The schema of the field at ``path`` (keys, int indices or "*"); {} when there is none."""
+    """The schema of the field at ``path`` (keys, int indices or "*"); {} when there is none.
+
+    Follows ``properties`` and ``items``, looking also into the ``if``/``then``/``else``,
+    ``anyOf``, ``oneOf`` and ``allOf`` branches where a section builds its fields that way.
+    """
     node = spec_schema()
     for part in path:
-        if isinstance(part, int) or part == "*":
-            node = node.get("items", {})
-        else:
-            node = node.get("properties", {}).get(part, {})
+        node = _child_schema(node, part)
     return node
+
+
+def _child_schema(node: dict, part) -> dict:
+    key = "items" if isinstance(part, int) or part == "*" else "properties"
+    direct = node.get("items", {}) if key == "items" else node.get("properties", {}).get(part)
+    if direct:
+        return direct if isinstance(direct, dict) else {}
+    for branch in ("then", "else", "if"):
+        if isinstance(node.get(branch), dict):
+            found = _child_schema(node[branch], part)
+            if found:
+                return found
+    for branch in ("anyOf", "oneOf", "allOf"):
+        for sub in node.get(branch, ()):
+            found = _child_schema(sub, part) if isinstance(sub, dict) else {}
+            if found:
+                return found
+    return {}
 
 
 def _describe_type(schema: dict) -> str:
@@ -129,6 +148,8 @@ def _message(err: jsonschema.ValidationError) -> tuple[str, list]:
         return f"expected {want} item(s), got {n}", path
     if v in ("minProperties", "maxProperties") and "tx" in err.schema.get("properties", {}):
         return f"each transform step has exactly one of tx, ty, rz, t; got {err.instance!r}", path
+    if v == "pattern":
+        return f"{err.instance!r} is not allowed here: {err.schema.get('description', 'wrong form')}", path
     if v == "minLength":
         return "must not be empty", path
     return err.message, path

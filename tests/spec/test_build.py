@@ -94,10 +94,29 @@ def test_contact_frame_given_both_ways_is_an_error(example1_data):
 
 def test_analyzer_named_without_its_model_section_is_an_error(example1_data):
     data = copy.deepcopy(example1_data)
+    data["gravity"] = [0, 0, -9.8]
+    data["object"]["mass"] = 1
+    data["gravity_spring"] = {"cog": {"r": 0.1, "beta": 2.0}, "fingers": [
+        {"stiffness": [100, 100, 100], "contact": {"r": 0.05, "alpha": a}, "displacement": [0.001, 0, 0]}
+        for a in (0, 2.0944, 4.1888)]}
     del data["planar"]
     with pytest.raises(SpecError) as info:
         load_data(data)
     assert info.value.path == "analyses.sliding"
+
+
+def test_a_spec_without_any_model_section_is_an_error():
+    with pytest.raises(SpecError, match="no model section"):
+        load_spec("x.yaml", text="format_version: 1\nname: x\n")
+
+
+def test_a_tangential_force_leaves_sliding_out_of_the_default_analyzers(example1_data):
+    data = copy.deepcopy(example1_data)
+    del data["analyses"]
+    data["planar"]["fingers"][0]["contact"]["tangential_force"] = 1.0
+    assert list(load_data(data).analyses) == ["rolling"]
+    data["planar"]["fingers"][0]["contact"]["tangential_force"] = 0.0
+    assert list(load_data(data).analyses) == ["sliding", "rolling"]
 
 
 @pytest.mark.parametrize("source, fragment", [("does/not/exist.yaml", "no such file"), (str(SPECS), "is a directory")])

@@ -119,3 +119,12 @@ def test_sweep_command_rejects_an_unknown_field_with_exit_2(tmp_path):
     code = run(["sweep", str(SPECS / "example1.yaml"), "--vary", "fingers[0].contact.kapa_object=1:2:3"], env)
     assert code == 2
     assert "did you mean 'kappa_object'" in env.stderr.file.getvalue()
+
+
+def test_joint_stiffness_alone_can_be_swept_as_stacked_arrays(spec, data):
+    axis = make_axis(data, "fingers[*].joints[*].stiffness=1:20:5", "range")
+    doc = parse_yaml(spec.text, spec.source)
+    figs, vectorized = evaluate(spec, doc, "rolling", [axis], axis.values[:, None])
+    assert vectorized
+    # the paper: s = 1 N·m/rad makes one rolling eigenvalue negative, s = 10 is stable
+    assert figs.verdict[0] == "unstable" and figs.verdict[-1] == "stable"
