@@ -797,8 +797,8 @@ def write_summary(report: BatchReport, command: str) -> None:
     """summary.csv and summary.h5 in OUTDIR, each atomically.
 
     summary.h5 is a graspcli result: the columns are datasets of /summary, except the ones
-    that change from run to run (wall_time_s, resumed), which are in /provenance with the
-    time, host and command — so ``graspcli diff`` of two batch folders ignores them.
+    that change from run to run (wall_time_s, resumed, and the spec path as written on the
+    command line), which are in /provenance with the time, host and command — so ``graspcli diff`` of two batch folders ignores them.
     """
     table = summary_table(report)
     buf = io.StringIO()
@@ -818,7 +818,6 @@ def write_summary(report: BatchReport, command: str) -> None:
     def column(name: str, description: str) -> np.ndarray:
         return np.array([str(r[name]) for r in table], dtype=str).reshape(len(table))
 
-    summary.add("spec", column("spec", ""), "", "spec path as found")
     summary.add("output", column("output", ""), "", "result file relative to the batch folder")
     summary.add("spec_sha256", column("spec_sha256", ""), "", "sha256 of the spec text")
     summary.add("analyzer", column("analyzer", ""), "", "analyzer (result group)")
@@ -832,6 +831,8 @@ def write_summary(report: BatchReport, command: str) -> None:
     prov = root.group("provenance", "run metadata (ignored by diff)",
                       created=time.strftime("%Y-%m-%dT%H:%M:%S%z"), host=platform.node(), command=command,
                       backend=report.backend, elapsed_s=report.elapsed_s, stopped=report.stopped or "no")
+    # the path as found depends on how PATH was written (specs, ./specs, /abs/specs): not a result
+    prov.add("spec", column("spec", ""), "", "per row: spec path as found (the result is /summary/output)")
     prov.add("wall_time_s", np.array([float(r["wall_time_s"]) for r in table], dtype=float).reshape(len(table)),
              "s", "per row: loading and analyzing the spec (NaN: not run)")
     prov.add("resumed", np.array([bool(r["resumed"]) for r in table], dtype=bool).reshape(len(table)), "",

@@ -254,3 +254,12 @@ def test_key_figure_is_the_named_dataset_or_number_else_the_first_eigenvalues_re
     assert from_file == from_tree
     assert [(r.analyzer, r.key_figure, r.key_figure_path, r.key_figure_units) for r in from_tree] == [
         ("mine", -2.0, "mine/a/eigenvalues", "1/s"), ("plain", 1.5, "plain/eigenvalues", "J")]
+
+
+def test_baselines_do_not_depend_on_how_the_spec_folder_is_written(tmp_path, monkeypatch):
+    write_variants(tmp_path / "specs", 2)
+    monkeypatch.chdir(tmp_path)
+    assert call("specs", "-o", str(tmp_path / "relative"))[0] == 0
+    assert call(str(tmp_path / "specs"), "-o", str(tmp_path / "absolute"))[0] == 0
+    result = diff_paths(tmp_path / "relative", tmp_path / "absolute")
+    assert result.same, result.differences[:3]
