@@ -28,8 +28,8 @@ class GraspcliError(Exception):
 class SpecError(GraspcliError):
     """Invalid input: names the file, the position (field path, line/column) and the fix.
 
-    >>> str(SpecError("must be > 0, got -3", file="g.yaml", path="fingers[1].joints[2].stiffness"))
-    'g.yaml: fingers[1].joints[2].stiffness: must be > 0, got -3'
+    >>> str(SpecError("must be > 0, got -3", file="g.yaml", path="planar.fingers[1].joints[2].stiffness"))
+    'g.yaml: planar.fingers[1].joints[2].stiffness: must be > 0, got -3'
     """
 
     exit_status = ExitStatus.INVALID_INPUT

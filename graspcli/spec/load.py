@@ -49,7 +49,7 @@ def nearest_position(positions: dict, path: str) -> tuple[int | None, int | None
 
 
 def join_path(parent: str, key) -> str:
-    """Field path in the spec's notation: ``fingers[1].joints[2].stiffness``."""
+    """Field path in the spec's notation: ``planar.fingers[1].joints[2].stiffness``."""
     if isinstance(key, int):
         return f"{parent}[{key}]"
     return f"{parent}.{key}" if parent else str(key)
