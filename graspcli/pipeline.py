@@ -11,7 +11,6 @@ import datetime as _dt
 import platform
 import sys
 
-import h5py
 import numpy as np
 
 from graspcli import FORMAT_VERSION, __version__
@@ -66,6 +65,8 @@ def locate(exc: SpecError, spec: GraspSpec) -> SpecError:
 
 def provenance(spec: GraspSpec, argv: list[str] | None = None) -> Group:
     """Everything that changes from run to run, and nothing else."""
+    import h5py  # only for its version: importing it costs start-up time on every command
+
     return Group(attrs={
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "host": platform.node(),

@@ -29,7 +29,6 @@ import functools
 import re
 
 import numpy as np
-import scipy.linalg
 
 from graspcli.errors import NumericalError, SpecError
 from graspcli.results import POSE_LABELS, POSE_UNITS, Group, stiffness_units
@@ -386,7 +385,12 @@ def mass_normalised(I, C, K) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     except np.linalg.LinAlgError:
         raise NumericalError("the inertia matrix I is not positive definite (Cholesky failed)") from None
     n = L.shape[-1]
-    Li = scipy.linalg.solve_triangular(L, np.eye(n), lower=True) if L.ndim == 2 else np.linalg.inv(L)
+    if L.ndim == 2:
+        import scipy.linalg  # imported when used: it costs ~0.1 s of start-up for every command
+
+        Li = scipy.linalg.solve_triangular(L, np.eye(n), lower=True)
+    else:
+        Li = np.linalg.inv(L)
     Lit = np.swapaxes(Li, -1, -2)
     return Li, Li @ C @ Lit, Li @ K @ Lit
 
@@ -600,6 +604,8 @@ def free_response(I, C, K, q0, qd0, t, lam=None, P=None) -> tuple[np.ndarray, np
     A = companion(Ct, Kt)
     z = np.empty((t.size, 2 * n))
     for lo in range(0, t.size, 512):  # chunks bound the memory of the stacked exponentials
+        import scipy.linalg
+
         z[lo:lo + 512] = scipy.linalg.expm(t[lo:lo + 512, None, None] * A) @ z0
     Lit = Li.T
     return z[:, :n] @ Lit.T, z[:, n:] @ Lit.T, "matrix exponential", cond
