@@ -757,10 +757,8 @@ def planar_model(model, spec) -> dict:
     inputs = [pl.finger_inputs(f, grasp.object_pose, spec.gravity) for f in grasp.fingers]
     reds = [pl.reduce_finger(fi, contact) for fi in inputs]
     G_o = pl.object_wrench(spec.object.mass, grasp.object_pose, spec.gravity)
-    Gw = G_o + sum(r.G for r in reds)
-    f_scale, m_scale = pl.equilibrium_scale(inputs)
-    rtol = model.equilibrium_rtol
-    balanced = bool(np.all(np.abs(Gw[:2]) <= rtol * f_scale) and abs(Gw[2]) <= rtol * m_scale)
+    Gw = pl.grasp_wrench(inputs, G_o)
+    balanced = bool(pl.balanced(Gw, inputs, model.equilibrium_rtol))
     if not balanced and not model.allow_unbalanced:
         raise SpecError(
             f"the planar grasp is not in wrench equilibrium: G = ({Gw[0]:.4g} N, {Gw[1]:.4g} N, {Gw[2]:.4g} N·m); "

@@ -359,9 +359,3 @@ def balanced(G: np.ndarray, fingers: list[FingerInputs], rtol: float) -> np.ndar
     moment = force * max(reach, 1e-12)
     return (np.all(np.abs(G[..., :2]) <= rtol * force[..., None], axis=-1)) & (np.abs(G[..., 2]) <= rtol * moment)
 
-
-def equilibrium_scale(fingers: list[FingerInputs]) -> tuple[float, float]:
-    """Force (N) and moment (N·m) scales against which the grasp wrench is called zero."""
-    force = max(float(np.max(np.linalg.norm(fi.w[..., :2], axis=-1))) for fi in fingers)
-    reach = max(float(np.max(np.linalg.norm(fi.tip_in_object[..., :2, 2], axis=-1))) for fi in fingers)
-    return force, force * max(reach, 1e-12)
