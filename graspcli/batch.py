@@ -825,7 +825,7 @@ def write_summary(report: BatchReport, command: str) -> None:
     summary.add("verdict", column("verdict", ""), "", "the analyzer's verdict")
     figures = np.array([float(r["key_figure"]) for r in table], dtype=float).reshape(len(table))
     units = np.array([r["key_figure_units"] for r in table], dtype=str).reshape(len(table))
-    summary.add("key_figure", figures, units, "smallest eigenvalue, or the analyzer's key figure (NaN: none)")
+    summary.add("key_figure", figures, units, "the analyzer's stability margin (> 0 where stable), else its smallest eigenvalue (NaN: none)")
     summary.add("key_figure_path", column("key_figure_path", ""), "", "dataset the key figure comes from")
     summary.add("error", column("error", ""), "", "error message of a failed spec")
     prov = root.group("provenance", "run metadata (ignored by diff)",

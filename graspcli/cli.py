@@ -170,8 +170,10 @@ def sweep(spec: str, ranges: tuple[str, ...], lists: tuple[str, ...], output: Pa
       graspcli sweep specs/example1.yaml --vary 'fingers[*].contact.kappa_object=-100:200:61'
       graspcli sweep specs/example1.yaml --vary 'fingers[*].joints[*].stiffness=0.1:100:40log' \\
           --vary 'fingers[*].contact.normal_force=1:100:40' -o map.h5
-    Curvatures, contact forces and joint stiffnesses of planar grasps are evaluated as stacked
-    arrays (fast); other fields point by point (--jobs to spread them over processes).
+    Physical parameters (curvatures, forces, stiffnesses, damping, masses, the centre of gravity)
+    are evaluated as stacked arrays, ~10⁵ points per second; geometry point by point (--jobs or
+    --scheduler to spread those). The margin at each point is the analyzer's key figure (> 0
+    where stable); the boundary along each axis is located by bisection.
     """
     from graspcli import pipeline
     from graspcli import sweep as sw
@@ -255,7 +257,7 @@ def batch(paths: tuple[str, ...], outdir: Path, jobs: int | None, scheduler: str
     \b
     One HDF5 result per spec, mirroring the relative paths (specs/a/b.yaml -> OUTDIR/a/b.h5),
     each written atomically, plus summary.csv and summary.h5: spec, sha256, analyzer, verdict,
-    key figure (smallest eigenvalue), wall time, error. A failing spec does not stop the others.
+    key figure (the stability margin, > 0 where stable), wall time, error. A failing spec does not stop the others.
     Ctrl-C or SIGTERM stops cleanly: finished results are kept, no partial file is left, and
     the same command with --resume finishes the batch. See docs/batch.md.
       graspcli batch specs -o runs
