@@ -62,8 +62,8 @@ _E3 = np.eye(3)
 def cross_matrix(p) -> np.ndarray:
     """[p×] with [p×] v = p × v, shape ``(..., 3, 3)``; p in m (eq. 3).
 
-    >>> cross_matrix([0.0, 0.0, -1.0]).tolist()
-    [[0.0, 1.0, -0.0], [-1.0, 0.0, 0.0], [0.0, -0.0, 0.0]]
+    >>> (cross_matrix([0.0, 0.0, -1.0]) + 0.0).tolist()
+    [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
     """
     p = np.asarray(p, float)
     return (p @ _CROSS_MAP).reshape(p.shape[:-1] + (3, 3))
