@@ -37,7 +37,7 @@ I2 = np.eye(2)
 STATE_LABELS = ("Δθx1", "Δθy1", "Δθx2", "Δθy2", "Δθ̇x1", "Δθ̇y1", "Δθ̇x2", "Δθ̇y2")
 XY = ("x", "y")
 XYZ = ("x", "y", "z")
-DEFAULTS = {"stability_rtol": 1e-9, "geometry_rtol": 1e-9, "equilibrium_rtol": 1e-6,
+DEFAULTS = {"stability_rtol": 1e-9, "geometry_rtol": 1e-13, "equilibrium_rtol": 1e-6,
             "dissipation": "coupled", "allow_unbalanced": False}
 #: restricting A to the structural complement must be exact; beyond this (relative) it is a bug
 INVARIANCE_LIMIT = 1e-8

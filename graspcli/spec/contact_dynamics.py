@@ -120,8 +120,10 @@ OPTIONS = obj({
                                    "acts only at its own contact (the variant behind the paper's printed "
                                    "λ3 = −m1 F_n κ_f, λ4 = −m2 F_n κ_f)."},
     "geometry_rtol": quantity("Tolerance deciding 'diametrically opposed' (1 − |z1·z2| <= rtol: normals "
-                              "within about sqrt(2 rtol) rad, 4.5e-5 rad at the default) and, relative, membership "
-                              "of the special class of Sec. 4.4; default 1e-9.", exclusiveMinimum=0),
+                              "within about sqrt(2 rtol) rad, 4.5e-7 rad at the default) and, relative, membership "
+                              "of the special class of Sec. 4.4; default 1e-13. Keep it at round-off level: "
+                              "treating nearly opposed contacts as opposed removes two eigenvalues of size "
+                              "~sqrt(rtol) as structural zeros, and they may be unstable.", exclusiveMinimum=0),
     "equilibrium_rtol": quantity("Net force must be below this times the largest contact force, and the net "
                                  "torque not taken by friction about the normals below this times the "
                                  "largest force times the largest lever arm; default 1e-6.",
