@@ -542,6 +542,41 @@ def classify(lam, I, C, K, rtol: float = DEFAULT_ROOT_RTOL) -> tuple[str, str]:
     return "stable", _semisimple_reason(count - len(zero), len(zero))
 
 
+def stiffness_sign(K, rtol: float = DEFAULT_EIGEN_RTOL) -> np.ndarray:
+    """+1 where K ≻ 0, −1 where K has a negative eigenvalue, 0 where it is only semidefinite
+    (equilibrated; eigenvalues within rtol · max|λ| count as zero), ``(...)``."""
+    lam = np.linalg.eigvalsh(equilibrate(K))
+    tol = (rtol * np.max(np.abs(lam), axis=-1))[..., None]
+    return np.where(np.all(lam > tol, axis=-1), 1, np.where(np.any(lam < -tol, axis=-1), -1, 0))
+
+
+_NEGATIVE_K = ("K has a direction of negative stiffness (K is indefinite): with I ≻ 0 and C ⪰ 0 the "
+               "disturbance grows along it (Kelvin–Tait–Chetaev), however slowly the roots show it")
+_POSITIVE_K = ("K ≻ 0 and C ⪰ 0 bound the energy, so no response can grow; the roots near zero are "
+               "below root_rtol and not resolved further")
+
+
+def energy_check(classification: str, reason: str, sign) -> tuple[str, str]:
+    """The energy argument settles what roots within ``root_rtol`` of zero cannot: for
+    I ≻ 0, C ⪰ 0 and no gyroscopic terms, K with a negative direction is unstable and K ≻ 0
+    is never unstable (``sign`` from :func:`stiffness_sign`)."""
+    if int(sign) < 0 and classification != "unstable":
+        return "unstable", _NEGATIVE_K
+    if int(sign) > 0 and classification == "unstable":
+        return "stable", _POSITIVE_K
+    return classification, reason
+
+
+def energy_check_batched(kind: np.ndarray, said: np.ndarray, sign: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`energy_check` on stacks of (classification, verdict string)."""
+    kind, said = np.asarray(kind, dtype=object).copy(), np.asarray(said, dtype=object).copy()
+    up = (sign < 0) & (kind != "unstable")
+    down = (sign > 0) & (kind == "unstable")
+    kind[up], said[up] = "unstable", "unstable: " + _NEGATIVE_K
+    kind[down], said[down] = "stable", "stable: " + _POSITIVE_K
+    return kind.astype(str), said.astype(str)
+
+
 # the reasons classify() gives, shared with classify_batched()
 def _growing_reason(z) -> str:
     return (f"a root with positive real part, λ = {_fmt_root(z)} 1/s "
@@ -636,15 +671,20 @@ def _hand_matrices(model) -> dict:
                            ("C_theta", model.joint_damping, "damping")):
         if hand is not None:
             out[key] = hand
-        elif fingers and all(getattr(f, per) is not None for f in fingers):
-            out[key + "_blocks"] = [getattr(f, per) for f in fingers]
+        elif fingers and (all(getattr(f, per) is not None for f in fingers)
+                          or (per == "damping" and any(getattr(f, per) is not None for f in fingers))):
+            # damping left out of a finger is zero there, not for the whole hand
+            out[key + "_blocks"] = [getattr(f, per) if getattr(f, per) is not None
+                                    else np.zeros((f.n_joints, f.n_joints)) for f in fingers]
             out[key] = block_diagonal(out[key + "_blocks"])
     for key, hand, per in (("K_c", model.contact_stiffness, "stiffness"),
                            ("C_c", model.contact_damping, "damping")):
         if hand is not None:
             out[key] = hand
-        elif contacts and all(getattr(c, per) is not None for c in contacts):
-            out[key + "_blocks"] = [getattr(c, per) for c in contacts]
+        elif contacts and (all(getattr(c, per) is not None for c in contacts)
+                           or (per == "damping" and any(getattr(c, per) is not None for c in contacts))):
+            out[key + "_blocks"] = [getattr(c, per) if getattr(c, per) is not None else np.zeros((3, 3))
+                                    for c in contacts]
             out[key] = block_diagonal(out[key + "_blocks"])
     return out
 
@@ -908,7 +948,7 @@ def analyze(spec, options: dict) -> Group:
     pg.add("F", np.array(F), "1/s", "F = −Σ ρ_p s_p (eq. 59)")
     root.attrs["F"] = F
 
-    classification, reason = classify(lam, I, C, K, root_rtol)
+    classification, reason = energy_check(*classify(lam, I, C, K, root_rtol), stiffness_sign(K, eig_rtol))
     dissipation = "complete" if c_def == "positive definite" else "incomplete"
     root.attrs.update(
         verdict=f"{classification}: {reason}" if classification != "asymptotically stable" else classification,
@@ -1237,6 +1277,7 @@ def sweep_figures(I, C, K, usable, eig_rtol: float = DEFAULT_EIGEN_RTOL, root_rt
     roots[idx] = lam
     margin[idx] = np.min(-lam.real, axis=-1)
     kind, said = classify_batched(lam, I[idx], C[idx], K[idx], root_rtol)
+    kind, said = energy_check_batched(kind, said, stiffness_sign(K[idx], eig_rtol))
     verdict[idx] = said
     stable[idx] = kind != "unstable"
     return verdict.astype(str), stable, margin, roots, why.astype(str)

@@ -353,3 +353,36 @@ def test_a_lightly_damped_slow_mode_beside_a_very_stiff_one_stays_asymptotically
     assert abs(slow.imag) == pytest.approx(np.sqrt(1 - 1e-4), rel=1e-5)
     assert m.classify(lam, np.eye(3), C, K)[0] == "asymptotically stable"
     np.testing.assert_allclose(m.pair_parameters(lam[m.pair_roots(lam, Y)])["zeta"], 0.01, rtol=1e-5)
+
+
+def test_energy_argument_decides_what_tiny_roots_cannot():
+    from graspcli.analyzers import modal as m
+
+    E = np.eye(2)
+    # a growing root of 9e-5 1/s, far below root_rtol·max|λ|: K indefinite decides "unstable"
+    K = np.diag([1e6, -9e-5])
+    lam = m.quadratic_eigen(E, E, K)[0]
+    kind, reason = m.energy_check(*m.classify(lam, E, E, K), m.stiffness_sign(K))
+    assert kind == "unstable" and "negative stiffness" in reason
+    # K ≻ 0 with a very soft undamped direction: simple roots ±3e-5 i, never "unstable"
+    K, C = np.diag([1e6, 1e-9]), np.diag([1.0, 0.0])
+    lam = m.quadratic_eigen(E, C, K)[0]
+    kind, _ = m.energy_check(*m.classify(lam, E, C, K), m.stiffness_sign(K))
+    assert kind == "stable"
+
+
+def test_damping_left_out_of_one_finger_is_zero_there_not_for_the_whole_hand():
+    from graspcli.pipeline import analyze
+    from graspcli.spec import load_spec
+    from conftest import SPECS
+
+    text = (SPECS / "modal_three_finger_cylinder.yaml").read_text()
+    last = text.rindex("joint_defaults: {stiffness: 10, damping: 0.02}")
+    partial = text[:last] + "joint_defaults: {stiffness: 10}" + text[last + len("joint_defaults: {stiffness: 10, damping: 0.02}"):]
+    full = analyze(load_spec("full.yaml", text=text))["modal"]
+    part = analyze(load_spec("part.yaml", text=partial))["modal"]
+    C_full, C_part = full["matrices/C"].data, part["matrices/C"].data
+    assert np.abs(C_part).max() > 0
+    # removing one finger's damping removes exactly its share G_3 C_θ,3 G_3ᵀ, a PSD matrix
+    assert np.all(np.linalg.eigvalsh(C_full - C_part) > -1e-12 * np.abs(C_full).max())
+    assert not np.allclose(C_full, C_part)

@@ -287,21 +287,20 @@ def test_stacked_classification_is_classify_on_every_system():
     assert any("undamped" in v and "zero root" in v for v in verdict)
 
 
-def test_modal_boundary_in_normal_force_is_where_the_growing_root_leaves_the_axis_tolerance():
+def test_modal_boundary_in_normal_force_is_where_K_loses_definiteness():
     # with complete joint damping a root turns positive where K = H loses definiteness (the
-    # rolling analyzer's boundary, λ_min(H) = 0); the modal verdict counts a real root within
-    # root_rtol·max|λ| of zero as on the axis, so its boundary lies where the growing root
-    # reaches that tolerance — just beyond the rolling one
+    # rolling analyzer's boundary, λ_min(H) = 0); just past it the growing root is far below
+    # root_rtol, and the energy argument (K indefinite, C ⪰ 0: unstable) decides there
     spec, axes, _ = _grid(PLANAR, ["planar.fingers[*].contact.normal_force=10:120:4"])
     root = run_sweep(spec, axes, ("rolling", "modal"))
     f_modal = root["sweep/modal/boundary/axis_0"].data
     f_rolling = root["sweep/rolling/boundary/axis_0"].data
     assert root["sweep/modal"].attrs["vectorized"] and f_modal.shape == f_rolling.shape == (1, 1)
-    assert 0 < f_modal[0, 0] - f_rolling[0, 0] < 1e-4 * f_rolling[0, 0]
-    at = modal.analyze(load_spec("v.yaml", text=PLANAR.replace("normal_force: 10", f"normal_force: {float(f_modal[0, 0])!r}")),
-                       {})
-    lam = at["roots/eigenvalues"].data
-    np.testing.assert_allclose(lam.real.max(), modal.DEFAULT_ROOT_RTOL * np.abs(lam).max(), rtol=1e-3)
+    # equal up to the two zero tolerances (eigen_rtol on H as it is, on the equilibrated K here)
+    assert abs(f_modal[0, 0] - f_rolling[0, 0]) < 1e-5 * f_rolling[0, 0]
+    just_past = float(f_modal[0, 0]) * (1 + 1e-6)
+    at = modal.analyze(load_spec("v.yaml", text=PLANAR.replace("normal_force: 10", f"normal_force: {just_past!r}")), {})
+    assert at.attrs["classification"] == "unstable" and at.attrs["stiffness"] == "indefinite"
 
 
 def test_cli_sweep_of_the_example_spec_over_two_fields_writes_the_vectorized_grid(tmp_path):
