@@ -386,3 +386,19 @@ def test_damping_left_out_of_one_finger_is_zero_there_not_for_the_whole_hand():
     # removing one finger's damping removes exactly its share G_3 C_θ,3 G_3ᵀ, a PSD matrix
     assert np.all(np.linalg.eigvalsh(C_full - C_part) > -1e-12 * np.abs(C_full).max())
     assert not np.allclose(C_full, C_part)
+
+
+def test_objective_weights_follow_the_pair_order_of_eq_59():
+    from graspcli.pipeline import analyze
+    from graspcli.spec import load_spec
+    from conftest import SPECS
+
+    text = (SPECS / "modal_three_finger_cylinder.yaml").read_text()
+    rho = [6.0, 5.0, 4.0, 3.0, 2.0, 1.0]
+    g = analyze(load_spec("w.yaml", text=text.replace("weights: [1, 1, 1, 1, 1, 1]", f"weights: {rho}")))["modal"]
+    s = g["pairs/s"].data
+    assert g["pairs/weights"].data.tolist() == rho
+    assert len(set(np.round(s, 12))) > 1  # distinct decay rates: a reordering would show
+    assert g.attrs["F"] == pytest.approx(-float(np.dot(rho, s)), rel=1e-12)
+    # pairs are in ascending natural frequency, as the spec's weights assume
+    assert np.all(np.diff(g["pairs/omega_n"].data) >= 0)
