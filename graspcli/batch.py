@@ -52,7 +52,7 @@ from graspcli import FORMAT_VERSION, __version__, pipeline
 from graspcli.errors import ExitStatus, GraspcliError, NumericalError, SpecError
 from graspcli.io.atomic import write_bytes
 from graspcli.io.hdf5 import write_result
-from graspcli.results import Array, Group
+from graspcli.results import Array, Group, units_text
 from graspcli.spec import load_spec, read_source
 
 __all__ = ["SpecFile", "SpecTask", "Row", "Outcome", "BatchReport", "BatchSetupError", "LocalBackend",
@@ -322,7 +322,7 @@ class _GroupView:
             node = self.g[path]
         except KeyError:
             return None
-        return (node.data, _units_text(node.units)) if isinstance(node, Array) else None
+        return (node.data, units_text(node.units)) if isinstance(node, Array) else None
 
     def dataset_paths(self) -> Iterator[str]:
         for path, node in self.g.walk():
@@ -349,7 +349,7 @@ class _H5View:
             units = np.array([u.decode() if isinstance(u, bytes) else str(u) for u in units.ravel()])
         elif isinstance(units, bytes):
             units = units.decode()
-        return node[()], _units_text(units)
+        return node[()], units_text(units)
 
     def dataset_paths(self) -> Iterator[str]:
         def walk(g: h5py.Group, prefix: str):
@@ -367,14 +367,6 @@ def _smallest_real(data) -> float:
         return math.nan
     real = np.real(a).astype(float)
     return math.nan if np.all(np.isnan(real)) else float(np.nanmin(real))
-
-
-def _units_text(units) -> str:
-    if isinstance(units, str):
-        return units
-    u = np.asarray(units, dtype=str)
-    distinct = set(u.ravel().tolist())
-    return distinct.pop() if len(distinct) == 1 else "mixed"
 
 
 # --- backends --------------------------------------------------------------------------

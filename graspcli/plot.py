@@ -21,7 +21,7 @@ import numpy as np
 
 from graspcli.errors import SpecError
 from graspcli.io.atomic import replacing
-from graspcli.results import Array, Group
+from graspcli.results import Array, Group, units_text
 
 FORMATS = (".png", ".svg", ".pdf")
 
@@ -204,8 +204,8 @@ def _draw_sweep(fig, ax, sweep: Group, name: str) -> None:
             if "boundary/axis_0" in sweep[n]:
                 for b in sweep[n]["boundary/axis_0"].data[:, 0]:
                     ax.axvline(b, ls="--", color="tab:red", lw=1)
-        ax.set_xlabel(f"{axes[0].description.split(' (')[0]} ({_u(axes[0])})")
-        ax.set_ylabel(f"margin ({_u(g['margin'])})")
+        ax.set_xlabel(f"{axes[0].description.split(' (')[0]} ({units_text(axes[0].units)})")
+        ax.set_ylabel(f"margin ({units_text(g['margin'].units)})")
         ax.legend(fontsize=8)
         ax.set_title("stability margin along the sweep; dashed: located boundary", fontsize=10)
     else:
@@ -222,16 +222,13 @@ def _draw_sweep(fig, ax, sweep: Group, name: str) -> None:
             if path in g and len(g[path].data):
                 pts = np.asarray(g[path].data)
                 ax.plot(pts[:, 0], pts[:, 1], ".", color="k", ms=3, label="boundary" if k == 0 else None)
-        ax.set_xlabel(f"{axes[0].description.split(' (')[0]} ({_u(axes[0])})")
-        ax.set_ylabel(f"{axes[1].description.split(' (')[0]} ({_u(axes[1])})")
+        ax.set_xlabel(f"{axes[0].description.split(' (')[0]} ({units_text(axes[0].units)})")
+        ax.set_ylabel(f"{axes[1].description.split(' (')[0]} ({units_text(axes[1].units)})")
         ax.set_title(f"{name}: stable (green) / not stable (red), "
                      f"{100 * float(g.attrs.get('stable_fraction', 0)):.1f} % stable", fontsize=10)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8, loc="best")
 
-
-def _u(array: Array) -> str:
-    return array.units if isinstance(array.units, str) else "mixed"
 
 
 # --- dynamics --------------------------------------------------------------------------------
@@ -240,7 +237,7 @@ def _draw_complex_eigenvalues(ax, group: Group, name: str) -> None:
     lam = None
     for p, n in group.walk():
         if isinstance(n, Array) and p.endswith("eigenvalues") and np.iscomplexobj(n.data):
-            lam, units = np.asarray(n.data).ravel(), _u(n)
+            lam, units = np.asarray(n.data).ravel(), units_text(n.units)
             break
     # the spectrum that decides (structural zeros removed), when the analyzer stores one
     kept = group.children.get("remaining_eigenvalues")
@@ -276,7 +273,7 @@ def _draw_response(ax, group: Group, name: str) -> None:
     for k in range(q.shape[1]):
         target = twin if (twin is not None and rotational[k]) else ax
         target.plot(t, q[:, k], "--" if rotational[k] else "-", label=labels[k])
-    ax.set_xlabel(f"t ({_u(group['response/t']) or 's'})")
+    ax.set_xlabel(f"t ({units_text(group['response/t'].units) or 's'})")
     ax.set_ylabel("translation (m)" if twin is not None else f"q ({col_units[0]})")
     if twin is not None:
         twin.set_ylabel("rotation (rad), dashed")
@@ -329,7 +326,7 @@ def _draw_cone(ax, group: Group, name: str) -> None:
     if isinstance(star, (float, int)) and np.isfinite(star):
         curve.axvline(np.degrees(star), ls="--", color="tab:red", label=f"β_g* = {np.degrees(star):.2f}°")
     curve.set_xlabel("β_g from the upward vertical (deg)")
-    curve.set_ylabel(f"λ_min ({_u(table['min_eigenvalue'])})")
+    curve.set_ylabel(f"λ_min ({units_text(table['min_eigenvalue'].units)})")
     curve.legend(fontsize=7)
     curve.grid(True, alpha=0.3)
     text = str(group.attrs.get("stable_cone", group.attrs.get("verdict", "")))

@@ -27,7 +27,7 @@ from rich.rule import Rule
 from rich.table import Table
 from rich.text import Text
 
-from graspcli.results import Array, Group
+from graspcli.results import Array, Group, units_text
 
 __all__ = ["render_report", "eng"]
 
@@ -111,7 +111,7 @@ def _sweep_summary(sweep: Group) -> list[RenderableType]:
         for k, axis in axes.children.items():
             v = np.asarray(axis.data)
             table.add_row(k, axis.description, eng(float(v.min())), eng(float(v.max())), str(v.size),
-                          _units_text(axis.units))
+                          units_text(axis.units))
     out.append(table)
     for name, g in sweep.children.items():
         if name == "axes" or not isinstance(g, Group):
@@ -126,8 +126,10 @@ def _sweep_summary(sweep: Group) -> list[RenderableType]:
 
 
 def _summary_body(group: Group) -> list[RenderableType]:
-    out: list[RenderableType] = []
     attrs = group.attrs
+    if not any(key in attrs for key in ("summary", "summary_attrs", "summary_tables")):
+        return _body(group)  # a group that names nothing to summarise is shown whole
+    out: list[RenderableType] = []
     if "verdict" in attrs:
         verdict = _fmt(attrs["verdict"])
         out.append(Text.assemble(("verdict: ", "bold"), (verdict, f"bold {_verdict_colour(verdict)}")))
@@ -284,7 +286,7 @@ def _table() -> Table:
 
 
 def _scalar_table(scalars: list[tuple[str, Array]]) -> Table:
-    with_units = any(_units_text(a.units) for _, a in scalars)
+    with_units = any(units_text(a.units) for _, a in scalars)
     with_description = any(a.description for _, a in scalars)
     table = _table()
     table.add_column(Text("name"), style="cyan")
@@ -296,7 +298,7 @@ def _scalar_table(scalars: list[tuple[str, Array]]) -> Table:
     for name, array in scalars:
         row = [Text(name), Text(_fmt(array.data[()]))]
         if with_units:
-            row.append(Text(_units_text(array.units)))
+            row.append(Text(units_text(array.units)))
         if with_description:
             row.append(Text(array.description))
         table.add_row(*row)
@@ -409,22 +411,13 @@ def _summary(data: np.ndarray) -> str:
 def _line(name: str, array: Array, what: str = "", units: Union[str, None] = None) -> Text:
     """``name [units]<what> — description``; ``units`` defaults to a digest of the array's."""
     text = Text(name, style="bold")
-    units = _units_text(array.units, limit=4) if units is None else units
+    units = units_text(array.units, limit=4) if units is None else units
     if units:
         text.append(f" [{units}]")
     text.append(what)
     if array.description:
         text.append(f" — {array.description}", style="dim")
     return text
-
-
-def _units_text(units: Union[str, np.ndarray], limit: int = 1) -> str:
-    if isinstance(units, str):
-        return units
-    distinct = list(dict.fromkeys(str(u) for u in np.asarray(units).ravel()))
-    if len(distinct) <= limit:
-        return ", ".join(distinct)
-    return (", ".join(distinct[:limit]) + ", …") if limit > 1 else "mixed"
 
 
 def _fmt(value: object) -> str:

@@ -102,6 +102,21 @@ class Group:
 #: Names of the planar object displacement coordinates, for labelling rows and columns.
 POSE_LABELS = ("x", "y", "ζ")
 
+def units_text(units: Union[str, np.ndarray], limit: int = 1) -> str:
+    """An array's units as one label: the string itself, the common unit of a per-entry array,
+    up to ``limit`` distinct ones joined, else "mixed".
+
+    >>> units_text(np.array(["N/m", "N/m"])), units_text(np.array(["N/m", "N/rad"]))
+    ('N/m', 'mixed')
+    """
+    if isinstance(units, str):
+        return units
+    distinct = list(dict.fromkeys(str(u) for u in np.asarray(units).ravel()))
+    if len(distinct) <= limit:
+        return ", ".join(distinct)
+    return (", ".join(distinct[:limit]) + ", …") if limit > 1 else "mixed"
+
+
 # Units of the planar object displacement ε = (x, y, ζ) and of what is built on it.
 POSE_UNITS = np.array(["m", "m", "rad"])
 WRENCH_UNITS = np.array(["N", "N", "N·m"])

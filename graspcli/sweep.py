@@ -29,7 +29,7 @@ import numpy as np
 
 from graspcli import FORMAT_VERSION, __version__
 from graspcli.errors import NumericalError, SpecError
-from graspcli.results import Group
+from graspcli.results import Group, units_text
 from graspcli.spec.build import spec_from_document
 from graspcli.spec.load import Document, join_path, parse_yaml
 from graspcli.spec.model import GraspSpec
@@ -321,7 +321,7 @@ def key_eigenvalues(group: Group, with_units: bool = False):
     lam = None if node is None else np.asarray(node.data)
     if not with_units:
         return lam
-    units = "" if node is None else (node.units if isinstance(node.units, str) else "mixed")
+    units = "" if node is None else units_text(node.units)
     return lam, units
 
 
@@ -428,9 +428,9 @@ def boundaries(spec, doc, analyzer, axes, grid_stable: np.ndarray, jobs=1, execu
             out.append(np.zeros((0, len(axes))))
             continue
         coords = np.stack([np.moveaxis(m, k, -1) for m in mesh], axis=-1)  # (..., n_k, n_axes)
-        lo = np.array([coords[tuple(i[:-1]) + (i[-1],)] for i in idx])
-        hi = np.array([coords[tuple(i[:-1]) + (i[-1] + 1,)] for i in idx])
-        lo_stable = np.array([s[tuple(i)] for i in idx])
+        line, step = tuple(idx[:, :-1].T), idx[:, -1]
+        lo, hi = coords[line + (step,)], coords[line + (step + 1,)]
+        lo_stable = s[line + (step,)]
         a, b = lo[:, k].copy(), hi[:, k].copy()
         for _ in range(BISECTION_STEPS):
             mid = 0.5 * (a + b)

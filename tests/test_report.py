@@ -197,3 +197,18 @@ def test_report_shows_root_level_arrays_before_the_first_section():
     root.add("top_level_array", [1.0, 2.0], "m")
     text = _plain(root)
     assert text.index("top_level_array [m]") < text.index("analyzer")
+
+
+def test_summary_shows_a_group_whole_when_it_names_nothing_to_summarise():
+    import io
+
+    from rich.console import Console
+
+    from graspcli.report import render_summary
+    from graspcli.results import Group
+
+    root = Group(attrs={"name": "x"})
+    root.group("summary", "a table").add("analyzer", np.array(["sliding", "rolling"]), "", "analyzer")
+    console = Console(file=io.StringIO(), width=100, color_system=None)
+    render_summary(root, console)
+    assert "rolling" in console.file.getvalue()

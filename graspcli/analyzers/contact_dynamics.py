@@ -131,13 +131,6 @@ def dynamics_matrix(M11, M22, R22, T1, T2, c1, c2, dissipation: str = "coupled")
     return A
 
 
-def coupling_matrix(M11, M22, R22) -> np.ndarray:
-    """G = [[M11, R22 M22], [R22ᵀ M11, M22]] = P blkdiag(M11, M22), 1/(kg·m²): the accelerations
-    of both contacts per unit torques at both; the lower rows of A are G (T, D). (..., 4, 4)."""
-    R22t = np.swapaxes(R22, -1, -2)
-    return np.concatenate([np.concatenate([M11, R22 @ M22], -1), np.concatenate([R22t @ M11, M22], -1)], -2)
-
-
 def structural_null_count(R22: np.ndarray, rtol: float) -> np.ndarray:
     """k = dim null(P): 1, or 2 when the contacts are diametrically opposed (singular values of
     R22 are 1 and |z1·z2|; the second is 1 within ``rtol``). (..., 2, 2) → int (...)."""

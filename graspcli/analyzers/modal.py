@@ -785,25 +785,12 @@ def planar_model(model, spec) -> dict:
     """K = H of the sliding/rolling reduction, C = Σ_i (∂q_i/∂ε)ᵀ C_θ,i (∂q_i/∂ε), I on ε."""
     from graspcli import kinematics as kin
     from graspcli.analyzers import planar as pl
+    from graspcli.analyzers.planar_result import planar_setup
 
     grasp = spec.planar
-    contact = model.contact_model
-    if contact == "sliding":
-        for f in grasp.fingers:
-            if f.contact.tangential_force != 0.0:
-                raise SpecError("frictionless sliding contact carries no tangential force (eq. 35); set it to 0 "
-                                "or use modal.contact_model: rolling", file=spec.source,
-                                path=f"{f.contact.path}.tangential_force")
-    inputs = [pl.finger_inputs(f, grasp.object_pose, spec.gravity) for f in grasp.fingers]
-    reds = [pl.reduce_finger(fi, contact) for fi in inputs]
-    G_o = pl.object_wrench(spec.object.mass, grasp.object_pose, spec.gravity)
-    Gw = pl.grasp_wrench(inputs, G_o)
-    balanced = bool(pl.balanced(Gw, inputs, model.equilibrium_rtol))
-    if not balanced and not model.allow_unbalanced:
-        raise SpecError(
-            f"the planar grasp is not in wrench equilibrium: G = ({Gw[0]:.4g} N, {Gw[1]:.4g} N, {Gw[2]:.4g} N·m); "
-            "a modal analysis linearises about an equilibrium (set modal.allow_unbalanced: true to go on)",
-            file=spec.source, path="planar.fingers")
+    options = {"equilibrium_rtol": model.equilibrium_rtol, "allow_unbalanced": model.allow_unbalanced}
+    inputs, reds, _, Gw, balanced = planar_setup(spec, options, model.contact_model,
+                                                 unbalanced_option=f"{SECTION}.allow_unbalanced")
     K = sum(r.H for r in reds)
     per = []
     C = np.zeros((3, 3))
@@ -1629,7 +1616,7 @@ def _planar_sweep_system(spec, model, overrides: dict, n_points: int):
     leaves.failures[singular] = f"a finger's internal {model.contact_model} stiffness U_tt is singular"
     # planar_model checks the equilibrium after the reduction: a breakdown there comes first
     G_o = np.asarray(body.mass, float)[..., None] * pl.object_wrench(1.0, grasp.object_pose, spec.gravity)
-    Gw = G_o + sum(r.G for r in reds)
+    Gw = pl.grasp_wrench(inputs, G_o)
     if not model.allow_unbalanced:
         leaves.reject(~singular & ~pl.balanced(Gw, inputs, model.equilibrium_rtol),
                       "planar.fingers: the planar grasp is not in wrench equilibrium (a modal analysis linearises "

@@ -269,6 +269,7 @@ def tangent_map(fi: FingerInputs, contact: str) -> tuple[np.ndarray, dict]:
 class FingerReduction:
     """One finger reduced to the object displacement (eqs. 37–41 sliding, 51–54 rolling)."""
 
+    T: np.ndarray  # (..., 5+N, 3+n_t) tangent map (ε, t) → x = (ε, α_o, α_f, q_d)
     U: np.ndarray  # (..., 3+n_t, 3+n_t) energy Hessian in reduced coordinates (ε, t)
     Q: np.ndarray  # (..., 3, n_t) = [∂t/∂εᵀ] (eq. 37 / 51)
     H: np.ndarray  # (..., 3, 3) finger stiffness
@@ -308,7 +309,7 @@ def reduce_finger(fi: FingerInputs, contact: str, strict: bool = True) -> Finger
     G = np.einsum("...ji,...j->...i", fi.B, fi.w)
     eye_q = np.concatenate([np.broadcast_to(np.eye(3), Q.shape[:-2] + (3, 3)), np.swapaxes(Q, -1, -2)], axis=-2)
     dx = T @ eye_q
-    return FingerReduction(U=U, Q=Q, H=H, G=G, dx_de=dx, n_alpha=2 if contact == "sliding" else 1, info=info)
+    return FingerReduction(T=T, U=U, Q=Q, H=H, G=G, dx_de=dx, n_alpha=2 if contact == "sliding" else 1, info=info)
 
 
 def stability_conditions(red: FingerReduction) -> dict[str, np.ndarray]:

@@ -112,20 +112,23 @@ def effect_units(finger, n: int) -> np.ndarray:
     return ratio_units(q_u, POSE_UNITS)
 
 
-def planar_setup(spec, options: dict, contact: str):
+def planar_setup(spec, options: dict, contact: str, unbalanced_option: str | None = None):
     """Finger inputs, reductions and the grasp wrench; checks the spec suits ``contact``.
 
     Raises SpecError when a sliding analysis meets a tangential force (eq. 35 forbids it) or
-    when the grasp is not in wrench equilibrium (unless ``allow_unbalanced``).
+    when the grasp is not in wrench equilibrium (unless ``allow_unbalanced``);
+    ``unbalanced_option`` is the spec field that allows it, named in the message (default
+    ``analyses.<contact>.allow_unbalanced``).
     """
     from graspcli.errors import SpecError
 
+    unbalanced_option = unbalanced_option or f"analyses.{contact}.allow_unbalanced"
     grasp = spec.planar
     if contact == "sliding":
         for f in grasp.fingers:
             if f.contact.tangential_force != 0.0:
                 raise SpecError("frictionless sliding contact carries no tangential force (eq. 35); set it "
-                                "to 0 or run only the rolling analyzer", file=spec.source,
+                                "to 0 or use rolling contact", file=spec.source,
                                 path=f"{f.contact.path}.tangential_force")
     inputs = [pl.finger_inputs(f, grasp.object_pose, spec.gravity) for f in grasp.fingers]
     reds = [pl.reduce_finger(fi, contact) for fi in inputs]
@@ -137,7 +140,7 @@ def planar_setup(spec, options: dict, contact: str):
         raise SpecError(
             f"the grasp is not in wrench equilibrium: G = ({G[0]:.4g} N, {G[1]:.4g} N, {G[2]:.4g} N·m) "
             f"(tolerance {rtol:g} of the largest contact force); adjust the forces or set "
-            f"analyses.{contact}.allow_unbalanced: true", file=spec.source, path="planar.fingers")
+            f"{unbalanced_option}: true", file=spec.source, path="planar.fingers")
     return inputs, reds, G_o, G, balanced
 
 

@@ -29,28 +29,30 @@ def effects(red) -> dict[str, np.ndarray]:
     return {"b_kappa": d[..., :, 3], "b_stiffness": np.swapaxes(d[..., :, 5:], -1, -2)}
 
 
-def difference(fi: pl.FingerInputs) -> dict[str, np.ndarray]:
+def difference(fi: pl.FingerInputs, rolling: pl.FingerReduction | None = None) -> dict[str, np.ndarray]:
     """Sliding/rolling difference of one finger with f_y set to 0 (eq. 63's common condition).
 
     Rolling adds the constraint r(ε, t) = α_o + α_f = 0 to the sliding energy, so
     H^fr − H^fs = c_fd b_fd b_fdᵀ with b_fd = ∂(α_o + α_f)/∂ε along the sliding motion and
     c_fd = 1 / (r_t U_tt⁻¹ r_tᵀ), r_t the constraint's row over the internal coordinates. With
     the paper's coordinates r_t = (1, 1, 0…) and c_fd = det Σ / (zᵀ Σ z) (eq. 63a). Returns
-    H_fd = H^fr − H^fs, c_fd (N/m), b_fd, and G_fd (with the actual f_y).
+    H_fd = H^fr − H^fs, c_fd (N/m), b_fd, and G_fd = B_o^Lfᵀ (0, f_y, 0) (eq. 62, the actual f_y).
+    ``rolling``: the finger's rolling reduction when already at hand (reused when f_y = 0).
     """
     w0 = fi.w.copy()
     w0[..., 1] = 0.0
     fi0 = dataclasses.replace(fi, w=w0)
-    rs, rr = pl.reduce_finger(fi0, "sliding"), pl.reduce_finger(fi0, "rolling")
-    T, _ = pl.tangent_map(fi0, "sliding")
-    r_t = T[..., 3, 3:] + T[..., 4, 3:]
+    rs = pl.reduce_finger(fi0, "sliding")
+    same = rolling is not None and np.array_equal(fi.w, w0)
+    rr = rolling if same else pl.reduce_finger(fi0, "rolling")
+    r_t = rs.T[..., 3, 3:] + rs.T[..., 4, 3:]
     Utt = rs.U[..., 3:, 3:]
     denom = np.einsum("...i,...i->...", r_t, np.linalg.solve(Utt, r_t[..., None])[..., 0]) if Utt.shape[-1] else 0.0
     with np.errstate(divide="ignore"):
         c_fd = 1.0 / np.asarray(denom, float)
     b = sliding.effects(rs)
     b_fd = b["b_kappa_object"] + b["b_kappa_finger"]
-    G_fd = pl.reduce_finger(fi, "rolling").G - rs.G
+    G_fd = np.einsum("...ji,...j->...i", fi.B, fi.w - w0)
     return {"H_fd": rr.H - rs.H, "c_fd": c_fd, "b_fd": b_fd, "G_fd": G_fd}
 
 
@@ -70,7 +72,7 @@ def analyze(spec, options: dict) -> Group:
                 labels=(pr.joint_labels(fi), pr.POSE_LABELS), description="row j: b_s,j, ∂H_i/∂s_j = b bᵀ (eq. 61b)")
         eff.add("dH_dkappa", fx * np.einsum("...i,...j->...ij", b["b_kappa"], b["b_kappa"]),
                 "N (per 1/m): as the stiffness entries × m", "f_x b_κ b_κᵀ")
-        d = difference(fi)
+        d = difference(fi, red)
         dg = fg.group("difference", "rolling minus sliding (eqs. 62–63), H with f_y = 0")
         dg.add("wrench", d["G_fd"], WRENCH_UNITS, "G^fd = f_y W u2 (eq. 62)")
         dg.add("stiffness", d["H_fd"], stiffness_units(), "H^fd = H^fr − H^fs (eq. 63a); ⪰ 0 where the sliding conditions (34) hold")
