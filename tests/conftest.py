@@ -24,3 +24,35 @@ def example1_text(example1_path) -> str:
 @pytest.fixture
 def example1_data(example1_text) -> dict:
     return yaml.safe_load(example1_text)
+
+
+def mutate(data: dict, path: list, value):
+    """Set (or, with ``value`` KeyError, delete) the field at ``path`` of plain spec data; for
+    building one bad spec per test case from a good one."""
+    node = data
+    for key in path[:-1]:
+        node = node[key]
+    if value is KeyError:
+        del node[path[-1]]
+    else:
+        node[path[-1]] = value
+    return data
+
+
+# A spec that fails numerically: a finger of three parallel prismatic joints (its Jacobian
+# has rank < 3: exit 3, naming the finger).
+SINGULAR = """format_version: 1
+name: singular
+planar:
+  fingers:
+    - name: piston
+      joint_defaults: {stiffness: 100}
+      joints:
+        - {type: prismatic}
+        - {type: prismatic, transform: [{tx: 0.01}]}
+        - {type: prismatic, transform: [{tx: 0.01}]}
+      tip: [{tx: 0.01}]
+      contact: {object_frame: [{tx: 0.02}, {rz: pi}], kappa_object: 100, kappa_finger: 0, normal_force: 1}
+analyses:
+  sliding: {allow_unbalanced: true}
+"""

@@ -22,6 +22,8 @@ import math
 import os
 import sys
 
+import functools
+
 import numpy as np
 import yaml
 
@@ -408,3 +410,20 @@ def case_contacts() -> list[tuple[str, str]]:
 
 def options_of(spec, contact: str) -> dict:
     return dict(spec.analyses.get(contact, {}))
+
+
+def rel_dev(actual, expected, scale=None) -> float:
+    """max |actual − expected| relative to the largest |entry| of ``expected`` (or ``scale``)."""
+    actual, expected = np.asarray(actual, float), np.asarray(expected, float)
+    s = np.abs(expected).max() if scale is None else scale
+    return float(np.abs(actual - expected).max() / s)
+
+
+@functools.lru_cache(maxsize=None)
+def package(case: str, contact: str):
+    """(spec, result group) of one case under one contact model, computed once per session."""
+    from graspcli.analyzers import rolling, sliding
+
+    spec = load_case(case)
+    analyze = {"sliding": sliding.analyze, "rolling": rolling.analyze}[contact]
+    return spec, analyze(spec, options_of(spec, contact))

@@ -24,18 +24,7 @@ from graspcli.results import Array
 
 ANALYZE = {"sliding": sliding.analyze, "rolling": rolling.analyze}
 CASE_CONTACTS = pc.case_contacts()
-
-
-def rel_dev(actual, expected, scale=None) -> float:
-    actual, expected = np.asarray(actual, float), np.asarray(expected, float)
-    s = np.abs(expected).max() if scale is None else scale
-    return float(np.abs(actual - expected).max() / s)
-
-
-@functools.lru_cache(maxsize=None)
-def package(case: str, contact: str):
-    spec = pc.load_case(case)
-    return spec, ANALYZE[contact](spec, pc.options_of(spec, contact))
+rel_dev, package = pc.rel_dev, pc.package
 
 
 def analyze_data(d: dict, contact: str):

@@ -18,23 +18,9 @@ import pytest
 
 import planar_cases as pc
 from graspcli.analyzers import planar as pl
-from graspcli.analyzers import rolling, sliding
 
-ANALYZE = {"sliding": sliding.analyze, "rolling": rolling.analyze}
 RTOL = 1e-6
-
-
-def rel_dev(actual, expected, scale=None) -> float:
-    """max |actual − expected| relative to the largest |entry| of ``expected`` (or ``scale``)."""
-    actual, expected = np.asarray(actual, float), np.asarray(expected, float)
-    s = np.abs(expected).max() if scale is None else scale
-    return float(np.abs(actual - expected).max() / s)
-
-
-@functools.lru_cache(maxsize=None)
-def package(case: str, contact: str):
-    spec = pc.load_case(case)
-    return spec, ANALYZE[contact](spec, pc.options_of(spec, contact))
+rel_dev, package = pc.rel_dev, pc.package
 
 
 @functools.lru_cache(maxsize=None)

@@ -13,23 +13,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE1 = (ROOT / "specs" / "example1.yaml").read_text()
 
-# A spec that fails numerically: a finger of three parallel prismatic joints (copied from the
-# CLI tests: the Jacobian has rank < 3, exit 3).
-SINGULAR = """format_version: 1
-name: singular
-planar:
-  fingers:
-    - name: piston
-      joint_defaults: {stiffness: 100}
-      joints:
-        - {type: prismatic}
-        - {type: prismatic, transform: [{tx: 0.01}]}
-        - {type: prismatic, transform: [{tx: 0.01}]}
-      tip: [{tx: 0.01}]
-      contact: {object_frame: [{tx: 0.02}, {rz: pi}], kappa_object: 100, kappa_finger: 0, normal_force: 1}
-analyses:
-  sliding: {allow_unbalanced: true}
-"""
+from conftest import SINGULAR  # noqa: E402,F401  (re-exported for the batch tests)
 
 # Invalid: the grip force is not a quantity.
 INVALID = EXAMPLE1.replace("normal_force: 10", "normal_force: ten newton", 1)

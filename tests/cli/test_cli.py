@@ -12,7 +12,7 @@ import pytest
 from rich.console import Console
 
 from graspcli.cli import Environment, run
-from conftest import SPECS
+from conftest import SINGULAR, SPECS
 
 
 def make_env(width: int = 120) -> Environment:
@@ -150,23 +150,6 @@ def test_python_m_graspcli_runs_as_a_real_process():
     assert "\x1b[" not in proc.stdout  # plain text when stdout is not a terminal
     version = subprocess.run([sys.executable, "-m", "graspcli", "--version"], capture_output=True, text=True)
     assert version.returncode == 0 and "graspcli" in version.stdout
-
-
-SINGULAR = """format_version: 1
-name: singular
-planar:
-  fingers:
-    - name: piston
-      joint_defaults: {stiffness: 100}
-      joints:
-        - {type: prismatic}
-        - {type: prismatic, transform: [{tx: 0.01}]}
-        - {type: prismatic, transform: [{tx: 0.01}]}
-      tip: [{tx: 0.01}]
-      contact: {object_frame: [{tx: 0.02}, {rz: pi}], kappa_object: 100, kappa_finger: 0, normal_force: 1}
-analyses:
-  sliding: {allow_unbalanced: true}
-"""
 
 
 def test_singular_finger_jacobian_exits_3_naming_the_finger(tmp_path):

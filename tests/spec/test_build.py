@@ -9,7 +9,7 @@ import yaml
 from graspcli.errors import SpecError
 from graspcli.spec import load_spec
 
-from conftest import SPECS
+from conftest import SPECS, mutate
 
 
 def load_data(data: dict):
@@ -33,17 +33,6 @@ def test_omitted_base_is_placed_so_the_chain_meets_its_contact(example1_data):
     del data["planar"]["fingers"][0]["base"]
     spec = load_data(data)
     np.testing.assert_allclose(spec.planar.fingers[0].base[:2, 2], [0.025, 0.0], atol=1e-14)
-
-
-def mutate(data, path, value):
-    node = data
-    for key in path[:-1]:
-        node = node[key]
-    if value is KeyError:
-        del node[path[-1]]
-    else:
-        node[path[-1]] = value
-    return data
 
 
 F0 = ["planar", "fingers", 0]

@@ -12,6 +12,7 @@ import yaml
 
 from graspcli.errors import SpecError
 from graspcli.spec import load_spec
+from conftest import mutate
 
 
 def base() -> dict:
@@ -84,17 +85,6 @@ def test_forces_become_displacements_in_either_frame():
     np.testing.assert_allclose(g.fingers[1].displacement, -(R.T @ [1.0, 2.0, 3.0]) / k, rtol=1e-13)
     np.testing.assert_allclose(g.fingers[2].displacement, -np.array([-4.0, 0.5, 1.0]) / k, rtol=1e-15)
     assert [fi.given for fi in g.fingers] == ["displacement", "force", "force"]
-
-
-def mutate(data: dict, path: list, value):
-    node = data
-    for key in path[:-1]:
-        node = node[key]
-    if value is KeyError:
-        del node[path[-1]]
-    else:
-        node[path[-1]] = value
-    return data
 
 
 GS = ["gravity_spring"]

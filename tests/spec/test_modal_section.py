@@ -14,7 +14,7 @@ from rich.console import Console
 
 from graspcli.cli import Environment, run
 from graspcli.spec import load_spec
-from conftest import SPECS
+from conftest import SPECS, mutate
 
 CYLINDER = SPECS / "modal_three_finger_cylinder.yaml"
 PLANAR = SPECS / "modal_planar_example1.yaml"
@@ -95,17 +95,6 @@ def test_planar_source_reads_the_planar_section_and_the_object_inertia():
 
 # --------------------------------------------------------------------------------------------
 # bad input: exit 2 with the field path
-
-def mutate(d, path, value):
-    node = d
-    for key in path[:-1]:
-        node = node[key]
-    if value is KeyError:
-        del node[path[-1]]
-    else:
-        node[path[-1]] = value
-    return d
-
 
 C0 = ["modal", "contacts", 0]
 F0 = C0 + ["finger"]
