@@ -136,7 +136,9 @@ def _draw_grasp(ax, root: Group, contact: str) -> None:
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     verdict = result.attrs.get("verdict", "")
+    reason = str(result.attrs.get("reason", ""))
     ax.set_title(f"{root.attrs.get('name', '')}: {contact} contact — {verdict}\n"
+                 + (f"{_wrap(reason.partition(': ')[2])}\n" if reason else "") +
                  "blue: object surface & normal, orange: fingertip, red: contact forces", fontsize=10)
     ax.grid(True, alpha=0.3)
 
@@ -164,15 +166,17 @@ def _draw_stiffness(ax, result: Group, A_o: np.ndarray, scale: float) -> None:
     lam, V = np.linalg.eigh(Ht)
     size = 3 * scale * np.abs(lam) / max(np.abs(lam).max(), 1e-300)
     angle = np.degrees(np.arctan2(V[1, 1], V[0, 1]))
-    stable_t = np.all(lam > 0)
+    stable_t = np.all(lam > -float(result["grasp"].attrs.get("eigen_tolerance", 0.0)))
     ax.add_patch(Ellipse(A_o[:2, 2], 2 * size[1], 2 * size[0], angle=angle, fill=False,
                          color="tab:green" if stable_t else "tab:purple", lw=1.5,
                          label="translational stiffness (axes ∝ |λ| of H_xy)"))
     full_lam = np.asarray(result["grasp/eigenvalues"].data)
     full_V = np.asarray(result["grasp/eigenvectors"].data)
+    # the analyzer's own zero band: an eigenvalue within it is zero, not unstable
+    tol = float(result["grasp"].attrs.get("eigen_tolerance", 0.0))
     notes = []
     for k, value in enumerate(full_lam):
-        if value >= 0:
+        if value >= -tol:
             continue
         rotational = abs(full_V[2, k]) > np.linalg.norm(full_V[:2, k])
         notes.append(f"unstable λ{k + 1} = {value:.3g} ({'mostly rotation ζ' if rotational else 'translation'})")
@@ -191,6 +195,8 @@ def _draw_stiffness(ax, result: Group, A_o: np.ndarray, scale: float) -> None:
 # --- sweeps ------------------------------------------------------------------------------------
 
 def _draw_sweep(fig, ax, sweep: Group, name: str) -> None:
+    """1 axis: each analyzer's margin along it, invalid/failed points marked on the zero line;
+    2 axes: the map of stable / not stable / invalid points. Both over the sweep's own range."""
     axes = [sweep["axes"][k] for k in sweep["axes"].children]
     analyzers = [name] + [n for n, g in sweep.children.items() if n not in ("axes", name) and isinstance(g, Group)]
     g = sweep[name]
@@ -199,36 +205,70 @@ def _draw_sweep(fig, ax, sweep: Group, name: str) -> None:
         ax.plot(x, g["margin"].data, "o-", ms=3, label=f"{name}: {g['margin'].description}")
         for other in analyzers[1:]:
             ax.plot(x, sweep[other]["margin"].data, "s-", ms=3, label=f"{other}")
+        bad = _invalid(g).ravel()
+        if np.any(bad):
+            ax.plot(x[bad], np.zeros(int(bad.sum())), "x", color="0.4", ms=7, mew=1.5,
+                    label=f"{name}: invalid or failed ({int(bad.sum())} points)")
         ax.axhline(0, color="k", lw=0.8)
         for n in analyzers:
             if "boundary/axis_0" in sweep[n]:
                 for b in sweep[n]["boundary/axis_0"].data[:, 0]:
                     ax.axvline(b, ls="--", color="tab:red", lw=1)
+        ax.set_xlim(*_span(x))
         ax.set_xlabel(f"{axes[0].description.split(' (')[0]} ({units_text(axes[0].units)})")
         ax.set_ylabel(f"margin ({units_text(g['margin'].units)})")
         ax.legend(fontsize=8)
-        ax.set_title("stability margin along the sweep; dashed: located boundary", fontsize=10)
+        ax.set_title(f"{name}: stability margin along the sweep; dashed: located boundary\n{_counts(g)}", fontsize=10)
     else:
         x, y = np.asarray(axes[0].data), np.asarray(axes[1].data)
         stable = np.asarray(g["stable"].data)
+        bad = _invalid(g)
         while stable.ndim > 2:
-            stable = stable[..., 0]
+            stable, bad = stable[..., 0], bad[..., 0]
         from matplotlib.colors import ListedColormap
 
-        ax.pcolormesh(x, y, stable.T.astype(float), cmap=ListedColormap(["#f4a6a6", "#a8e0a8"]),
-                      shading="nearest", vmin=0, vmax=1)
+        state = np.where(bad, 2.0, stable.astype(float))  # 0 not stable, 1 stable, 2 invalid/failed
+        ax.pcolormesh(x, y, state.T, cmap=ListedColormap(["#f4a6a6", "#a8e0a8", "#c8c8c8"]),
+                      shading="nearest", vmin=0, vmax=2)
         for k in (0, 1):
             path = f"boundary/axis_{k}"
             if path in g and len(g[path].data):
                 pts = np.asarray(g[path].data)
                 ax.plot(pts[:, 0], pts[:, 1], ".", color="k", ms=3, label="boundary" if k == 0 else None)
+        ax.set_xlim(*_span(x))
+        ax.set_ylim(*_span(y))
         ax.set_xlabel(f"{axes[0].description.split(' (')[0]} ({units_text(axes[0].units)})")
         ax.set_ylabel(f"{axes[1].description.split(' (')[0]} ({units_text(axes[1].units)})")
-        ax.set_title(f"{name}: stable (green) / not stable (red), "
-                     f"{100 * float(g.attrs.get('stable_fraction', 0)):.1f} % stable", fontsize=10)
+        ax.set_title(f"{name}: stable (green) / not stable (red) / invalid or failed (grey)\n{_counts(g)}",
+                     fontsize=10)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8, loc="best")
 
+
+def _invalid(g: Group) -> np.ndarray:
+    """Points whose input was rejected or whose evaluation failed (bool, grid shape)."""
+    verdict = np.asarray(g["verdict"].data).astype(str)
+    return (verdict == "invalid") | (verdict == "failed")
+
+
+def _span(values: np.ndarray) -> tuple[float, float]:
+    """The axis range of the grid itself, padded by half a step (a single value gets ±1 %)."""
+    lo, hi = float(np.min(values)), float(np.max(values))
+    pad = 0.5 * (hi - lo) / max(len(values) - 1, 1) if hi > lo else max(abs(lo) * 0.01, 1e-12)
+    return lo - pad, hi + pad
+
+
+def _counts(g: Group) -> str:
+    kinds = ("stable", "unstable", "marginal", "invalid", "failed")
+    if all(f"n_{k}" in g.attrs for k in kinds):
+        return ", ".join(f"{int(g.attrs[f'n_{k}'])} {k}" for k in kinds)
+    return f"{100 * float(g.attrs.get('stable_fraction', 0)):.1f} % stable"
+
+
+def _wrap(text: str, width: int = 90) -> str:
+    import textwrap
+
+    return "\n".join(textwrap.wrap(text, width))
 
 
 # --- dynamics --------------------------------------------------------------------------------

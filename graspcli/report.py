@@ -118,11 +118,29 @@ def _sweep_summary(sweep: Group) -> list[RenderableType]:
             continue
         out.append(Text())
         out.append(Rule(Text(name, style="bold"), style="bold"))
-        frac = float(g.attrs.get("stable_fraction", float("nan")))
-        out.append(Text.assemble(("stable fraction: ", "bold"), (f"{100 * frac:.1f} %", _verdict_colour(
-            "stable" if frac == 1 else ("unstable" if frac == 0 else "partly")))))
+        out.append(_point_counts(g.attrs))
+        if g.attrs.get("invalid_messages"):
+            out.append(Text("first messages: " + str(g.attrs["invalid_messages"]), style="dim"))
         out.append(_attr_grid({k: g.attrs[k] for k in ("boundary", "vectorized") if k in g.attrs}))
     return out
+
+
+def _point_counts(attrs: dict) -> Text:
+    """"points: 12 stable, 3 unstable, 1 marginal, 2 invalid, 0 failed (of 18)" (older files: the
+    stable fraction)."""
+    kinds = ("stable", "unstable", "marginal", "invalid", "failed")
+    if not all(f"n_{k}" in attrs for k in kinds):
+        frac = float(attrs.get("stable_fraction", float("nan")))
+        return Text.assemble(("stable fraction: ", "bold"), f"{100 * frac:.1f} %")
+    counts = {k: int(attrs[f"n_{k}"]) for k in kinds}
+    parts: list = [("points: ", "bold")]
+    for k in kinds:
+        parts += [(f"{counts[k]} {k}", _verdict_colour(k) if counts[k] else "dim"), ", "]
+    total = sum(counts.values())
+    parts[-1] = f" (of {total})\n"
+    frac = float(attrs.get("stable_fraction", counts["stable"] / max(total, 1)))
+    parts += [("stable fraction: ", "bold"), f"{100 * frac:.1f} %"]
+    return Text.assemble(*parts)
 
 
 def _summary_body(group: Group) -> list[RenderableType]:
@@ -132,7 +150,11 @@ def _summary_body(group: Group) -> list[RenderableType]:
     out: list[RenderableType] = []
     if "verdict" in attrs:
         verdict = _fmt(attrs["verdict"])
-        out.append(Text.assemble(("verdict: ", "bold"), (verdict, f"bold {_verdict_colour(verdict)}")))
+        line = Text.assemble(("verdict: ", "bold"), (verdict, f"bold {_verdict_colour(verdict)}"))
+        reason = str(attrs.get("reason", ""))
+        if reason.startswith(verdict + ":"):
+            line.append(reason[len(verdict):])
+        out.append(line)
     keys = [k.strip() for k in str(attrs.get("summary_attrs", "")).split(",") if k.strip()]
     shown = {k: attrs[k] for k in keys if k in attrs}
     if shown:

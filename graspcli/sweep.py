@@ -71,6 +71,7 @@ class SweepFigures:
     margin_units: str = ""
     eigen_units: str = ""
     messages: np.ndarray | None = None  # (P,) str: why a point is invalid or failed ("" elsewhere)
+    deciding: np.ndarray | None = None  # (P,) str: the condition that decides the verdict, where the analyzer names one
 
 
 # --- parsing ------------------------------------------------------------------------------
@@ -307,6 +308,7 @@ def _point_figures(doc: Document, name: str, text: str, analyzer: str, values: d
         margin = float(group.attrs["margin"])
     return {"verdict": str(group.attrs.get("verdict", "")), "stable": bool(group.attrs.get("stable", False)),
             "margin": margin, "eigenvalues": lam, "message": "", "eigen_units": lam_units,
+            "deciding": str(group.attrs.get("deciding", "")),
             "margin_name": str(group.attrs.get("margin_name", "smallest eigenvalue")),
             "margin_units": str(group.attrs.get("margin_units", lam_units))}
 
@@ -385,7 +387,9 @@ def _figures_from_points(results: list[dict]) -> SweepFigures:
             if r["eigenvalues"] is not None:
                 eig[i] = r["eigenvalues"].ravel()
     meta = next((r for r in results if "margin_name" in r), {})
+    deciding = np.array([r.get("deciding", "") for r in results], dtype=str)
     return SweepFigures(verdict=verdict, stable=stable, margin=margin, eigenvalues=eig, messages=messages,
+                        deciding=deciding if np.any(deciding != "") else None,
                         margin_name=meta.get("margin_name", "smallest eigenvalue"),
                         margin_units=meta.get("margin_units", ""), eigen_units=meta.get("eigen_units", ""))
 
@@ -400,7 +404,8 @@ def _concat(parts: list[SweepFigures]) -> SweepFigures:
         eig = np.concatenate([p.eigenvalues if p.eigenvalues is not None
                               else np.full((len(p.verdict), k), np.nan, dtype=dtype) for p in parts])
     msgs = None if any(p.messages is None for p in parts) else np.concatenate([p.messages for p in parts])
-    return SweepFigures(messages=msgs, 
+    deciding = None if any(p.deciding is None for p in parts) else np.concatenate([p.deciding for p in parts])
+    return SweepFigures(messages=msgs, deciding=deciding,
         verdict=np.concatenate([p.verdict for p in parts]), stable=np.concatenate([p.stable for p in parts]),
         margin=np.concatenate([p.margin for p in parts]), eigenvalues=eig, margin_name=first.margin_name,
         margin_units=first.margin_units, eigen_units=first.eigen_units)
@@ -450,6 +455,27 @@ def boundaries(spec, doc, analyzer, axes, grid_stable: np.ndarray, jobs=1, execu
 
 # --- the whole sweep -------------------------------------------------------------------------
 
+def point_counts(figs: SweepFigures, shown: int = 3) -> dict:
+    """How many points are stable, unstable, marginal (undecided), invalid (rejected input) and
+    failed (numerical breakdown), and the first distinct messages of the invalid/failed ones.
+
+    >>> f = SweepFigures(verdict=np.array(["stable", "unstable", "invalid", "not guaranteed"]),
+    ...                  stable=np.array([True, False, False, False]), margin=np.zeros(4),
+    ...                  messages=np.array(["", "", "kappa: must be > 0", ""]))
+    >>> c = point_counts(f); (c["n_stable"], c["n_unstable"], c["n_marginal"], c["n_invalid"], c["invalid_messages"])
+    (1, 1, 1, 1, 'kappa: must be > 0')
+    """
+    verdict = np.asarray(figs.verdict, dtype=str)
+    invalid, failed = verdict == "invalid", verdict == "failed"
+    stable = np.asarray(figs.stable, bool) & ~invalid & ~failed
+    unstable = np.char.startswith(verdict, "unstable") & ~stable
+    marginal = ~(stable | unstable | invalid | failed)
+    msgs = np.asarray(figs.messages if figs.messages is not None else np.full(verdict.shape, ""), dtype=str)
+    first = list(dict.fromkeys(m for m in msgs[invalid | failed] if m))[:shown]
+    return {"n_stable": int(stable.sum()), "n_unstable": int(unstable.sum()), "n_marginal": int(marginal.sum()),
+            "n_invalid": int(invalid.sum()), "n_failed": int(failed.sum()), "invalid_messages": " | ".join(first)}
+
+
 def run_sweep(spec: GraspSpec, axes: list[Axis], analyzers: tuple[str, ...] = (), jobs: int = 1,
               executor=None, locate_boundary: bool = True) -> Group:
     """Evaluate the grid for each analyzer and return the result tree (root without provenance)."""
@@ -470,14 +496,16 @@ def run_sweep(spec: GraspSpec, axes: list[Axis], analyzers: tuple[str, ...] = ()
         ax_group.add(f"{k}", axis.values, axis.units, f"{axis.path} ({', '.join(axis.targets)})")
     for name in names:
         figs, vectorized = evaluate(spec, doc, name, axes, points, jobs=jobs, executor=executor)
-        g = sweep.group(name, f"the {name} analyzer at every grid point",
-                        vectorized=vectorized, stable_fraction=float(np.mean(figs.stable)))
+        g = sweep.group(name, f"the {name} analyzer at every grid point", vectorized=vectorized,
+                        stable_fraction=float(np.mean(figs.stable)), **point_counts(figs))
         g.add("verdict", figs.verdict.reshape(grid_shape), "", "verdict per point")
         g.add("stable", figs.stable.reshape(grid_shape), "", "stable per point")
         g.add("margin", figs.margin.reshape(grid_shape), figs.margin_units or "mixed",
               f"{figs.margin_name} per point (> 0 where stable)")
         if figs.messages is not None and np.any(figs.messages != ""):
             g.add("message", figs.messages.reshape(grid_shape), "", "why a point is invalid or failed")
+        if figs.deciding is not None:
+            g.add("deciding", figs.deciding.reshape(grid_shape), "", "the condition that decides the verdict per point")
         if figs.eigenvalues is not None:
             g.add("eigenvalues", figs.eigenvalues.reshape(grid_shape + figs.eigenvalues.shape[-1:]),
                   figs.eigen_units or "mixed", "eigenvalues per point (last axis)")

@@ -26,6 +26,7 @@ import numpy as np
 
 from graspcli.errors import NumericalError, SpecError
 from graspcli.results import Group
+from graspcli.verdict import Verdict, signed_margin
 
 NAME = "contact-dynamics"
 SECTION = "contact_dynamics"
@@ -324,7 +325,7 @@ def analyze(spec, options: dict) -> Group:
                              "of contact (paper Sec. 4)")
     n_zero = L.shape[-1]
     reason = structural_reason(k, opts["dissipation"])
-    root.attrs.update(verdict=verdict, stable=verdict == "stable", max_real_part=max_re,
+    root.attrs.update(max_real_part=max_re,
                       stability_rtol=float(opts["stability_rtol"]), stability_tolerance=tol,
                       structural_zeros=n_zero, structural_zeros_reason=reason,
                       opposed=bool(k == 2), dissipation=opts["dissipation"],
@@ -407,9 +408,27 @@ def analyze(spec, options: dict) -> Group:
         summary_attrs="max_real_part, stability_tolerance, structural_zeros, structural_zeros_reason, "
                       "special_class, closed_form_verdict, equilibrium, dissipation",
         summary_tables="contacts")
-    # the figure batch summaries and sweeps report: > 0 where every deciding root decays
-    root.attrs.update(margin=-float(max_re), margin_name="−max Re λ of the remaining spectrum", margin_units="1/s")
+    Verdict(verdict=verdict, stable=verdict == "stable", margin=float(signed_margin(-max_re, verdict == "stable")),
+            margin_name=MARGIN_NAME, margin_units="1/s", reason=verdict_reason(verdict, max_re, tol, n_zero)).write(root)
     return root
+
+
+MARGIN_NAME = "−max Re λ of the remaining spectrum"  # clipped to ≤ 0 where not stable (verdict.signed_margin)
+
+
+def verdict_reason(verdict: str, max_re: float, tol: float, n_zero: int) -> str:
+    """The verdict in words: the largest real part of the remaining spectrum against its band.
+
+    >>> verdict_reason("stable", -2.5, 1e-9, 2)
+    'stable: every eigenvalue of the contact dynamics decays, max Re λ = -2.5 1/s (2 structural zeros removed)'
+    """
+    removed = f" ({n_zero} structural zeros removed)" if n_zero else ""
+    if verdict == "stable":
+        return f"stable: every eigenvalue of the contact dynamics decays, max Re λ = {max_re:.3g} 1/s{removed}"
+    if verdict == "unstable":
+        return f"unstable: a contact-point mode grows, max Re λ = {max_re:.3g} 1/s{removed}"
+    return (f"{verdict}: max Re λ = {max_re:.3g} 1/s is within the zero band ±{tol:.3g} 1/s "
+            f"(stability_rtol × max |λ|){removed}, so the linearisation cannot decide")
 
 
 def reduced_units(n_pos: int, n_vel: int) -> np.ndarray:
@@ -542,7 +561,7 @@ def add_special_class(root: Group, sc: dict, remaining: np.ndarray, opts: dict) 
 # point by point. Each point gets what the per-point path gives: the builder's checks become
 # masks ("invalid"), the analyzer's NumericalErrors become "failed", each with a message.
 
-SWEEP_MARGIN = {"margin_name": "−max Re λ of the remaining spectrum", "margin_units": "1/s", "eigen_units": "1/s"}
+SWEEP_MARGIN = {"margin_name": MARGIN_NAME, "margin_units": "1/s", "eigen_units": "1/s"}
 
 
 def sweep(spec, options: dict, overrides: dict):
@@ -689,7 +708,8 @@ def batched_figures(g: BatchedGrasp, opts: dict) -> dict:
     tol = opts["stability_rtol"] * np.max(np.abs(lam), axis=-1)
     verdict = np.where(max_re > tol, "unstable", np.where(max_re < -tol, "stable", "borderline"))
     verdict = np.where(invalid, "invalid", np.where(failed, "failed", verdict)).astype(str)
-    return {"verdict": verdict, "stable": verdict == "stable", "margin": np.where(ok, -max_re, np.nan),
+    return {"verdict": verdict, "stable": verdict == "stable",
+            "margin": np.where(ok, signed_margin(-max_re, verdict == "stable"), np.nan),
             "eigenvalues": lam_all, "messages": messages.astype(str)}
 
 

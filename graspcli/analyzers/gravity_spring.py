@@ -26,6 +26,7 @@ import numpy as np
 from graspcli.analyzers.eigen import definiteness_verdict, sorted_eigh
 from graspcli.errors import NumericalError, SpecError
 from graspcli.results import Group, stiffness_units
+from graspcli.verdict import Verdict, signed_margin
 
 NAME = "gravity-spring"
 SECTION = "gravity_spring"
@@ -393,7 +394,7 @@ def analyze(spec, options: dict) -> Group:
 
     root = Group(description="virtual-spring fingers under gravity: stability and the stable COG region")
     root.attrs.update(
-        verdict=verdict, stable=verdict == "stable", verdict_reason=reason, hessian_verdict=hverdict,
+        hessian_verdict=hverdict,
         region=region, stable_cone=_cone_text(region, ct, e2, beta_star, r_g),
         stable_set=_set_text(region, e2), beta_g_star=beta_star, beta_g_star_deg=math.degrees(beta_star),
         cog_beta_g_deg=math.degrees(b_g), equilibrium=balanced, delta_z_solved=grasp.solve_delta_z,
@@ -483,17 +484,20 @@ def analyze(spec, options: dict) -> Group:
            "empty", labels=(("lo", "hi"),))
     rg.attrs.update(region=region, beta_g_star=beta_star, beta_g_star_deg=math.degrees(beta_star))
 
-    _sweep(root, grasp, opts, sums, M, tilde, r, alpha, k, delta)
+    _sweep(root, grasp, opts, sums, M, params, tilde, r, alpha, k, delta)
 
     root.attrs.update(
         summary="schur/tilde, schur/roots, hessian/eigenvalues, equilibrium/residual, sweep/coarse",
-        summary_attrs="stable_cone, stable_set, region, cog_beta_g_deg, verdict_reason, hessian_verdict, "
+        summary_attrs="stable_cone, stable_set, region, cog_beta_g_deg, hessian_verdict, "
                       "equilibrium, decoupled, sweep_boundary_deg",
     )
-    # the figure batch summaries and sweeps report: > 0 where the Hessian is positive definite
-    root.attrs.update(margin=float(np.min(root["hessian/eigenvalues"].data)),
-                      margin_name="smallest eigenvalue of ∇²U(0)", margin_units="mixed (N/m, N/rad, N·m/rad)")
+    lam_min = float(np.min(root["hessian/eigenvalues"].data))
+    Verdict(verdict=verdict, stable=verdict == "stable", margin=float(signed_margin(lam_min, verdict == "stable")),
+            margin_name=MARGIN_NAME, margin_units=EIGVAL_UNITS, reason=f"{verdict}: {reason}").write(root)
     return root
+
+
+MARGIN_NAME = "smallest eigenvalue of ∇²U(0) where stable, else clipped to ≤ 0"
 
 
 def _check_equilibrium(spec, grasp, opts, forces, residual) -> tuple[bool, float, float]:
@@ -552,21 +556,29 @@ def _set_text(region: str, e2: float) -> str:
     return f"cos β_g ∈ [−1, {e2:.6g})"
 
 
-def _sweep(root: Group, grasp, opts, sums, M, tilde, r, alpha, k, delta) -> None:
-    """``sweep``: the smallest Hessian eigenvalue over β_g ∈ [0, π] (α_g, r_g as given)."""
+def _sweep(root: Group, grasp, opts, sums, M, params, tilde, r, alpha, k, delta) -> None:
+    """``sweep``: the smallest Hessian eigenvalue over β_g ∈ [0, π] (α_g, r_g as given).
+
+    Theorem 1 and the eigenvalues are each judged with the verdict's own marginal band
+    (eigen_rtol), and ``agree`` means no β_g where one says stable and the other unstable: a
+    β_g* that falls on a grid point is marginal for both, not a disagreement.
+    """
     n = int(opts["sweep_points"])
+    rtol = float(opts["eigen_rtol"])
     beta = np.linspace(0.0, math.pi, n)
     x = np.cos(beta)
     lam_min = min_eigenvalue_over_x(sums, M, x)
     ct, e2 = float(tilde[2]), float(quadratic_roots(tilde[0], tilde[1], tilde[3])[0])
-    by_theorem = theorem1_stable(ct, e2, x)
-    by_eigen = lam_min > 0
+    theorem = theorem1_verdicts(params, tilde, x, rtol)
+    hess = scaled_definiteness_verdicts(grasp_hessian(np.asarray(sums, float)[None, :], np.full(n, M), x), rtol)
+    by_theorem, by_eigen = theorem == "stable", hess == "stable"
+    contradict = ((theorem == "stable") & (hess == "unstable")) | ((theorem == "unstable") & (hess == "stable"))
     sw = root.group("sweep", "smallest eigenvalue of ∇²U(0) over β_g ∈ [0, π] at the given r_g, α_g")
     sw.add("beta_g", beta, "rad", "polar angle of the COG from the upward vertical")
     sw.add("cos_beta_g", x, "1", "x = cos β_g")
     sw.add("min_eigenvalue", lam_min, EIGVAL_UNITS, "smallest eigenvalue of the 6×6 Hessian (eq. 7)")
-    sw.add("stable_theorem1", by_theorem, "1", "c̃ > 0 and cos β_g < ẽ2")
-    sw.add("stable_hessian", by_eigen, "1", "smallest eigenvalue > 0")
+    sw.add("stable_theorem1", by_theorem, "1", "c̃ > 0 and cos β_g < ẽ2, beyond the eigen_rtol margins")
+    sw.add("stable_hessian", by_eigen, "1", "scaled Hessian positive definite beyond eigen_rtol")
     if grasp.solve_delta_z:
         p_g = cog_point(grasp.cog_r, grasp.cog_alpha, beta)
         d = np.broadcast_to(delta, (n,) + delta.shape)
@@ -582,7 +594,8 @@ def _sweep(root: Group, grasp, opts, sums, M, tilde, r, alpha, k, delta) -> None
            labels=(tuple(f"{d:.0f}°" for d in np.degrees(coarse_beta)), ("beta_g", "cos_beta_g", "min_eig", "stable")))
     boundary = sign_change(beta, lam_min)
     sw.attrs.update(points=n, boundary_beta_g=boundary, boundary_beta_g_deg=math.degrees(boundary),
-                    agree=bool(np.all(by_theorem == by_eigen)), equilibrium_at_each_point=bool(grasp.solve_delta_z))
+                    agree=not bool(np.any(contradict)), marginal_points=int(np.sum((theorem == "marginal") | (hess != "stable") & (hess != "unstable"))),
+                    equilibrium_at_each_point=bool(grasp.solve_delta_z))
     root.attrs["sweep_boundary_deg"] = math.degrees(boundary)
 
 
@@ -907,6 +920,7 @@ def sweep(spec, options: dict, overrides: dict):
         except np.linalg.LinAlgError:
             return None
     verdict = verdict.astype(str)
-    return SweepFigures(verdict=verdict, stable=verdict == "stable", margin=np.min(lam, axis=-1), eigenvalues=lam,
-                        margin_name="smallest eigenvalue of ∇²U(0)", margin_units=EIGVAL_UNITS,
+    return SweepFigures(verdict=verdict, stable=verdict == "stable", eigenvalues=lam,
+                        margin=signed_margin(np.min(lam, axis=-1), verdict == "stable"),
+                        margin_name=MARGIN_NAME, margin_units=EIGVAL_UNITS,
                         eigen_units=EIGVAL_UNITS, messages=message.astype(str))

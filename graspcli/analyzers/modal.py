@@ -32,6 +32,7 @@ import numpy as np
 
 from graspcli.errors import NumericalError, SpecError
 from graspcli.results import POSE_LABELS, POSE_UNITS, Group, stiffness_units
+from graspcli.verdict import Verdict
 
 NAME = "modal"
 SECTION = "modal"  # the spec section it reads
@@ -789,9 +790,9 @@ def planar_model(model, spec) -> dict:
 
     grasp = spec.planar
     options = {"equilibrium_rtol": model.equilibrium_rtol, "allow_unbalanced": model.allow_unbalanced}
-    inputs, reds, _, Gw, balanced = planar_setup(spec, options, model.contact_model,
-                                                 unbalanced_option=f"{SECTION}.allow_unbalanced")
-    K = sum(r.H for r in reds)
+    setup = planar_setup(spec, options, model.contact_model, unbalanced_option=f"{SECTION}.allow_unbalanced")
+    inputs, reds, Gw, balanced = setup.inputs, setup.reds, setup.G, setup.balanced
+    K = setup.H
     per = []
     C = np.zeros((3, 3))
     I_f = np.zeros((3, 3))
@@ -938,9 +939,7 @@ def analyze(spec, options: dict) -> Group:
     classification, reason = energy_check(*classify(lam, I, C, K, root_rtol), stiffness_sign(K, eig_rtol))
     dissipation = "complete" if c_def == "positive definite" else "incomplete"
     root.attrs.update(
-        verdict=f"{classification}: {reason}" if classification != "asymptotically stable" else classification,
-        classification=classification, reason=reason,
-        stable=classification != "unstable", asymptotically_stable=classification == "asymptotically stable",
+        classification=classification, asymptotically_stable=classification == "asymptotically stable",
         stiffness=k_def, dissipation=dissipation,
         dissipation_note=("C ≻ 0: complete dissipation; with K ≻ 0 the grasp is asymptotically stable (Sec. 4)"
                           if dissipation == "complete" else
@@ -969,10 +968,29 @@ def analyze(spec, options: dict) -> Group:
     root.attrs.update(
         summary="matrices/K, matrices/C, roots/eigenvalues, pairs/s, pairs/tau, pairs/omega_n, pairs/zeta",
         summary_attrs=summary_attrs)
-    # the figure batch summaries and sweeps report: > 0 where every root decays
-    root.attrs.update(margin=float(root.attrs["slowest_decay_rate"]), margin_name="slowest decay rate s_min",
-                      margin_units="1/s")
+    Verdict(verdict=headline(classification, reason), stable=classification == "asymptotically stable",
+            margin=float(root.attrs["slowest_decay_rate"]), margin_name=MARGIN_NAME, margin_units="1/s",
+            reason=f"{headline(classification, '')}{reason}" if classification != "asymptotically stable"
+            else f"asymptotically stable: every root decays, the slowest at s_min = "
+                 f"{root.attrs['slowest_decay_rate']:.3g} 1/s (τ = {1 / root.attrs['slowest_decay_rate']:.3g} s)"
+            ).write(root)
     return root
+
+
+MARGIN_NAME = "slowest decay rate s_min"  # > 0 exactly where asymptotically stable
+
+
+def headline(classification: str, reason: str) -> str:
+    """The verdict of one system: "asymptotically stable", "marginally stable: …" (no root grows,
+    but one never decays: Lyapunov-stable, not asymptotically) or "unstable: …".
+
+    >>> headline("stable", "undamped mode 2")
+    'marginally stable: undamped mode 2'
+    """
+    if classification == "asymptotically stable":
+        return classification
+    word = "marginally stable" if classification == "stable" else classification
+    return f"{word}: {reason}"
 
 
 def _fix_phase(P: np.ndarray) -> np.ndarray:
@@ -1265,8 +1283,8 @@ def sweep_figures(I, C, K, usable, eig_rtol: float = DEFAULT_EIGEN_RTOL, root_rt
     margin[idx] = np.min(-lam.real, axis=-1)
     kind, said = classify_batched(lam, I[idx], C[idx], K[idx], root_rtol)
     kind, said = energy_check_batched(kind, said, stiffness_sign(K[idx], eig_rtol))
-    verdict[idx] = said
-    stable[idx] = kind != "unstable"
+    verdict[idx] = np.where(kind == "stable", np.char.add("marginally ", said.astype(str)), said)
+    stable[idx] = kind == "asymptotically stable"
     return verdict.astype(str), stable, margin, roots, why.astype(str)
 
 
@@ -1299,7 +1317,7 @@ def sweep(spec, options: dict, overrides: dict):
     verdict = np.where(invalid, "invalid", np.where(failed, "failed", verdict)).astype(str)
     why = np.where(invalid, checks.messages, np.where(failed, checks.failures, why)).astype(str)
     return SweepFigures(verdict=verdict, stable=stable & ~invalid & ~failed, margin=margin, eigenvalues=roots,
-                        margin_name="slowest decay rate s_min", margin_units="1/s", eigen_units="1/s",
+                        margin_name=MARGIN_NAME, margin_units="1/s", eigen_units="1/s",
                         messages=why)
 
 
@@ -1611,11 +1629,13 @@ def _planar_sweep_system(spec, model, overrides: dict, n_points: int):
     # κ_o with the sweep's shape lets swept joint gains alone stack too
     inputs = [dataclasses.replace(fi, kappa_o=np.broadcast_to(fi.kappa_o, (n_points,))) for fi in inputs]
     reds = [pl.reduce_finger(fi, model.contact_model, strict=False) for fi in inputs]
-    K = sum(r.H for r in reds)
+    weight = np.asarray(body.mass, float)
+    K = pl.grasp_stiffness(weight[..., None, None] * pl.object_stiffness(1.0, grasp.object_pose, spec.gravity,
+                                                                         grasp.object_com), reds)
     singular = ~np.all(np.isfinite(K), axis=(-2, -1))
     leaves.failures[singular] = f"a finger's internal {model.contact_model} stiffness U_tt is singular"
     # planar_model checks the equilibrium after the reduction: a breakdown there comes first
-    G_o = np.asarray(body.mass, float)[..., None] * pl.object_wrench(1.0, grasp.object_pose, spec.gravity)
+    G_o = weight[..., None] * pl.object_wrench(1.0, grasp.object_pose, spec.gravity, grasp.object_com)
     Gw = pl.grasp_wrench(inputs, G_o)
     if not model.allow_unbalanced:
         leaves.reject(~singular & ~pl.balanced(Gw, inputs, model.equilibrium_rtol),

@@ -318,24 +318,59 @@ def stability_conditions(red: FingerReduction) -> dict[str, np.ndarray]:
     ``U_aa``: U_αα (2×2 sliding, 1×1 rolling) must be positive definite; ``schur``:
     U_ββ − U_βα U_αα⁻¹ U_αβ (N − 3 square) must be positive definite. When the finger has
     fewer than three joints, ``U_tt`` (all remaining internal freedom) is given instead.
+    Batched; where U_αα is singular the Schur complement is NaN (U_αα's own condition decides there).
     """
     Utt = red.U[..., 3:, 3:]
     if "E_q" not in red.info:
         return {"U_tt": Utt}
     na = red.n_alpha
     Uaa, Uab, Ubb = Utt[..., :na, :na], Utt[..., :na, na:], Utt[..., na:, na:]
-    schur = Ubb - np.swapaxes(Uab, -1, -2) @ np.linalg.solve(Uaa, Uab)
-    return {"U_aa": Uaa, "schur": schur}
+    det = np.linalg.det(Uaa)
+    scale = np.max(np.abs(Uaa), axis=(-1, -2)) ** na
+    singular = ~np.isfinite(det) | (np.abs(det) <= 1e-14 * scale)
+    Uaa_safe = np.where(singular[..., None, None], np.eye(na), Uaa)
+    schur = Ubb - np.swapaxes(Uab, -1, -2) @ np.linalg.solve(Uaa_safe, Uab)
+    return {"U_aa": Uaa, "schur": np.where(singular[..., None, None], np.nan, schur)}
 
 
 # --------------------------------------------------------------------------------------------
 # Grasp level (paper Sec. 5): what both planar analyzers compute from the finger reductions.
 
-def object_wrench(mass: float, object_pose: np.ndarray, gravity: np.ndarray) -> np.ndarray:
-    """G_o = (−m_o R_b^o g, 0) (eq. 4 with U_o = −m_o gᵀ p_o): N, N, N·m."""
+def object_wrench(mass, object_pose: np.ndarray, gravity: np.ndarray, com=None) -> np.ndarray:
+    """G_o = ∂U_o/∂ε of the object's weight (eq. 4, Appendix B.1): N, N, N·m.
+
+    U_o = −m gᵀ p_c with the centre of mass p_c = p_o + R_o A_t(x, y) R(ζ) c, ``com`` = c (m, object
+    frame; default the frame origin). With g_o = R_oᵀ g: G_o = (−m g_o, −m (c × g_o)), the weight's
+    force and moment with the sign of an energy gradient. ``mass`` (kg) may be a stack.
+
+    >>> object_wrench(0.5, np.eye(3), np.array([0.0, -10.0]), com=np.array([0.01, 0.0])).tolist()
+    [-0.0, 5.0, 0.05]
+    """
     R = object_pose[..., :2, :2]
-    f = -mass * np.einsum("...ji,j->...i", R, np.asarray(gravity, float)[:2])
-    return np.concatenate([f, np.zeros(f.shape[:-1] + (1,))], axis=-1)
+    g_o = np.einsum("...ji,j->...i", R, np.asarray(gravity, float)[:2])
+    c = np.zeros(2) if com is None else np.asarray(com, float)
+    m = np.asarray(mass, float)[..., None]
+    f = -m * g_o
+    moment = -m[..., 0] * kin.cross2(c, g_o)
+    return np.concatenate([f, moment[..., None]], axis=-1)
+
+
+def object_stiffness(mass, object_pose: np.ndarray, gravity: np.ndarray, com=None) -> np.ndarray:
+    """H_o = ∂²U_o/∂ε² of the object's weight (Appendix B.1): only H_o[ζ, ζ] = m g_oᵀ c (N·m/rad).
+
+    Zero when the centre of mass is the object frame's origin (the paper's case); positive when
+    it hangs below the origin along gravity (a pendulum). ``mass`` (kg) may be a stack.
+
+    >>> object_stiffness(0.5, np.eye(3), np.array([0.0, -10.0]), com=np.array([0.0, -0.01]))[2, 2]
+    0.05
+    """
+    R = object_pose[..., :2, :2]
+    g_o = np.einsum("...ji,j->...i", R, np.asarray(gravity, float)[:2])
+    c = np.zeros(2) if com is None else np.asarray(com, float)
+    m = np.asarray(mass, float)
+    H = np.zeros(np.broadcast_shapes(m.shape, g_o.shape[:-1]) + (3, 3))
+    H[..., 2, 2] = m * np.einsum("...i,i->...", g_o, c)
+    return H
 
 
 def weighted_stiffness(H: np.ndarray, weights) -> np.ndarray:
@@ -349,6 +384,11 @@ def weighted_stiffness(H: np.ndarray, weights) -> np.ndarray:
 def grasp_wrench(fingers: list[FingerInputs], G_o: np.ndarray) -> np.ndarray:
     """G = G_o + Σ_i B_o^Lfᵀ w_i (eq. 56a), batched: N, N, N·m."""
     return G_o + sum(np.einsum("...ji,...j->...i", fi.B, fi.w) for fi in fingers)
+
+
+def grasp_stiffness(H_o: np.ndarray, reds: list[FingerReduction]) -> np.ndarray:
+    """H = H_o + Σ_i H_i (eq. 56b), batched: N/m, N/rad, N·m/rad."""
+    return H_o + sum(r.H for r in reds)
 
 
 def balanced(G: np.ndarray, fingers: list[FingerInputs], rtol: float) -> np.ndarray:

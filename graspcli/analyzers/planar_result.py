@@ -8,11 +8,15 @@ and :mod:`graspcli.analyzers.eigen`.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from graspcli.analyzers import eigen
 from graspcli.analyzers import planar as pl
+from graspcli.analyzers import planar_stability as ps
 from graspcli.results import POSE_LABELS, POSE_UNITS, WRENCH_UNITS, Group, stiffness_units
+from graspcli.verdict import Verdict
 
 POSE2 = (POSE_LABELS, POSE_LABELS)
 EIG_LABELS = ("λ1", "λ2", "λ3")
@@ -51,8 +55,11 @@ def add_eigen(group: Group, H: np.ndarray, rtol: float, units_h=None, units_lam:
 
 
 def finger_group(parent: Group, finger, fi: pl.FingerInputs, red: pl.FingerReduction, contact: str,
-                 rtol: float) -> Group:
-    """``fingers/<name>``: wrench, stiffness, contact wrench, joint torque, kinematics, conditions."""
+                 parts: list[ps.Part]) -> Group:
+    """``fingers/<name>``: wrench, stiffness, contact wrench, joint torque, kinematics, conditions.
+
+    ``parts``: this finger's conditions as judged by :func:`planar_stability.grasp_stability`.
+    """
     q_u, tau_u = joint_units(finger)
     g = parent.group(finger.name, f"finger {finger.name!r} ({fi.n_joints} joints)")
     joints = joint_labels(fi)
@@ -72,22 +79,19 @@ def finger_group(parent: Group, finger, fi: pl.FingerInputs, red: pl.FingerReduc
         g.add("D", red.info["D"], "1", "D = E_qᵀ(E_q E_qᵀ)⁻¹ (eq. 27)")
     cond = g.group("conditions", "stability of the contact position and the redundant joints "
                    + ("(eq. 34)" if contact == "sliding" else "(eq. 46)"))
+    matrices = pl.stability_conditions(red)
     verdicts = []
-    for name, M in pl.stability_conditions(red).items():
-        if M.shape[-1] == 0:
-            continue
-        lam = np.linalg.eigvalsh(M)[..., ::-1]
-        verdict, _ = eigen.definiteness_verdict(lam, rtol)
+    for part in parts:
+        name = part.label.rsplit(".", 1)[1]
+        verdict = str(part.verdict[()])
         verdicts.append(verdict)
-        units = {"U_aa": "N/m", "schur": "N·m/rad (revolute joints; N/m prismatic)",
-                 "U_tt": "mixed"}[name]
         desc = {"U_aa": "U_αα: must be positive definite (eq. 34a / 46a)",
                 "schur": "U_ββ − U_βα U_αα⁻¹ U_αβ: must be positive definite (eq. 34b / 46b); depends on E_q",
                 "U_tt": "internal stiffness over the freedom left to a finger with < 3 joints"}[name]
-        cond.add(name, M, units, desc)
-        cond.add(f"{name}_eigenvalues", lam, units, "descending")
+        cond.add(name, matrices[name], part.units, desc)
+        cond.add(f"{name}_eigenvalues", part.eigenvalues, part.units, "descending")
         cond.attrs[f"{name}_verdict"] = verdict
-        g.attrs[f"min_eig_{name}"] = float(lam[..., -1])
+        g.attrs[f"min_eig_{name}"] = float(part.eigenvalues[..., -1])
     overall = "stable" if all(v == "stable" for v in verdicts) else (
         "unstable" if any(v == "unstable" for v in verdicts) else "not guaranteed")
     cond.attrs["verdict"] = overall
@@ -112,8 +116,21 @@ def effect_units(finger, n: int) -> np.ndarray:
     return ratio_units(q_u, POSE_UNITS)
 
 
-def planar_setup(spec, options: dict, contact: str, unbalanced_option: str | None = None):
-    """Finger inputs, reductions and the grasp wrench; checks the spec suits ``contact``.
+@dataclass
+class PlanarSetup:
+    """What both planar analyzers (and the modal analyzer's planar source) start from."""
+
+    inputs: list[pl.FingerInputs]
+    reds: list[pl.FingerReduction]
+    G_o: np.ndarray  # (..., 3) object weight's wrench (N, N, N·m)
+    H_o: np.ndarray  # (..., 3, 3) object weight's stiffness (Appendix B.1)
+    G: np.ndarray  # (..., 3) grasp wrench G = G_o + Σ G_i (eq. 56a)
+    H: np.ndarray  # (..., 3, 3) grasp stiffness H = H_o + Σ H_i (eq. 56b)
+    balanced: bool
+
+
+def planar_setup(spec, options: dict, contact: str, unbalanced_option: str | None = None) -> PlanarSetup:
+    """Finger inputs, reductions, the grasp wrench and stiffness; checks the spec suits ``contact``.
 
     Raises SpecError when a sliding analysis meets a tangential force (eq. 35 forbids it) or
     when the grasp is not in wrench equilibrium (unless ``allow_unbalanced``);
@@ -132,7 +149,8 @@ def planar_setup(spec, options: dict, contact: str, unbalanced_option: str | Non
                                 path=f"{f.contact.path}.tangential_force")
     inputs = [pl.finger_inputs(f, grasp.object_pose, spec.gravity) for f in grasp.fingers]
     reds = [pl.reduce_finger(fi, contact) for fi in inputs]
-    G_o = pl.object_wrench(spec.object.mass, grasp.object_pose, spec.gravity)
+    G_o = pl.object_wrench(spec.object.mass, grasp.object_pose, spec.gravity, grasp.object_com)
+    H_o = pl.object_stiffness(spec.object.mass, grasp.object_pose, spec.gravity, grasp.object_com)
     G = pl.grasp_wrench(inputs, G_o)
     rtol = options.get("equilibrium_rtol", 1e-6)
     balanced = bool(pl.balanced(G, inputs, rtol))
@@ -141,40 +159,47 @@ def planar_setup(spec, options: dict, contact: str, unbalanced_option: str | Non
             f"the grasp is not in wrench equilibrium: G = ({G[0]:.4g} N, {G[1]:.4g} N, {G[2]:.4g} N·m) "
             f"(tolerance {rtol:g} of the largest contact force); adjust the forces or set "
             f"{unbalanced_option}: true", file=spec.source, path="planar.fingers")
-    return inputs, reds, G_o, G, balanced
+    H = pl.grasp_stiffness(H_o, reds)
+    return PlanarSetup(inputs=inputs, reds=reds, G_o=G_o, H_o=H_o, G=G, H=H, balanced=balanced)
 
 
-def grasp_result(spec, options: dict, contact: str, inputs, reds, G_o, G, balanced) -> Group:
-    """The grasp-level part of ``/sliding`` or ``/rolling``: G, H, eigen-results, verdict."""
+def grasp_result(spec, options: dict, contact: str, setup: PlanarSetup) -> Group:
+    """The grasp-level part of ``/sliding`` or ``/rolling``: G, H, eigen-results, fingers, verdict."""
     rtol = options.get("eigen_rtol", 1e-9)
     root = Group(description=("frictionless sliding contact (paper Sec. 3)" if contact == "sliding"
                               else "pure rolling contact (paper Sec. 4)"))
     root.attrs.update(contact=contact, units_displacement="x m, y m, ζ rad (object frame)")
     grasp = root.group("grasp", "the whole grasp (Sec. 5)")
-    grasp.add("wrench", G, WRENCH_UNITS, "G = G_o + Σ G_i (eq. 56a); zero in equilibrium", labels=(POSE_LABELS,))
-    grasp.add("object_wrench", G_o, WRENCH_UNITS, "G_o: weight of the object (eq. 4)", labels=(POSE_LABELS,))
-    H = sum(r.H for r in reds)
-    verdict, tol = add_eigen(grasp, H, rtol)
-    grasp.attrs["equilibrium"] = balanced
+    grasp.add("wrench", setup.G, WRENCH_UNITS, "G = G_o + Σ G_i (eq. 56a); zero in equilibrium", labels=(POSE_LABELS,))
+    grasp.add("object_wrench", setup.G_o, WRENCH_UNITS, "G_o: weight of the object at its centre of mass (eq. 4)",
+              labels=(POSE_LABELS,))
+    if np.any(setup.H_o):
+        grasp.add("object_stiffness", setup.H_o, stiffness_units(),
+                  "H_o: the weight's moment changing with ζ, m g_oᵀ c (Appendix B.1)", labels=POSE2)
+    add_eigen(grasp, setup.H, rtol)
+    grasp.attrs["equilibrium"] = setup.balanced
     if "weights" in options:
         wg = grasp.group("weighted", "H_M = Mᵀ H M for ε = M ε' (eq. 69)")
         wg.add("M", np.diag(options["weights"]), "m, m, rad per unit of ε'")
-        add_eigen(wg, pl.weighted_stiffness(H, options["weights"]), rtol,
+        add_eigen(wg, pl.weighted_stiffness(setup.H, options["weights"]), rtol,
                   units_h="J per (unit of ε')²", units_lam="J per (unit of ε')²",
                   units_v="1 (unit vectors over ε' = M⁻¹ ε)")
-    root.attrs.update(verdict=verdict, stable=verdict == "stable", eigen_tolerance=tol, equilibrium=balanced)
+    gs = ps.grasp_stability(setup.H, spec.planar.fingers, setup.reds, rtol)
+    root.attrs.update(equilibrium=setup.balanced, stiffness_verdict=grasp.attrs["verdict"],
+                      stiffness_margin=float(gs.parts[0].eigenvalues[-1]),
+                      eigen_tolerance=grasp.attrs["eigen_tolerance"], deciding=str(gs.deciding[()]))
     root.attrs.update(
         summary="grasp/wrench, grasp/stiffness, grasp/eigenvalues, grasp/eigenvectors"
                 + (", grasp/weighted/eigenvalues" if "weights" in options else ""),
-        summary_attrs="equilibrium, fingers_conditions_verdict, eigen_tolerance",
+        summary_attrs="equilibrium, stiffness_verdict, fingers_conditions_verdict, eigen_tolerance",
         summary_tables="fingers")
     fingers = root.group("fingers", "per finger")
-    for finger, fi, red in zip(spec.planar.fingers, inputs, reds):
-        finger_group(fingers, finger, fi, red, contact, rtol)
-    bad = [f.name for f, red in zip(spec.planar.fingers, reds)
-           if fingers[f.name].attrs["conditions_verdict"] != "stable"]
+    for finger, fi, red in zip(spec.planar.fingers, setup.inputs, setup.reds):
+        own = [p for p in gs.parts if p.label.rsplit(".", 1)[0] == finger.name and p.label != "H"]
+        finger_group(fingers, finger, fi, red, contact, own)
+    bad = [f.name for f in spec.planar.fingers if fingers[f.name].attrs["conditions_verdict"] != "stable"]
     root.attrs["fingers_conditions_verdict"] = "stable" if not bad else "violated by " + ", ".join(bad)
-    # the figure batch summaries and sweeps report: > 0 where H is positive definite
-    root.attrs.update(margin=float(np.min(grasp["eigenvalues"].data)), margin_name="smallest eigenvalue of H",
-                      margin_units="mixed (N/m, N/rad, N·m/rad)")
+    Verdict(verdict=str(gs.verdict[()]), stable=bool(gs.stable[()]), margin=float(gs.margin[()]),
+            margin_name=ps.MARGIN_NAME, margin_units=ps.MARGIN_UNITS,
+            reason=ps.reason(gs, grasp["eigenvectors"].data, contact, rtol)).write(root)
     return root

@@ -15,6 +15,7 @@ import numpy as np
 
 from graspcli.analyzers import eigen
 from graspcli.analyzers import planar as pl
+from graspcli.analyzers import planar_stability as ps
 
 _FIELD = re.compile(r"^planar\.fingers\[(\d+)\]\.(contact\.(kappa_object|kappa_finger|normal_force|tangential_force)"
                     r"|joints\[(\d+)\]\.stiffness)$")
@@ -70,23 +71,33 @@ def sweep_figures(spec, options: dict, contact: str, overrides: dict[str, np.nda
         reject(~np.broadcast_to(np.all(fi.stiffness > 0, axis=-1), (n,)), "stiffness must be > 0")
         if contact == "sliding":
             reject(~np.broadcast_to(fi.w[..., 1] == 0, (n,)), "frictionless sliding contact carries no tangential force")
-    G_o = pl.object_wrench(spec.object.mass, spec.planar.object_pose, spec.gravity)
+    grasp = spec.planar
+    G_o = pl.object_wrench(spec.object.mass, grasp.object_pose, spec.gravity, grasp.object_com)
     G = np.broadcast_to(pl.grasp_wrench(inputs, G_o), (n, 3))
     if not options.get("allow_unbalanced", False):
         reject(~np.broadcast_to(pl.balanced(G, inputs, options.get("equilibrium_rtol", 1e-6)), (n,)),
                "the grasp is not in wrench equilibrium")
     valid = messages == ""
-    H = np.zeros((n, 3, 3))
-    for fi in inputs:
-        H = H + pl.reduce_finger(fi, contact, strict=False).H
+    inputs = [dataclasses.replace(fi, kappa_o=np.broadcast_to(fi.kappa_o, (n,))) for fi in inputs]
+    reds = [pl.reduce_finger(fi, contact, strict=False) for fi in inputs]
+    H = np.broadcast_to(pl.grasp_stiffness(
+        pl.object_stiffness(spec.object.mass, grasp.object_pose, spec.gravity, grasp.object_com), reds), (n, 3, 3))
     ok = valid & np.all(np.isfinite(H), axis=(-1, -2))
     messages[valid & ~ok] = "a finger's internal stiffness U_tt is singular"
     lam = np.full((n, 3), np.nan)
+    margin = np.full(n, np.nan)
+    deciding = np.full(n, "", dtype=object)
     verdict = np.where(valid, "failed", "invalid").astype(object)
     if np.any(ok):
         lam[ok] = eigen.sorted_eigh(H[ok])[0]
-        verdict[ok] = eigen.definiteness_verdicts(lam[ok], options.get("eigen_rtol", 1e-9))
-    return SweepFigures(verdict=verdict.astype(str), stable=verdict == "stable", margin=lam[:, -1],
-                        eigenvalues=lam, margin_name="smallest eigenvalue of H",
-                        margin_units="mixed (N/m, N/rad, N·m/rad)", eigen_units="mixed (N/m, N/rad, N·m/rad)",
-                        messages=messages.astype(str))
+        gs = ps.grasp_stability(H[ok], grasp.fingers, [_take(r, ok) for r in reds], options.get("eigen_rtol", 1e-9))
+        verdict[ok], margin[ok], deciding[ok] = gs.verdict, gs.margin, gs.deciding
+    return SweepFigures(verdict=verdict.astype(str), stable=verdict == "stable", margin=margin,
+                        eigenvalues=lam, margin_name=ps.MARGIN_NAME, margin_units=ps.MARGIN_UNITS,
+                        eigen_units="mixed (N/m, N/rad, N·m/rad)", messages=messages.astype(str),
+                        deciding=deciding.astype(str))
+
+
+def _take(red: pl.FingerReduction, mask: np.ndarray) -> pl.FingerReduction:
+    """The reduction at the masked points (what the stability conditions read: U, n_alpha, info)."""
+    return dataclasses.replace(red, U=red.U[mask])

@@ -58,10 +58,10 @@ def difference(fi: pl.FingerInputs, rolling: pl.FingerReduction | None = None) -
 
 def analyze(spec, options: dict) -> Group:
     """Analyze ``spec.planar`` under pure rolling contact; returns the ``/rolling`` group."""
-    inputs, reds, G_o, G, balanced = pr.planar_setup(spec, options, CONTACT)
-    root = pr.grasp_result(spec, options, CONTACT, inputs, reds, G_o, G, balanced)
+    setup = pr.planar_setup(spec, options, CONTACT)
+    root = pr.grasp_result(spec, options, CONTACT, setup)
     H_fd_total = np.zeros((3, 3))
-    for finger, fi, red in zip(spec.planar.fingers, inputs, reds):
+    for finger, fi, red in zip(spec.planar.fingers, setup.inputs, setup.reds):
         fg = root["fingers"][finger.name]
         eff = fg.group("effects", "parameter effects (eqs. 60–61)")
         b = effects(red)

@@ -26,9 +26,9 @@ def effects(red) -> dict[str, np.ndarray]:
 
 def analyze(spec, options: dict) -> Group:
     """Analyze ``spec.planar`` under frictionless sliding contact; returns the ``/sliding`` group."""
-    inputs, reds, G_o, G, balanced = pr.planar_setup(spec, options, CONTACT)
-    root = pr.grasp_result(spec, options, CONTACT, inputs, reds, G_o, G, balanced)
-    for finger, fi, red in zip(spec.planar.fingers, inputs, reds):
+    setup = pr.planar_setup(spec, options, CONTACT)
+    root = pr.grasp_result(spec, options, CONTACT, setup)
+    for finger, fi, red in zip(spec.planar.fingers, setup.inputs, setup.reds):
         eff = root["fingers"][finger.name].group("effects", "parameter effects (eqs. 57–59)")
         b = effects(red)
         fx = fi.w[..., 0]

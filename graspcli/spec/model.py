@@ -73,9 +73,10 @@ class PlanarFinger:
 class PlanarGrasp:
     """A planar grasp by multi-joint fingers (the sliding/rolling model)."""
 
-    object_pose: np.ndarray  # (3, 3) A_o^b, object frame at its centre of mass
+    object_pose: np.ndarray  # (3, 3) A_o^b, the object frame
     fingers: tuple[PlanarFinger, ...]
     path: str = "planar"
+    object_com: np.ndarray = field(default_factory=lambda: np.zeros(2))  # m, centre of mass in the object frame
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,8 @@ Schema fragment, analyzer options (``sliding``, ``rolling``) and the builder of
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from graspcli import kinematics as kin
@@ -53,7 +55,8 @@ FINGER = obj({
 }, ("joints", "tip", "contact"), "A finger: a serial chain of joints ending at a fingertip contact.")
 
 SCHEMA = obj({
-    "object_pose": {**TRANSFORM, "description": "Object frame (at its centre of mass) in the base frame, A_o^b."},
+    "object_pose": {**TRANSFORM, "description": "Object frame in the base frame, A_o^b; the object's weight acts "
+                    "at object.com (in this frame; default its origin)."},
     "fingers": {"type": "array", "items": FINGER, "minItems": 1},
     "reach_tolerance": obj({
         "position": quantity("m; default 1e-6.", exclusiveMinimum=0),
@@ -97,7 +100,14 @@ def build_options(b, name: str, opts: dict, path: str) -> dict:
 
 def build(b, p: dict, path: str, common: dict) -> PlanarGrasp:
     """The validated planar grasp; ``common`` holds the spec's ``gravity`` and ``object``."""
-    return _Planar(b).planar(p, path, common["gravity"])
+    grasp = _Planar(b).planar(p, path, common["gravity"])
+    com = common["object"].com
+    if com is None:
+        return grasp
+    if com.shape != (2,):
+        raise b.error(f"a planar grasp takes a 2-component centre of mass [x, y] (m, object frame), got "
+                      f"{com.size} components", "object.com")
+    return dataclasses.replace(grasp, object_com=com)
 
 
 class _Planar:

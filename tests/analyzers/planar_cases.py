@@ -65,6 +65,7 @@ def model_to_referee(spec) -> dict:
         "fingers": fingers,
         "object_pose": np.array(grasp.object_pose, dtype=float),
         "object_mass": float(spec.object.mass),
+        "object_com": tuple(float(v) for v in grasp.object_com),
         "gravity": tuple(float(v) for v in np.asarray(spec.gravity, float)[:2]),
     }
 
@@ -151,7 +152,10 @@ def solve_forces(d: dict, unknowns) -> dict:
     m = d["object"]["mass"]
     g = np.asarray(d["gravity"], float)
     R_o = _rot(d["_object_pose"][2])
-    rhs = np.concatenate([-m * (R_o.T @ g), [0.0]])  # G_o; Σ (F_i, c_i × F_i) must equal it
+    g_o = R_o.T @ g
+    c_o = np.asarray(d["object"].get("com", (0.0, 0.0)), float)
+    # G_o = (−m g_o, −m c_o × g_o): the weight at the centre of mass; Σ (F_i, c_i × F_i) must equal it
+    rhs = np.concatenate([-m * g_o, [-m * (c_o[0] * g_o[1] - c_o[1] * g_o[0])]])
 
     def push_wrench(k, fn, ft):
         cx, cy, th = d["planar"]["fingers"][k]["_contact"]
@@ -274,6 +278,27 @@ def gravity_concave_redundant() -> dict:
     return solve_forces(d, [(1, "normal_force"), (2, "normal_force")])
 
 
+def offset_com() -> dict:
+    """:func:`gravity_concave_redundant` with the object's centre of mass 6 mm above the object
+    frame's origin along the vertical: the weight's line of action (and so the balance) is
+    unchanged, but its moment now changes with ζ (H_o[ζ, ζ] = m g_oᵀ c < 0, a top-heavy object)."""
+    d = gravity_concave_redundant()
+    d["name"] = "offset-com"
+    d["object"]["com"] = [float(v) for v in gravity_point(d["_object_pose"][2], -0.006)]
+    return d
+
+
+def offset_com_sideways() -> dict:
+    """:func:`gravity_concave_redundant` with the centre of mass 5 mm off the vertical through
+    the origin: the weight now has a moment (G_o[ζ] ≠ 0) the frictionless contacts cannot
+    balance, so the analyses run with ``allow_unbalanced``; G and H are still the energy's."""
+    d = gravity_concave_redundant()
+    d["name"] = "offset-com-sideways"
+    d["object"]["com"] = [0.005, 0.002]
+    d["analyses"] = {a: {"allow_unbalanced": True} for a in d["analyses"]}
+    return d
+
+
 def rolling_tangential() -> dict:
     """Rolling only: two fingers hold a 0.1 kg object against gravity by tangential forces.
     A 4-revolute finger on a concave face (κ_o = −30) and a 5-joint [R, R, P, R, R] finger on a
@@ -379,6 +404,8 @@ CASES = {
     "three_finger_flat_prismatic": three_finger_flat_prismatic,
     "gravity_concave_redundant": gravity_concave_redundant,
     "rolling_tangential": rolling_tangential,
+    "offset_com": offset_com,
+    "offset_com_sideways": offset_com_sideways,
     "two_joint": two_joint,
     "two_joint_gravity": two_joint_gravity,
     "prismatic_mixed_gravity": prismatic_mixed_gravity,

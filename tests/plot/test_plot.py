@@ -92,3 +92,42 @@ def test_modal_eigenvalue_and_response_pictures_render(tmp_path):
         code, _, err = call("plot", str(res), "--plot", which, "-o", str(out))
         assert code == 0, err
         assert out.stat().st_size > 20_000
+
+
+def _figure_texts(fig) -> str:
+    return "\n".join(t.get_text() for ax in fig.axes for t in ax.texts + [ax.title])
+
+
+def test_grasp_picture_treats_an_eigenvalue_within_the_tolerance_as_zero(example1_result):
+    """An eigenvalue of −1.4e-14 with eigen_tolerance 3e-6 is zero for the analyzer, so the
+    picture does not call it unstable; a clearly negative one it does."""
+    from graspcli import plot
+    from graspcli.io.hdf5 import read_result as read_tree
+
+    root = read_tree(example1_result)
+    lam = root["sliding/grasp/eigenvalues"]
+    lam.data = lam.data.copy()
+    lam.data[1:] = [-1.4e-14, -1.4e-14]
+    fig = plot.make_figure(root, "grasp-sliding")
+    assert "unstable" not in _figure_texts(fig).replace("contact — unstable", "")
+    lam.data[2] = -1.4e3
+    fig = plot.make_figure(root, "grasp-sliding")
+    assert "unstable λ3" in _figure_texts(fig) and "unstable λ2" not in _figure_texts(fig)
+
+
+def test_sweep_picture_marks_invalid_points_and_keeps_the_sweeps_range(tmp_path):
+    """4 of 5 points are out of equilibrium (invalid): the margin curve has one point, the
+    invalid ones are marked, the x range is the sweep's 0…0.01 m, and the title counts them."""
+    from graspcli import plot
+    from graspcli.io.hdf5 import read_result as read_tree
+
+    res = tmp_path / "gs.h5"
+    code, _, err = call("sweep", str(SPECS / "gravity_spring_always_stable.yaml"), "--vary",
+                        "cog.point[0]=0:0.01:5", "-o", str(res))
+    assert code == 0, err
+    fig = plot.make_figure(read_tree(res), "sweep-gravity-spring")
+    ax = fig.axes[0]
+    lo, hi = ax.get_xlim()
+    assert lo < 0 < 0.01 < hi and hi - lo < 0.02
+    assert any("invalid or failed (4 points)" in t.get_text() for t in ax.get_legend().get_texts())
+    assert "1 stable, 0 unstable, 0 marginal, 4 invalid, 0 failed" in ax.get_title()

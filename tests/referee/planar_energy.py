@@ -445,6 +445,38 @@ class FingerProblem:
     def reduced_energy(self, eps) -> float:
         return self.solve(eps)[0]
 
+    # -- the finger's own energy with the object held still ------------------
+    def manifold_energy(self, t, tol: float = 1e-16, maxit: int = 50) -> float:
+        """U_i at eps = 0 on the exact constraint manifold c(y; 0) = 0, at tangent
+        coordinates t (ny - 3 of them, over an orthonormal basis of ker dc/dy at y = 0).
+
+        y(t) = N0 t + Jc0^T mu, mu found by Newton so that the contact is exactly closed.
+        Second differences of this in t are the internal stiffness on which the finger's own
+        stability rests, computed from nothing but the exact constraint and energy.
+        """
+        items = self._items(np.zeros(3))
+        _, Jc0, _ = self.constraint_derivs(np.zeros(self.ny), items)
+        N0 = np.linalg.svd(Jc0)[2][3:].T
+        t = np.asarray(t, dtype=float)
+        mu = np.zeros(3)
+        for _ in range(maxit):
+            yv = N0 @ t + Jc0.T @ mu
+            c, Jc, _ = self.constraint_derivs(yv, items)
+            if np.abs(c).max() <= tol:
+                break
+            mu = mu - np.linalg.solve(Jc @ Jc0.T, c)
+        else:
+            raise RefereeError(f"{self.name}: the contact could not be closed at t = {tuple(t)}")
+        yv = N0 @ t + Jc0.T @ mu
+        if np.abs(self.constraint_derivs(yv, items)[0]).max() > 1e-13:
+            raise RefereeError(f"{self.name}: constraint residual too large at t = {tuple(t)}")
+        return self.energy_derivs(yv[self.na:])[0]
+
+    def manifold_hessian(self, h: float = 1e-4) -> np.ndarray:
+        """Hessian of :meth:`manifold_energy` at t = 0 by Richardson central differences."""
+        n = self.ny - 3
+        return fd_gradient_hessian(self.manifold_energy, np.full(n, h))[1]
+
     def envelope_gradient(self, eps) -> np.ndarray:
         """dU_i*/d eps by the envelope theorem: -lambda^T dc/d eps at the optimum.
 
@@ -465,7 +497,8 @@ def _object_energy(grasp: dict, eps) -> float:
         return 0.0
     g = np.asarray(grasp.get("gravity", (0.0, 0.0)), dtype=float)
     A = np.asarray(grasp["object_pose"], dtype=float) @ A_t(eps[0], eps[1]) @ A_r(eps[2])
-    return -m * float(g @ A[:2, 2])
+    c = np.asarray(grasp.get("object_com", (0.0, 0.0)), dtype=float)  # in the object frame
+    return -m * float(g @ (A @ np.array([c[0], c[1], 1.0]))[:2])
 
 
 def _problems(grasp: dict, contact: str) -> list[FingerProblem]:
@@ -562,8 +595,11 @@ def _object_gradient(grasp: dict, eps) -> np.ndarray:
         return np.zeros(3)
     g = np.asarray(grasp.get("gravity", (0.0, 0.0)), dtype=float)
     R = np.asarray(grasp["object_pose"], dtype=float)[:2, :2]
-    # p_o^b = p_o + R (x, y): independent of zeta
-    return np.concatenate([-m * (R.T @ g), [0.0]])
+    c = np.asarray(grasp.get("object_com", (0.0, 0.0)), dtype=float)
+    # p_c^b = p_o + R (x, y) + R A_r(zeta) c
+    z = float(eps[2])
+    dRc = np.array([[-math.sin(z), -math.cos(z)], [math.cos(z), -math.sin(z)]]) @ c
+    return np.concatenate([-m * (R.T @ g), [-m * float(g @ (R @ dRc))]])
 
 
 def envelope_gradient(grasp: dict, contact: str, eps, problems=None) -> np.ndarray:

@@ -93,8 +93,10 @@ def _assert_same(hooked, single):
     ok = np.isfinite(single.margin)
     assert np.all(np.abs(hooked.margin - single.margin)[ok] <= RTOL * scale[ok])
     assert np.all(np.abs(lam - ref)[ok] <= RTOL * scale[ok, None])
-    # the margin is the smallest eigenvalue, as the analyzer's margin attr
-    np.testing.assert_array_equal(hooked.margin[ok], np.min(lam[ok], axis=-1))
+    # the margin is the smallest eigenvalue where stable and clipped to ≤ 0 elsewhere, as the
+    # analyzer's margin attr (> 0 exactly where stable)
+    lam_min = np.min(lam[ok], axis=-1)
+    np.testing.assert_array_equal(hooked.margin[ok], np.where(hooked.stable[ok], lam_min, np.minimum(lam_min, 0)))
 
 
 def _counts(figs) -> dict:

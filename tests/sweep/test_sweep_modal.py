@@ -182,7 +182,7 @@ def test_every_kind_of_verdict_occurs_in_the_cases(monkeypatch):
         spec, axes, points = _grid(text, assignments)
         figs, _ = evaluate(spec, parse_yaml(spec.text, spec.source), "modal", axes, points)
         seen |= {v.split(":")[0] + (": defective" if "defective" in v else "") for v in figs.verdict}
-    assert seen >= {"asymptotically stable", "stable", "unstable", "unstable: defective", "invalid"}
+    assert seen >= {"asymptotically stable", "marginally stable", "unstable", "unstable: defective", "invalid"}
 
 
 def test_a_singular_internal_stiffness_is_a_failed_point_not_a_crash(monkeypatch):
@@ -213,7 +213,7 @@ def test_invalid_points_are_marked_not_raised():
     assert np.all(np.isnan(got.eigenvalues[0]))
     assert got.messages[0] == "modal.contacts[0].finger.joint_defaults.stiffness: must be >= 0"
     # zero joint stiffness is valid input: K = 0, the damped object settles where it is pushed
-    assert got.verdict[1].startswith("stable: not asymptotically: 6 zero root(s)") and got.stable[1]
+    assert got.verdict[1].startswith("marginally stable: not asymptotically: 6 zero root(s)") and not got.stable[1]
     assert got.verdict[2] == "asymptotically stable" and got.margin[2] > 0 and list(got.messages[1:]) == ["", ""]
 
 
@@ -326,13 +326,15 @@ def test_cli_sweep_of_the_example_spec_over_two_fields_writes_the_vectorized_gri
         assert g["message"].asstr()[0, 0] == "modal.contacts[0].finger.joint_defaults.stiffness: must be >= 0"
         # K = 0: undamped the object drifts, damped it settles where pushed (zero roots)
         assert verdict[1, 0].startswith("unstable: a defective root")
-        assert np.all(np.char.startswith(verdict[1, 1:], "stable: not asymptotically: 6 zero root(s)"))
+        assert np.all(np.char.startswith(verdict[1, 1:], "marginally stable: not asymptotically: 6 zero root(s)"))
         # K ≻ 0: undamped modes, or every mode decaying
-        assert np.all(np.char.startswith(verdict[2:, 0], "stable: not asymptotically: 12 undamped"))
+        assert np.all(np.char.startswith(verdict[2:, 0], "marginally stable: not asymptotically: 12 undamped"))
         assert np.all(verdict[2:, 1:] == "asymptotically stable")
-        # the boundaries, refined by bisection (the edge of valid input, K < 0, is none): K → 0⁺
-        # on the undamped line, C → 0⁺ on the K = 0 line
+        # the boundaries of asymptotic stability, refined by bisection (the edge of valid input,
+        # K < 0, is none; marginally stable points are not stable): K → 0⁺ on every damped line,
+        # C → 0⁺ on every line with K > 0 (K's edge is blurred by root_rtol: a root −K/c this
+        # close to zero counts as zero, docs/modal.md)
         edge = g["boundary/axis_0"][()]
-        assert edge.shape == (1, 2) and 0 < edge[0, 0] < 1e-9 and edge[0, 1] == 0.0
+        assert edge.shape == (10, 2) and np.all((0 < edge[:, 0]) & (edge[:, 0] < 1e-5)) and np.all(edge[:, 1] > 0)
         edge = g["boundary/axis_1"][()]
-        assert edge.shape == (1, 2) and edge[0, 0] == 0.0 and 0 < edge[0, 1] < 1e-9
+        assert edge.shape == (20, 2) and np.all(edge[:, 0] >= 1) and np.all((0 < edge[:, 1]) & (edge[:, 1] < 1e-5))
