@@ -32,13 +32,14 @@ from graspcli.errors import NumericalError, SpecError
 from graspcli.results import Group, units_text
 from graspcli.spec.build import spec_from_document
 from graspcli.spec.load import Document, join_path, parse_yaml
+from graspcli.figures import SweepFigures  # noqa: F401 (part of this module's interface)
 from graspcli.spec.model import GraspSpec
+from graspcli.spec.paths import parse_path
 
 CHUNK = 50_000  # points per vectorized evaluation: bounds the memory of the stacked matrices
 MAX_POINTS = 10_000_000  # a grid larger than this would not fit the figures in memory
 BISECTION_STEPS = 40
 
-_TOKEN = re.compile(r"([^.\[\]]+)|\[(\d+|\*)\]")
 
 # Units of the spec fields a sweep may vary, by the field's own name (SI, as in the schema).
 FIELD_UNITS = {
@@ -59,42 +60,7 @@ class Axis:
     units: str
 
 
-@dataclass
-class SweepFigures:
-    """What one analyzer gives at each of P points."""
-
-    verdict: np.ndarray  # (P,) str
-    stable: np.ndarray  # (P,) bool
-    margin: np.ndarray  # (P,) float: the key figure, > 0 where stable (e.g. the smallest eigenvalue)
-    eigenvalues: np.ndarray | None = None  # (P, k)
-    margin_name: str = "smallest eigenvalue"
-    margin_units: str = ""
-    eigen_units: str = ""
-    messages: np.ndarray | None = None  # (P,) str: why a point is invalid or failed ("" elsewhere)
-    deciding: np.ndarray | None = None  # (P,) str: the condition that decides the verdict, where the analyzer names one
-
-
 # --- parsing ------------------------------------------------------------------------------
-
-def parse_path(path: str) -> list:
-    """``a.b[2].c[*]`` → ``['a', 'b', 2, 'c', '*']``."""
-    parts: list = []
-    pos = 0
-    text = path.strip()
-    while pos < len(text):
-        if text[pos] == ".":
-            pos += 1
-            continue
-        m = _TOKEN.match(text, pos)
-        if m is None:
-            raise SpecError(f"cannot read field path {path!r} (expected e.g. fingers[0].contact.kappa_object)")
-        name, index = m.groups()
-        parts.append(name if name is not None else ("*" if index == "*" else int(index)))
-        pos = m.end()
-    if not parts:
-        raise SpecError("empty field path")
-    return parts
-
 
 def _expand(node, parts: list, prefix: str) -> list[str]:
     if not parts:

@@ -24,6 +24,8 @@ import itertools
 
 import numpy as np
 
+from graspcli.figures import SweepFigures
+from graspcli.spec.paths import parse_path
 from graspcli.errors import NumericalError, SpecError
 from graspcli.results import Group
 from graspcli.verdict import Verdict, signed_margin
@@ -567,7 +569,6 @@ SWEEP_MARGIN = {"margin_name": MARGIN_NAME, "margin_units": "1/s", "eigen_units"
 def sweep(spec, options: dict, overrides: dict):
     """SweepFigures of the analyzer at every point of ``overrides`` (field path → (P,) values),
     or None when a path is not one of the leaves listed above."""
-    from graspcli.sweep import SweepFigures
 
     with np.errstate(all="ignore"):  # invalid points compute garbage that is masked out below
         grasp = batched_grasp(spec, overrides)
@@ -599,7 +600,6 @@ class BatchedGrasp:
 def batched_grasp(spec, overrides: dict) -> BatchedGrasp | None:
     """The section's model with the overridden leaves as (P,) arrays, checked point by point as
     the section's builder checks them; None if a path is not a leaf that can be swept."""
-    from graspcli.sweep import parse_path
 
     leaves = {}
     for path, values in overrides.items():

@@ -24,6 +24,7 @@ from functools import lru_cache
 import numpy as np
 
 from graspcli.analyzers.eigen import definiteness_verdict, sorted_eigh
+from graspcli.figures import SweepFigures
 from graspcli.errors import NumericalError, SpecError
 from graspcli.results import Group, stiffness_units
 from graspcli.verdict import Verdict, signed_margin
@@ -900,7 +901,6 @@ def sweep(spec, options: dict, overrides: dict):
     the builder's text.
     """
     from graspcli.spec.gravity_spring import DEFAULT_OPTIONS
-    from graspcli.sweep import SweepFigures
 
     if not overrides:
         return None

@@ -361,7 +361,7 @@ def object_stiffness(mass, object_pose: np.ndarray, gravity: np.ndarray, com=Non
     Zero when the centre of mass is the object frame's origin (the paper's case); positive when
     it hangs below the origin along gravity (a pendulum). ``mass`` (kg) may be a stack.
 
-    >>> object_stiffness(0.5, np.eye(3), np.array([0.0, -10.0]), com=np.array([0.0, -0.01]))[2, 2]
+    >>> float(object_stiffness(0.5, np.eye(3), np.array([0.0, -10.0]), com=np.array([0.0, -0.01]))[2, 2])
     0.05
     """
     R = object_pose[..., :2, :2]

@@ -15,6 +15,7 @@ import numpy as np
 from graspcli.analyzers import eigen
 from graspcli.analyzers import planar as pl
 from graspcli.analyzers import planar_stability as ps
+from graspcli.spec.checks import Rejections
 from graspcli.results import POSE_LABELS, POSE_UNITS, WRENCH_UNITS, Group, stiffness_units
 from graspcli.verdict import Verdict
 
@@ -132,35 +133,59 @@ class PlanarSetup:
 def planar_setup(spec, options: dict, contact: str, unbalanced_option: str | None = None) -> PlanarSetup:
     """Finger inputs, reductions, the grasp wrench and stiffness; checks the spec suits ``contact``.
 
-    Raises SpecError when a sliding analysis meets a tangential force (eq. 35 forbids it) or
-    when the grasp is not in wrench equilibrium (unless ``allow_unbalanced``);
-    ``unbalanced_option`` is the spec field that allows it, named in the message (default
-    ``analyses.<contact>.allow_unbalanced``).
+    Raises SpecError when :func:`contact_model_checks` fail (before the reduction) or
+    :func:`equilibrium_check` fails (after it, so that a numerical breakdown is reported first);
+    ``unbalanced_option`` is the spec field that allows an unbalanced grasp, named in the message
+    (default ``analyses.<contact>.allow_unbalanced``).
     """
-    from graspcli.errors import SpecError
-
-    unbalanced_option = unbalanced_option or f"analyses.{contact}.allow_unbalanced"
     grasp = spec.planar
-    if contact == "sliding":
-        for f in grasp.fingers:
-            if f.contact.tangential_force != 0.0:
-                raise SpecError("frictionless sliding contact carries no tangential force (eq. 35); set it "
-                                "to 0 or use rolling contact", file=spec.source,
-                                path=f"{f.contact.path}.tangential_force")
     inputs = [pl.finger_inputs(f, grasp.object_pose, spec.gravity) for f in grasp.fingers]
+    rej = Rejections(1)
+    contact_model_checks(rej, spec, inputs, contact)
+    _raise_first(rej, spec)
     reds = [pl.reduce_finger(fi, contact) for fi in inputs]
     G_o = pl.object_wrench(spec.object.mass, grasp.object_pose, spec.gravity, grasp.object_com)
-    H_o = pl.object_stiffness(spec.object.mass, grasp.object_pose, spec.gravity, grasp.object_com)
     G = pl.grasp_wrench(inputs, G_o)
-    rtol = options.get("equilibrium_rtol", 1e-6)
-    balanced = bool(pl.balanced(G, inputs, rtol))
-    if not balanced and not options.get("allow_unbalanced", False):
-        raise SpecError(
-            f"the grasp is not in wrench equilibrium: G = ({G[0]:.4g} N, {G[1]:.4g} N, {G[2]:.4g} N·m) "
-            f"(tolerance {rtol:g} of the largest contact force); adjust the forces or set "
-            f"{unbalanced_option}: true", file=spec.source, path="planar.fingers")
+    balanced = equilibrium_check(rej, spec, inputs, G[None], options, contact, unbalanced_option)
+    _raise_first(rej, spec)
+    H_o = pl.object_stiffness(spec.object.mass, grasp.object_pose, spec.gravity, grasp.object_com)
     H = pl.grasp_stiffness(H_o, reds)
-    return PlanarSetup(inputs=inputs, reds=reds, G_o=G_o, H_o=H_o, G=G, H=H, balanced=balanced)
+    return PlanarSetup(inputs=inputs, reds=reds, G_o=G_o, H_o=H_o, G=G, H=H, balanced=bool(balanced[0]))
+
+
+def _raise_first(rej: Rejections, spec) -> None:
+    from graspcli.errors import SpecError
+
+    if rej.first():
+        path, message = rej.first()
+        raise SpecError(message, file=spec.source, path=path)
+
+
+def contact_model_checks(rej: Rejections, spec, inputs: list[pl.FingerInputs], contact: str) -> None:
+    """No tangential force under sliding contact (eq. 35 has none), on a stack of len(rej) points."""
+    if contact != "sliding":
+        return
+    n = len(rej.messages)
+    for f, fi in zip(spec.planar.fingers, inputs):
+        rej.check(np.broadcast_to(fi.w[..., 1], (n,)) == 0.0, f"{f.contact.path}.tangential_force",
+                  "frictionless sliding contact carries no tangential force (eq. 35); set it to 0 or "
+                  "use rolling contact")
+
+
+def equilibrium_check(rej: Rejections, spec, inputs: list[pl.FingerInputs], G: np.ndarray, options: dict,
+                      contact: str, unbalanced_option: str | None = None, skip=None) -> np.ndarray:
+    """Wrench equilibrium within ``equilibrium_rtol`` of the largest contact force (unless
+    ``allow_unbalanced``), on a stack: ``G`` (P, 3) N, N, N·m. ``skip``: points not to judge
+    (already failed). Returns whether each point is balanced."""
+    unbalanced_option = unbalanced_option or f"analyses.{contact}.allow_unbalanced"
+    rtol = options.get("equilibrium_rtol", 1e-6)
+    balanced = np.broadcast_to(pl.balanced(G, inputs, rtol), (G.shape[0],))
+    if not options.get("allow_unbalanced", False):
+        rej.check(balanced if skip is None else balanced | skip, f"{spec.planar.path}.fingers",
+                  lambda i: f"the grasp is not in wrench equilibrium: G = ({G[i, 0]:.4g} N, {G[i, 1]:.4g} N, "
+                            f"{G[i, 2]:.4g} N·m) (tolerance {rtol:g} of the largest contact force); adjust the "
+                            f"forces or set {unbalanced_option}: true")
+    return balanced
 
 
 def grasp_result(spec, options: dict, contact: str, setup: PlanarSetup) -> Group:

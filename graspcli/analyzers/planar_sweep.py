@@ -15,7 +15,11 @@ import numpy as np
 
 from graspcli.analyzers import eigen
 from graspcli.analyzers import planar as pl
+from graspcli.analyzers import planar_result as pr
 from graspcli.analyzers import planar_stability as ps
+from graspcli.figures import SweepFigures
+from graspcli.spec import planar as planar_spec
+from graspcli.spec.checks import Rejections, bound_message
 
 _FIELD = re.compile(r"^planar\.fingers\[(\d+)\]\.(contact\.(kappa_object|kappa_finger|normal_force|tangential_force)"
                     r"|joints\[(\d+)\]\.stiffness)$")
@@ -53,37 +57,40 @@ def batched_inputs(spec, overrides: dict[str, np.ndarray]) -> list[pl.FingerInpu
 
 
 def sweep_figures(spec, options: dict, contact: str, overrides: dict[str, np.ndarray]):
-    """Verdict, stability, smallest eigenvalue and eigenvalues of H at every point (or None)."""
-    from graspcli.sweep import SweepFigures
-
+    """Verdict, stability, margin, deciding condition and eigenvalues of H at every point (or
+    None). The checks are the ones a single spec meets (the section's and the analyzer's, with
+    the same field paths and words), in the same order: leaf values, the contact model, the
+    reduction (a singular U_tt is "failed"), the equilibrium."""
     inputs = batched_inputs(spec, overrides)
     if inputs is None:
         return None
     n = len(next(iter(overrides.values())))
-    messages = np.full(n, "", dtype=object)
-
-    def reject(mask, why: str) -> None:
-        messages[mask & (messages == "")] = why
-
-    for fi in inputs:
-        reject(~np.broadcast_to(fi.kappa_o + fi.kappa_f > 0, (n,)), "kappa_object + kappa_finger must be > 0")
-        reject(~np.broadcast_to(fi.w[..., 0] < 0, (n,)), "normal_force must be > 0")
-        reject(~np.broadcast_to(np.all(fi.stiffness > 0, axis=-1), (n,)), "stiffness must be > 0")
-        if contact == "sliding":
-            reject(~np.broadcast_to(fi.w[..., 1] == 0, (n,)), "frictionless sliding contact carries no tangential force")
+    rej = Rejections(n)
     grasp = spec.planar
-    G_o = pl.object_wrench(spec.object.mass, grasp.object_pose, spec.gravity, grasp.object_com)
-    G = np.broadcast_to(pl.grasp_wrench(inputs, G_o), (n, 3))
-    if not options.get("allow_unbalanced", False):
-        reject(~np.broadcast_to(pl.balanced(G, inputs, options.get("equilibrium_rtol", 1e-6)), (n,)),
-               "the grasp is not in wrench equilibrium")
-    valid = messages == ""
+    for f, fi in zip(grasp.fingers, inputs):
+        where = f.path
+        fn = np.broadcast_to(-fi.w[..., 0], (n,))
+        for j in range(fi.n_joints):
+            s = np.broadcast_to(fi.stiffness[..., j], (n,))
+            rej.check(s > 0, f"{where}.joints[{j}].stiffness", bound_message(s, gt=0))
+        planar_spec.contact_checks(rej, f.contact.path, np.broadcast_to(fi.kappa_o, (n,)),
+                                   np.broadcast_to(fi.kappa_f, (n,)))
+        rej.check(fn > 0, f"{f.contact.path}.normal_force", bound_message(fn, gt=0))
+    pr.contact_model_checks(rej, spec, inputs, contact)
     inputs = [dataclasses.replace(fi, kappa_o=np.broadcast_to(fi.kappa_o, (n,))) for fi in inputs]
     reds = [pl.reduce_finger(fi, contact, strict=False) for fi in inputs]
     H = np.broadcast_to(pl.grasp_stiffness(
         pl.object_stiffness(spec.object.mass, grasp.object_pose, spec.gravity, grasp.object_com), reds), (n, 3, 3))
-    ok = valid & np.all(np.isfinite(H), axis=(-1, -2))
-    messages[valid & ~ok] = "a finger's internal stiffness U_tt is singular"
+    singular = ~np.all(np.isfinite(H), axis=(-1, -2))
+    G_o = pl.object_wrench(spec.object.mass, grasp.object_pose, spec.gravity, grasp.object_com)
+    G = np.broadcast_to(pl.grasp_wrench(inputs, G_o), (n, 3))
+    pr.equilibrium_check(rej, spec, inputs, G, options, contact, skip=rej.valid & singular)
+    valid = rej.valid
+    messages = rej.text().astype(object)
+    ok = valid & ~singular
+    for f, red in reversed(list(zip(grasp.fingers, reds))):  # the first singular finger names the failure
+        bad = valid & ~np.all(np.isfinite(red.H), axis=(-1, -2))
+        messages[bad] = f"finger {f.name!r}: the internal {contact} stiffness U_tt (eq. 33b / 45b) is singular"
     lam = np.full((n, 3), np.nan)
     margin = np.full(n, np.nan)
     deciding = np.full(n, "", dtype=object)

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from graspcli.spec.fields import ANGLE, LENGTH, obj, quantity
+from graspcli.spatial import dh_frames
 from graspcli.spec.load import join_path
 
 KEY = "modal"
@@ -589,8 +590,6 @@ class _Modal:
         R = rotation(self.b, f.get("base_orientation", []), join_path(path, "base_orientation"))
         base = np.eye(4)
         base[:3, :3] = R
-        from graspcli.analyzers.modal import dh_frames  # the kernel; imported late (no import cycle)
-
         local = dh_frames(np.eye(4), dh[:, 0], dh[:, 1], dh[:, 2], dh[:, 3])[-1]
         tip_in_base = local[:3, :3] @ tip + local[:3, 3]
         if "base_position" in f:

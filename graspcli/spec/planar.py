@@ -12,6 +12,7 @@ import dataclasses
 import numpy as np
 
 from graspcli import kinematics as kin
+from graspcli.spec.checks import Rejections
 from graspcli.spec.fields import ANGLE, LENGTH, NAME, POINT2, TRANSFORM, obj, quantity
 from graspcli.spec.load import join_path
 from graspcli.spec.model import Joint, PlanarContact, PlanarFinger, PlanarGrasp
@@ -96,6 +97,16 @@ def build_options(b, name: str, opts: dict, path: str) -> dict:
         if key in opts:
             opts[key] = b.number(opts[key], join_path(path, key), gt=0.0)
     return opts
+
+
+def contact_checks(rej: Rejections, path: str, kappa_object, kappa_finger) -> None:
+    """κ_o + κ_f > 0 at a single-point contact (1/m), on stacks; ``path`` is the contact's."""
+    ko, kf = np.broadcast_arrays(np.atleast_1d(np.asarray(kappa_object, float)),
+                                 np.atleast_1d(np.asarray(kappa_finger, float)))
+    total = ko + kf
+    rej.check(total > 0, join_path(path, "kappa_finger"),
+              lambda i: f"kappa_object + kappa_finger must be > 0 for a single-point contact, got "
+                        f"{ko[i]:g} + {kf[i]:g} = {total[i]:g} 1/m")
 
 
 def build(b, p: dict, path: str, common: dict) -> PlanarGrasp:
@@ -197,9 +208,10 @@ class _Planar:
             frame = self.transform(c["fingertip_frame"], join_path(path, "fingertip_frame")) @ np.diag([-1.0, -1.0, 1.0])
         ko = self.number(c["kappa_object"], join_path(path, "kappa_object"))
         kf = self.number(c["kappa_finger"], join_path(path, "kappa_finger"))
-        if not ko + kf > 0:
-            raise self.error(f"kappa_object + kappa_finger must be > 0 for a single-point contact, got "
-                             f"{ko:g} + {kf:g} = {ko + kf:g} 1/m", join_path(path, "kappa_finger"))
+        rej = Rejections(1)
+        contact_checks(rej, path, ko, kf)
+        if rej.first():
+            raise self.error(rej.first()[1], rej.first()[0])
         return PlanarContact(
             object_frame=frame, kappa_object=ko, kappa_finger=kf,
             normal_force=self.number(c["normal_force"], join_path(path, "normal_force"), gt=0.0),

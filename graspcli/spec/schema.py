@@ -136,10 +136,10 @@ def _message(err: jsonschema.ValidationError) -> tuple[str, list]:
         return f"expected one of {', '.join(map(repr, err.validator_value))}, got {err.instance!r}", path
     if v == "const":
         return f"expected {err.validator_value!r}, got {err.instance!r}", path
-    if v == "exclusiveMinimum":
-        return f"must be > {err.validator_value}, got {err.instance!r}", path
-    if v == "minimum":
-        return f"must be >= {err.validator_value}, got {err.instance!r}", path
+    if v in ("exclusiveMinimum", "minimum"):  # worded as the builder and the sweeps word a bound
+        op = ">" if v == "exclusiveMinimum" else ">="
+        got = f"{err.instance:g}" if isinstance(err.instance, (int, float)) else repr(err.instance)
+        return f"must be {op} {err.validator_value:g}, got {got}", path
     if v in ("minItems", "maxItems"):
         n = len(err.instance)
         lo = err.schema.get("minItems")

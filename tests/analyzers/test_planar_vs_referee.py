@@ -114,8 +114,10 @@ def test_grasp_matches_referee(case, contact):
     balanced = bool(np.abs(G_ref).max() <= 1e-6 * force_scale)
     assert res["grasp"].attrs["equilibrium"] == balanced
     assert balanced == (not pc.options_of(spec, contact).get("allow_unbalanced", False))
-    # H is the sum of the finger stiffnesses (H_o = 0: the object's weight is linear in ε)
-    H_sum = sum(res[f"fingers/{f.name}/stiffness"].data for f in spec.planar.fingers)
+    # H is the sum of the finger stiffnesses and the weight's H_o (zero unless the centre of
+    # mass is off the object frame's origin: then the weight's moment changes with ζ)
+    H_o = res["grasp/object_stiffness"].data if "grasp/object_stiffness" in res else 0.0
+    H_sum = H_o + sum(res[f"fingers/{f.name}/stiffness"].data for f in spec.planar.fingers)
     assert rel_dev(H, H_sum) <= 1e-12
 
 

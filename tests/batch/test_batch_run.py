@@ -263,3 +263,18 @@ def test_baselines_do_not_depend_on_how_the_spec_folder_is_written(tmp_path, mon
     assert call(str(tmp_path / "specs"), "-o", str(tmp_path / "absolute"))[0] == 0
     result = diff_paths(tmp_path / "relative", tmp_path / "absolute")
     assert result.same, result.differences[:3]
+
+
+def test_a_finger_condition_that_fails_makes_the_batch_row_unstable_with_a_negative_key_figure(tmp_path):
+    """The verdict issue's reproducer (right finger's springs 0.03 N·m/rad): H ≻ 0 under rolling,
+    the right finger's Schur complement < 0, so the summary row says unstable, margin < 0."""
+    folder = tmp_path / "specs"
+    folder.mkdir()
+    (folder / "repro.yaml").write_text(EXAMPLE1.replace("joint_defaults: {stiffness: 10}",
+                                                        "joint_defaults: {stiffness: 0.03}", 1))
+    code, _, err = call(str(folder), "-o", str(tmp_path / "out"))
+    assert code == 0, err
+    rolling = next(r for r in read_summary(tmp_path / "out") if r["analyzer"] == "rolling")
+    assert rolling["verdict"] == "unstable" and float(rolling["key_figure"]) == pytest.approx(-0.924, rel=1e-3)
+    group = read_result(tmp_path / "out" / "repro.h5")["rolling"]
+    assert group.attrs["stiffness_verdict"] == "stable" and group.attrs["deciding"] == "right.schur"

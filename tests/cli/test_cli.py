@@ -171,3 +171,20 @@ def test_unbalanced_forces_are_an_input_error_unless_allowed(tmp_path):
     spec.write_text(text.replace("  sliding: {}", "  sliding: {allow_unbalanced: true}"))
     code, stdout, _ = call("analyze", str(spec), "--analyzer", "sliding")
     assert code == 0 and "equilibrium" in stdout
+
+
+def test_analyze_says_unstable_and_names_the_finger_whose_schur_complement_fails(tmp_path):
+    """The verdict issue's reproducer: H ≻ 0 but the right finger's redundant-joint Schur
+    complement is −0.92 N·m/rad: exit 0 (a result), stable false in JSON, the reason in the report."""
+    import json
+
+    spec = tmp_path / "repro.yaml"
+    spec.write_text((SPECS / "example1.yaml").read_text().replace(
+        "joint_defaults: {stiffness: 10}", "joint_defaults: {stiffness: 0.03}", 1))
+    code, stdout, _ = call("analyze", str(spec), "--analyzer", "rolling", "--format", "json")
+    assert code == 0
+    attrs = json.loads(stdout)["rolling"]["attrs"]
+    assert attrs["stable"] is False and attrs["verdict"] == "unstable" and attrs["margin"] < 0
+    code, stdout, _ = call("analyze", str(spec), "--analyzer", "rolling")
+    assert code == 0
+    assert "verdict: unstable: finger right, redundant-joint Schur complement -0.924 N·m/rad" in " ".join(stdout.split())

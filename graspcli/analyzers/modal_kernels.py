@@ -1,0 +1,703 @@
+"""The kernels of the ``modal`` analyzer: K, C, I in object space, the roots of
+I q̈ + C q̇ + K q = 0, their pairing, classification and the free response.
+
+Paper: Zhen Lu, "The analysis of asymptotical stability of robotic hand grasping", Mech. Mach.
+Theory 29(5), 1994 (docs/modal.md). Roots λ of det(I λ² + C λ + K) = 0 (eq. 49); per root
+s = −Re λ (1/s), ω_d = |Im λ| (rad/s), ω_n = |λ| (rad/s), ζ = −Re λ / |λ|, τ = 1/s (s).
+Kernels are pure numpy on stacks (leading batch shape ``(...)``); classification, root pairing
+and the response work on one system (n ≤ 6), with stacked counterparts
+(:func:`pair_roots_batched`, :func:`classify_batched`, :func:`sweep_figures`) for sweeps.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from graspcli.errors import NumericalError
+from graspcli.spatial import contact_blocks
+
+DEFAULT_ROOT_RTOL = 1e-7
+DEFAULT_EIGEN_RTOL = 1e-9
+#: Above this condition number of the modal matrix [P; PΛ] the roots count as defective (or
+#: nearly so) and the free response is taken from the matrix exponential instead (eqs. 50–55).
+MODAL_COND_LIMIT = 1e6
+_E3 = np.eye(3)
+
+
+# --------------------------------------------------------------------------------------------
+# Stiffness, damping, inertia in object space
+
+def grasp_map(W, J, variant: str = "theory") -> np.ndarray:
+    """G = W J⁺ᵀ (eq. 17; ``variant="theory"``), 6 × n, mapping joint torques to the object
+    wrench (eq. 18) and object velocity to joint rates by ω = Gᵀ V_o (eq. 19).
+
+    ``variant="printed"`` gives W J⁺, which is what the paper's Sec. 12 prints (for its square
+    J: W J⁻¹) — a reproduction aid that contradicts eq. (17). J⁺ is the Moore–Penrose
+    pseudo-inverse, equal to Jᵀ(J Jᵀ)⁻¹ when J has full row rank.
+    """
+    Jp = np.linalg.pinv(np.asarray(J, float))
+    return W @ (np.swapaxes(Jp, -1, -2) if variant == "theory" else Jp)
+
+
+def congruence(A, M) -> np.ndarray:
+    """A M Aᵀ: eqs. (27) W K_c Wᵀ, (28) G K_θ Gᵀ, (35) W C_c Wᵀ, (36) G C_θ Gᵀ, symmetrised."""
+    out = A @ M @ np.swapaxes(A, -1, -2)
+    return 0.5 * (out + np.swapaxes(out, -1, -2))
+
+
+def _inv3(S: np.ndarray) -> np.ndarray:
+    """Inverse of 3 × 3 matrices by cofactors, elementwise over a stack (cheaper than LAPACK's
+    per-matrix loop on large stacks of tiny matrices)."""
+    a, b, c = S[..., 0, 0], S[..., 0, 1], S[..., 0, 2]
+    d, e, f = S[..., 1, 0], S[..., 1, 1], S[..., 1, 2]
+    g, h, i = S[..., 2, 0], S[..., 2, 1], S[..., 2, 2]
+    A, B, C = e * i - f * h, f * g - d * i, d * h - e * g
+    out = np.empty_like(S)
+    out[..., 0, 0], out[..., 1, 0], out[..., 2, 0] = A, B, C
+    out[..., 0, 1], out[..., 1, 1], out[..., 2, 1] = c * h - b * i, a * i - c * g, b * g - a * h
+    out[..., 0, 2], out[..., 1, 2], out[..., 2, 2] = b * f - c * e, c * d - a * f, a * e - b * d
+    return out / (a * A + b * B + c * C)[..., None, None]
+
+
+def _inv_small(S: np.ndarray) -> np.ndarray:
+    # below ~100 matrices the call overhead of the cofactor formula's ~40 ufuncs dominates
+    if S.shape[-1] == 3 and S.size >= 900:
+        return _inv3(S)
+    return np.linalg.inv(S)
+
+
+def series_contact_stiffness(J, K_c, K_q) -> np.ndarray:
+    """Σ_i = (K_c,i⁻¹ + J_i K_q,i⁻¹ J_iᵀ)⁻¹ per contact (N/m), shape ``(..., k, 3, 3)``.
+
+    Contact compliance and joint compliance mapped to the contact in series (the SynGrasp
+    model). ``J`` (..., k, 3, m) per-contact finger Jacobians (m/rad or 1), ``K_c``
+    (..., k, 3, 3) N/m, ``K_q`` (..., k, m) joint stiffness diagonals or (..., k, m, m) full
+    (N·m/rad or N/m). Fingers with fewer joints are padded with zero Jacobian columns.
+    Computed as (E + K_c J K_q⁻¹ Jᵀ)⁻¹ K_c: one 3 × 3 inverse per contact instead of two.
+    """
+    J = np.asarray(J, float)
+    K_c = np.asarray(K_c, float)
+    K_q = np.asarray(K_q, float)
+    Jt = np.swapaxes(J, -1, -2)
+    if K_q.ndim == J.ndim - 1:
+        joint = (J / K_q[..., None, :]) @ Jt
+    else:
+        joint = J @ np.linalg.solve(K_q, Jt)
+    return _inv_small(K_c @ joint + _E3) @ K_c
+
+
+def assemble_contacts(P, S) -> np.ndarray:
+    """W blockdiag(S_i) Wᵀ = Σ_i W_i S_i W_iᵀ (eqs. 27, 35), ``(..., 6, 6)``, using that each
+    contact's block only meets its own columns of W; P (..., k, 3) m, S (..., k, 3, 3)."""
+    Wb = contact_blocks(P)  # (..., k, 6, 3)
+    T = Wb @ S
+    k = Wb.shape[-3]
+    lead = T.shape[:-3]
+    left = np.swapaxes(T, -2, -3).reshape(lead + (6, 3 * k))
+    right = np.swapaxes(Wb, -1, -2).reshape(Wb.shape[:-3] + (3 * k, 6))
+    K = left @ right
+    return 0.5 * (K + np.swapaxes(K, -1, -2))
+
+
+def series_stiffness(P, J, K_c, K_q) -> np.ndarray:
+    """K = W (K_c⁻¹ + J K_q⁻¹ Jᵀ)⁻¹ Wᵀ (series compliance, the SynGrasp model), on stacks of
+    grasps, exploiting the block structure: each contact has its own finger, so the 3k × 3k
+    solve becomes k solves of 3 × 3. P (..., k, 3) m; J, K_c, K_q as in
+    :func:`series_contact_stiffness`. Returns ``(..., 6, 6)`` on q = (φ, x)."""
+    return assemble_contacts(P, series_contact_stiffness(J, K_c, K_q))
+
+
+def series_stiffness_dense(W, J, K_c, K_q) -> np.ndarray:
+    """The same K = W (K_c⁻¹ + J K_q⁻¹ Jᵀ)⁻¹ Wᵀ for full hand-level matrices (no block
+    structure assumed): W (…, 6, 3k), J (…, 3k, n), K_c (…, 3k, 3k), K_q (…, n, n)."""
+    S = np.linalg.inv(K_c) + J @ np.linalg.solve(K_q, np.swapaxes(J, -1, -2))
+    return congruence(W, np.linalg.inv(S))
+
+
+def series_combination(A, J, B) -> np.ndarray:
+    """(A⁻¹ + J B⁻¹ Jᵀ)⁻¹ for positive semidefinite A (3k × 3k) and B (n × n) that may be
+    singular — the series damping of the series model (zero damping anywhere in series gives
+    zero). Written as A − A J (B + Jᵀ A J)⁺ Jᵀ A (Woodbury), which is that limit: null(B + JᵀAJ)
+    = null(B) ∩ null(AJ) is orthogonal to the range of JᵀA. Units of A (N·s/m)."""
+    AJ = A @ J
+    M = B + np.swapaxes(J, -1, -2) @ AJ
+    out = A - AJ @ np.linalg.pinv(M, hermitian=True) @ np.swapaxes(AJ, -1, -2)
+    return 0.5 * (out + np.swapaxes(out, -1, -2))
+
+
+def spatial_object_inertia(mass, inertia) -> np.ndarray:
+    """I_o = blockdiag(J_o, m E_3) on q = (φ, x) (eq. 37 for the object alone); kg·m², kg."""
+    mass = np.asarray(mass, float)
+    inertia = np.asarray(inertia, float)
+    out = np.zeros(np.broadcast_shapes(mass.shape, inertia.shape[:-2]) + (6, 6))
+    out[..., :3, :3] = inertia
+    out[..., 3:, 3:] = mass[..., None, None] * np.eye(3)
+    return out
+
+
+def planar_object_inertia(mass, inertia) -> np.ndarray:
+    """I_o = diag(m, m, I_zz) on ε = (x, y, ζ); kg, kg, kg·m²."""
+    mass, inertia = np.broadcast_arrays(np.asarray(mass, float), np.asarray(inertia, float))
+    out = np.zeros(mass.shape + (3, 3))
+    out[..., 0, 0] = out[..., 1, 1] = mass
+    out[..., 2, 2] = inertia
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Planar source: the stiffness H of the sliding/rolling reduction, damping through it
+
+def planar_damping(dq_de, damping) -> np.ndarray:
+    """C_i = (∂q_i/∂ε)ᵀ diag(c_i) (∂q_i/∂ε) (the Rayleigh function ½ q̇ᵀ C_θ q̇ with q̇ along the
+    reduced motion); dq_de (..., N, 3) from reduce_finger(...).dx_de[..., 5:, :], damping (N,)
+    N·m·s/rad or N·s/m. Units N·s/m, N·s/rad, N·m·s/rad on ε = (x, y, ζ)."""
+    D = np.asarray(dq_de, float)
+    out = np.swapaxes(D, -1, -2) @ (np.asarray(damping, float)[..., :, None] * D)
+    return 0.5 * (out + np.swapaxes(out, -1, -2))
+
+
+def planar_link_inertia(frames, masses, coms, prismatic, dq_de) -> np.ndarray:
+    """Σ_j m_j (J_gj ∂q/∂ε)ᵀ (J_gj ∂q/∂ε): the links' point masses moving with the reduced
+    motion (eq. 37), (..., 3, 3) on ε. ``frames`` (..., N, 3, 3) planar joint frames in the
+    base frame, ``coms`` (N, 2) m in their own frame, ``masses`` (..., N) kg."""
+    frames = np.asarray(frames, float)
+    masses = np.asarray(masses, float)
+    N = frames.shape[-3]
+    prismatic = np.asarray(prismatic, bool)
+    out = np.zeros(frames.shape[:-3] + (3, 3))
+    origins = frames[..., :2, 2]
+    xaxes = frames[..., :2, 0]
+    for j in range(N):
+        m = masses[..., j, None, None]
+        if not np.any(m):
+            continue
+        c = np.einsum("...ij,j->...i", frames[..., j, :2, :], np.append(coms[j], 1.0))
+        rel = c[..., None, :] - origins  # (..., N, 2)
+        turn = np.stack([-rel[..., 1], rel[..., 0]], axis=-1)  # Ω (c − o_k)
+        cols = np.where(prismatic[:, None], xaxes, turn) * (np.arange(N) <= j)[:, None]
+        V = np.swapaxes(cols, -1, -2) @ dq_de  # (..., 2, 3) com velocity per ε rate
+        out = out + m * np.swapaxes(V, -1, -2) @ V
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Definiteness and rank
+
+def equilibrate(M) -> np.ndarray:
+    """D M D with D = diag(1/√|M_ii|) (1 where M_ii = 0): same inertia (Sylvester), but the
+    eigenvalues no longer depend on the mix of units (rad, m) of the coordinates."""
+    M = np.asarray(M, float)
+    d = np.abs(np.diagonal(M, axis1=-2, axis2=-1))
+    s = np.where(d > 0, 1.0 / np.sqrt(np.where(d > 0, d, 1.0)), 1.0)
+    return s[..., :, None] * M * s[..., None, :]
+
+
+def definiteness(M, rtol: float = DEFAULT_EIGEN_RTOL) -> tuple[str, int]:
+    """"positive definite", "positive semidefinite", "indefinite", "negative semidefinite",
+    "negative definite" or "zero", and the rank, of one symmetric matrix (equilibrated first;
+    eigenvalues within rtol · max|λ| of zero count as zero)."""
+    lam = np.linalg.eigvalsh(equilibrate(M))
+    scale = float(np.max(np.abs(lam))) if lam.size else 0.0
+    if scale == 0.0:
+        return "zero", 0
+    tol = rtol * scale
+    pos, neg = int(np.sum(lam > tol)), int(np.sum(lam < -tol))
+    n = lam.size
+    if neg == 0:
+        return ("positive definite" if pos == n else "positive semidefinite"), pos
+    if pos == 0:
+        return ("negative definite" if neg == n else "negative semidefinite"), neg
+    return "indefinite", pos + neg
+
+
+def numerical_rank(A, rtol: float = 1e-10) -> int:
+    """Rank of one matrix after scaling its rows and columns to unit norm (the rank of W, J, G
+    must not depend on their mixed units); singular values ≤ rtol · σ_max count as zero."""
+    A = np.asarray(A, float)
+    if A.size == 0:
+        return 0
+    r = np.linalg.norm(A, axis=1)
+    A = A[r > 0] / r[r > 0, None]
+    if A.size == 0:
+        return 0
+    c = np.linalg.norm(A, axis=0)
+    A = A[:, c > 0] / c[c > 0]
+    sv = np.linalg.svd(A, compute_uv=False)
+    return int(np.sum(sv > rtol * sv[0]))
+
+
+# --------------------------------------------------------------------------------------------
+# The quadratic eigenproblem (eqs. 46–49)
+
+def mass_normalised(I, C, K) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """L⁻¹ (I = L Lᵀ, Cholesky), C̃ = L⁻¹ C L⁻ᵀ (1/s) and K̃ = L⁻¹ K L⁻ᵀ (1/s²): the system in
+    coordinates y = Lᵀ q, ÿ + C̃ ẏ + K̃ y = 0, free of the rad/m unit mix. Raises
+    NumericalError when I is not positive definite."""
+    try:
+        L = np.linalg.cholesky(I)
+    except np.linalg.LinAlgError:
+        raise NumericalError("the inertia matrix I is not positive definite (Cholesky failed)") from None
+    n = L.shape[-1]
+    if L.ndim == 2:
+        import scipy.linalg  # imported when used: it costs ~0.1 s of start-up for every command
+
+        Li = scipy.linalg.solve_triangular(L, np.eye(n), lower=True)
+    else:
+        Li = np.linalg.inv(L)
+    Lit = np.swapaxes(Li, -1, -2)
+    return Li, Li @ C @ Lit, Li @ K @ Lit
+
+
+def companion(Ct, Kt) -> np.ndarray:
+    """A = [[0, E], [−K̃, −C̃]]: ż = A z for z = (y, ẏ), the first-order form of eq. (45)."""
+    n = Kt.shape[-1]
+    batch = np.broadcast_shapes(Ct.shape[:-2], Kt.shape[:-2])
+    A = np.zeros(batch + (2 * n, 2 * n))
+    A[..., :n, n:] = np.eye(n)
+    A[..., n:, :n] = -Kt
+    A[..., n:, n:] = -Ct
+    return A
+
+
+def quadratic_eigen(I, C, K) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """All 2n roots λ of det(I λ² + C λ + K) = 0 (eq. 49) with their modal columns.
+
+    Returns λ (..., 2n) in 1/s, the mode shapes P (..., n, 2n) with (I-weighted) unit norm
+    pᴴ I p = 1 (eq. 48), and the mass-normalised shapes Y = Lᵀ P (unit 2-norm). The
+    companion matrix is solved for μ = λ/γ with γ = √‖K̃‖ (Fan–Lin–Van Dooren scaling), which
+    keeps the slow roots accurate when stiffnesses spread over many decades.
+    """
+    Li, Ct, Kt = mass_normalised(I, C, K)
+    gamma = np.sqrt(np.maximum(np.linalg.norm(Kt, ord=2, axis=(-2, -1)), np.finfo(float).tiny))
+    g = gamma[..., None, None]
+    mu, Z = np.linalg.eig(companion(Ct / g, Kt / (g * g)))
+    lam = mu * gamma[..., None]
+    n = Kt.shape[-1]
+    Y = Z[..., :n, :]
+    Y = Y / np.linalg.norm(Y, axis=-2, keepdims=True)
+    P = np.swapaxes(Li, -1, -2) @ Y
+    return lam, P, Y
+
+
+def root_parameters(lam) -> dict[str, np.ndarray]:
+    """Per root: s = −Re λ (1/s), ω_d = |Im λ| (rad/s), ω_n = |λ| (rad/s), ζ = −Re λ/|λ| (nan for
+    λ = 0), τ = 1/s (s; inf for s = 0, negative for a growing root) (eqs. 56–57 per root)."""
+    lam = np.asarray(lam, complex)
+    s = -lam.real
+    wn = np.abs(lam)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        zeta = np.where(wn > 0, s / np.where(wn > 0, wn, 1.0), np.nan)
+        tau = np.where(s != 0, 1.0 / np.where(s != 0, s, 1.0), np.inf)
+    return {"s": s, "omega_d": np.abs(lam.imag), "omega_n": wn, "zeta": zeta, "tau": tau}
+
+
+def pair_roots(lam, Y) -> np.ndarray:
+    """Indices (n, 2) pairing the 2n roots of one system as eq. (56) does.
+
+    A complex root is paired with its conjugate (numpy's eig of a real matrix returns them
+    exactly conjugate). Real roots are paired greedily by the alignment |y_aᴴ y_b| of their
+    mass-normalised shapes (a mode's two overdamped roots share one shape under proportional
+    damping). Pairs are ordered by ascending √|λ_a λ_b| (the natural frequency of a mode);
+    within a pair the root with Im λ > 0 — or, for real pairs, the slower one — comes first.
+    """
+    lam = np.asarray(lam, complex)
+    m = lam.size
+    free = set(range(m))
+    pairs = []
+    for a in sorted(range(m), key=lambda i: (-lam[i].imag, lam[i].real)):
+        if a not in free or lam[a].imag <= 0:
+            continue
+        cands = [b for b in free if b != a and lam[b].imag < 0]
+        b = min(cands, key=lambda i: abs(lam[i] - np.conj(lam[a])))
+        pairs.append((a, b))
+        free -= {a, b}
+    real = sorted(free, key=lambda i: -lam[i].real)
+    if len(real) % 2:
+        raise NumericalError("the roots of eq. (49) do not pair up (an odd number of real roots)")
+    if real:
+        Yr = np.asarray(Y)[:, real]
+        align = np.abs(Yr.conj().T @ Yr)
+        np.fill_diagonal(align, -1.0)
+        left = list(range(len(real)))
+        while left:
+            sub = align[np.ix_(left, left)]
+            i, j = np.unravel_index(np.argmax(sub), sub.shape)
+            a, b = left[i], left[j]
+            pairs.append(tuple(sorted((real[a], real[b]), key=lambda r: -lam[r].real)))
+            left = [x for x in left if x not in (a, b)]
+    pairs.sort(key=lambda ab: (np.sqrt(abs(lam[ab[0]] * lam[ab[1]])), -(lam[ab[0]] + lam[ab[1]]).real))
+    return np.array(pairs, dtype=int).reshape(-1, 2)
+
+
+def pair_parameters(lam_pairs) -> dict[str, np.ndarray]:
+    """Per pair (eqs. 56–58): s_p = −(λ_2p−1 + λ_2p)/2 (1/s), ω_p = |Im λ_2p−1| (rad/s),
+    τ_p = 1/s_p (s), ω_n,p = √|λ_2p−1 λ_2p| (rad/s) and ζ_p = s_p/ω_n,p — exact for one degree
+    of freedom, underdamped or not. ``lam_pairs`` (..., n, 2)."""
+    lp = np.asarray(lam_pairs, complex)
+    s = -0.5 * (lp[..., 0] + lp[..., 1]).real
+    wn = np.sqrt(np.abs((lp[..., 0] * lp[..., 1])))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tau = np.where(s != 0, 1.0 / np.where(s != 0, s, 1.0), np.inf)
+        zeta = np.where(wn > 0, s / np.where(wn > 0, wn, 1.0), np.nan)
+    return {"s": s, "omega": np.abs(lp[..., 0].imag), "tau": tau, "omega_n": wn, "zeta": zeta}
+
+
+def objective(s_pairs, weights) -> np.ndarray:
+    """F = −Σ_p ρ_p s_p (eq. 59), 1/s; larger decay rates make F smaller."""
+    return -np.einsum("...p,...p->...", np.asarray(weights, float), np.asarray(s_pairs, float))
+
+
+def classify(lam, I, C, K, rtol: float = DEFAULT_ROOT_RTOL) -> tuple[str, str]:
+    """Classification of one system and the reason: "asymptotically stable" (every Re λ < 0),
+    "stable" (roots on the imaginary axis, all semisimple) or "unstable" (a root with Re λ > 0
+    or a defective root on the axis, whose response grows like a power of t).
+
+    A root is on the axis when |Re λ| ≤ rtol · |λ| (damping ratio below rtol) or when it is
+    zero to within rtol · max|λ|; defective roots split by about √ε_machine, so rtol must stay
+    above that (default 1e-7). The geometric multiplicity of a cluster of axis roots is the
+    null-space dimension of the mass-normalised Q(μ) = μ² E + μ C̃ + K̃ at the cluster's centre,
+    with singular values counted as zero up to what the cluster's spread ρ explains:
+    10 ρ (2|μ| + ‖C̃‖ + ρ) plus round-off.
+    """
+    lam = np.asarray(lam, complex)
+    scale = float(np.max(np.abs(lam))) if lam.size else 0.0
+    zero_tol = max(rtol * scale, np.finfo(float).tiny)
+    axis_mask = (np.abs(lam.real) <= rtol * np.abs(lam)) | (np.abs(lam) <= zero_tol)
+    growing = np.flatnonzero((lam.real > 0) & ~axis_mask)
+    if growing.size:
+        return "unstable", _growing_reason(lam[growing[np.argmax(lam.real[growing])]])
+    axis = np.flatnonzero(axis_mask)
+    if axis.size == 0:
+        slow = lam[np.argmax(lam.real)]
+        return "asymptotically stable", (f"every root has Re λ < 0; slowest decay rate "
+                                         f"s = {-slow.real:.4g} 1/s (τ = {-1.0 / slow.real:.4g} s)")
+    _, Ct, Kt = mass_normalised(I, C, K)
+    n = Kt.shape[-1]
+    c_norm, k_norm = np.linalg.norm(Ct, 2), np.linalg.norm(Kt, 2)
+    zero = [int(i) for i in axis if abs(lam[i]) <= zero_tol]
+    clusters: list[tuple[list[int], float]] = [(zero, zero_tol)] if zero else []
+    for i in sorted((int(i) for i in axis if abs(lam[i]) > zero_tol), key=lambda i: lam[i].imag):
+        last = clusters[-1] if clusters and clusters[-1][0] is not zero else None
+        if last and abs(lam[i] - lam[last[0][-1]]) <= 10 * rtol * abs(lam[i]):
+            last[0].append(i)
+        else:
+            clusters.append(([i], 10 * rtol * abs(lam[i])))
+    for cl, rho in clusters:
+        mu = 1j * float(np.mean(lam[cl].imag)) if cl is not zero else 0j
+        Q = mu * mu * np.eye(n) + mu * Ct + Kt
+        sv = np.linalg.svd(Q, compute_uv=False)
+        null_tol = (10 * rho * (2 * abs(mu) + c_norm + rho)
+                    + 100 * np.finfo(float).eps * (abs(mu) ** 2 + abs(mu) * c_norm + k_norm))
+        geometric = int(np.sum(sv <= null_tol))
+        if geometric < len(cl):
+            return "unstable", _defective_reason(mu, len(cl), geometric, cl is zero)
+    count = sum(len(cl) for cl, _ in clusters)
+    return "stable", _semisimple_reason(count - len(zero), len(zero))
+
+
+def stiffness_sign(K, rtol: float = DEFAULT_EIGEN_RTOL) -> np.ndarray:
+    """+1 where K ≻ 0, −1 where K has a negative eigenvalue, 0 where it is only semidefinite
+    (equilibrated; eigenvalues within rtol · max|λ| count as zero), ``(...)``."""
+    lam = np.linalg.eigvalsh(equilibrate(K))
+    tol = (rtol * np.max(np.abs(lam), axis=-1))[..., None]
+    return np.where(np.all(lam > tol, axis=-1), 1, np.where(np.any(lam < -tol, axis=-1), -1, 0))
+
+
+_NEGATIVE_K = ("K has a direction of negative stiffness (K is indefinite): with I ≻ 0 and C ⪰ 0 the "
+               "disturbance grows along it (Kelvin–Tait–Chetaev), however slowly the roots show it")
+_POSITIVE_K = ("K ≻ 0 and C ⪰ 0 bound the energy, so no response can grow; the roots near zero are "
+               "below root_rtol and not resolved further")
+
+
+def energy_check(classification: str, reason: str, sign) -> tuple[str, str]:
+    """The energy argument settles what roots within ``root_rtol`` of zero cannot: for
+    I ≻ 0, C ⪰ 0 and no gyroscopic terms, K with a negative direction is unstable and K ≻ 0
+    is never unstable (``sign`` from :func:`stiffness_sign`)."""
+    if int(sign) < 0 and classification != "unstable":
+        return "unstable", _NEGATIVE_K
+    if int(sign) > 0 and classification == "unstable":
+        return "stable", _POSITIVE_K
+    return classification, reason
+
+
+def energy_check_batched(kind: np.ndarray, said: np.ndarray, sign: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`energy_check` on stacks of (classification, verdict string)."""
+    kind, said = np.asarray(kind, dtype=object).copy(), np.asarray(said, dtype=object).copy()
+    up = (sign < 0) & (kind != "unstable")
+    down = (sign > 0) & (kind == "unstable")
+    kind[up], said[up] = "unstable", "unstable: " + _NEGATIVE_K
+    kind[down], said[down] = "stable", "stable: " + _POSITIVE_K
+    return kind.astype(str), said.astype(str)
+
+
+# the reasons classify() gives, shared with classify_batched()
+def _growing_reason(z) -> str:
+    return (f"a root with positive real part, λ = {_fmt_root(z)} 1/s "
+            f"(the disturbance grows as e^{z.real:.4g} t)")
+
+
+def _defective_reason(mu, roots: int, shapes: int, at_zero: bool) -> str:
+    return (f"a defective root on the imaginary axis, λ ≈ {_fmt_root(mu)} 1/s "
+            f"({roots} roots, {shapes} mode shape(s)): the response grows like t"
+            + (" (the object drifts freely: neither K nor C restrains it)" if at_zero else ""))
+
+
+def _semisimple_reason(undamped: int, zero: int) -> str:
+    parts = []
+    if undamped:
+        parts.append(f"{undamped} undamped root(s) on the imaginary axis (modes C does not damp)")
+    if zero:
+        parts.append(f"{zero} zero root(s): K does not restrain every direction, the object can "
+                     "settle at a displaced rest position")
+    return "not asymptotically: " + "; ".join(parts)
+
+
+def _fmt_root(z: complex) -> str:
+    z = complex(z)
+    return f"{z.real:.4g}{'+' if z.imag >= 0 else '-'}{abs(z.imag):.4g}j"
+
+
+def free_response(I, C, K, q0, qd0, t, lam=None, P=None) -> tuple[np.ndarray, np.ndarray, str, float]:
+    """q(t) and q̇(t) (n-vectors per time, shape (len(t), n)) of eq. (45) from q(0) = q0,
+    q̇(0) = qd0 (eqs. 50–55): q(t) = P e^{Λt} c with [P; PΛ] c = [q0; q̇0].
+
+    The modal matrix is ill-conditioned when roots are defective (critical damping) or nearly
+    so; above MODAL_COND_LIMIT the first-order system's matrix exponential e^{At} is used
+    instead. Returns (q, q̇, method, condition number of the mass-normalised modal matrix).
+    """
+    t = np.asarray(t, float)
+    q0, qd0 = np.asarray(q0, float), np.asarray(qd0, float)
+    Li, Ct, Kt = mass_normalised(I, C, K)
+    L_T = np.linalg.inv(Li).T  # Lᵀ: y = Lᵀ q
+    n = Kt.shape[-1]
+    z0 = np.concatenate([L_T @ q0, L_T @ qd0])
+    if lam is None or P is None:
+        lam, P, _ = quadratic_eigen(I, C, K)
+    Y = L_T @ P
+    # [P; PΛ] in mass-normalised coordinates, velocities scaled by γ = √‖K̃‖ and columns
+    # normalised: its condition number then measures how close the modes are to parallel
+    # (defective), not the spread of the frequencies
+    gamma = float(np.sqrt(max(np.linalg.norm(Kt, 2), np.finfo(float).tiny)))
+    Z = np.concatenate([Y, Y * (lam / gamma)], axis=0)
+    norms = np.linalg.norm(Z, axis=0)
+    Z = Z / norms
+    cond = float(np.linalg.cond(Z))
+    if np.isfinite(cond) and cond <= MODAL_COND_LIMIT:
+        zs = np.concatenate([z0[:n], z0[n:] / gamma])
+        c = np.linalg.solve(Z, zs.astype(complex)) / norms
+        e = np.exp(np.outer(t, lam)) * c  # (T, 2n)
+        q = (e @ P.T).real
+        qd = ((e * lam) @ P.T).real
+        return q, qd, "modal", cond
+    A = companion(Ct, Kt)
+    z = np.empty((t.size, 2 * n))
+    for lo in range(0, t.size, 512):  # chunks bound the memory of the stacked exponentials
+        import scipy.linalg
+
+        z[lo:lo + 512] = scipy.linalg.expm(t[lo:lo + 512, None, None] * A) @ z0
+    Lit = Li.T
+    return z[:, :n] @ Lit.T, z[:, n:] @ Lit.T, "matrix exponential", cond
+
+
+# --------------------------------------------------------------------------------------------
+# The same on stacks of systems (graspcli sweep): analyze()'s figures at P points
+
+def pair_roots_batched(lam, Y) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`pair_roots` on a stack of systems: the same pairs in the same order.
+
+    ``lam`` (B, 2n), ``Y`` (B, n, 2n) as from :func:`quadratic_eigen`. Returns the pair indices
+    (B, n, 2) and a mask (B,) of the systems whose roots pair up (where it is False,
+    :func:`pair_roots` raises NumericalError). Ties are broken as there: by position after a
+    stable sort on the same keys.
+    """
+    lam = np.asarray(lam, complex)
+    B, m = lam.shape
+    n = m // 2
+    rows = np.arange(B)
+    re, im = lam.real, lam.imag
+    free = np.ones((B, m), bool)
+    first = np.zeros((B, n), int)
+    second = np.zeros((B, n), int)
+    count = np.zeros(B, int)
+    ok = np.ones(B, bool)
+    # complex roots, Im λ > 0 in order of (−Im λ, Re λ), each with the nearest free conjugate
+    by_imag = np.lexsort((re, -im), axis=-1)
+    for t in range(m):
+        a = by_imag[:, t]
+        active = im[rows, a] > 0
+        if not np.any(active):
+            break
+        cand = free & (im < 0)
+        dist = np.where(cand, np.abs(lam - np.conj(lam[rows, a])[:, None]), np.inf)
+        b = np.argmin(dist, axis=-1)
+        ok &= ~active | np.isfinite(dist[rows, b])
+        slot = np.minimum(count, n - 1)
+        first[rows, slot] = np.where(active, a, first[rows, slot])
+        second[rows, slot] = np.where(active, b, second[rows, slot])
+        free[rows, a] &= ~active
+        free[rows, b] &= ~active
+        count += active
+    # real roots, by descending Re λ, greedily by the alignment of their mass-normalised shapes
+    n_real = free.sum(axis=-1)
+    ok &= n_real % 2 == 0
+    by_real = np.lexsort((-re, ~free), axis=-1)  # the free roots first, as sorted(free, key=−Re)
+    Yr = np.take_along_axis(Y, by_real[:, None, :], axis=-1)
+    align = np.abs(np.swapaxes(Yr.conj(), -1, -2) @ Yr)
+    pos = np.arange(m)
+    left = pos[None, :] < n_real[:, None]  # positions in by_real still to pair
+    align[:, pos, pos] = -1.0
+    for _ in range(n):
+        active = left.sum(axis=-1) >= 2
+        if not np.any(active):
+            break
+        masked = np.where(left[:, :, None] & left[:, None, :], align, -np.inf)
+        i, j = np.divmod(np.argmax(masked.reshape(B, m * m), axis=-1), m)
+        a, b = by_real[rows, i], by_real[rows, j]
+        a, b = np.where(re[rows, b] > re[rows, a], b, a), np.where(re[rows, b] > re[rows, a], a, b)
+        slot = np.minimum(count, n - 1)
+        first[rows, slot] = np.where(active, a, first[rows, slot])
+        second[rows, slot] = np.where(active, b, second[rows, slot])
+        left[rows, i] &= ~active
+        left[rows, j] &= ~active
+        count += active
+    la, lb = lam[rows[:, None], first], lam[rows[:, None], second]
+    order = np.lexsort((-(la + lb).real, np.sqrt(np.abs(la * lb))), axis=-1)
+    pairs = np.stack([np.take_along_axis(first, order, -1), np.take_along_axis(second, order, -1)], axis=-1)
+    return pairs, ok & (count == n)
+
+
+def classify_batched(lam, I, C, K, rtol: float = DEFAULT_ROOT_RTOL) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`classify` on a stack of systems: (B,) classifications and the verdicts analyze()
+    gives ("asymptotically stable", or "<classification>: <reason>" with classify's reason).
+
+    ``lam`` (B, 2n) the roots (in analyze's pair order: the reasons name the first root of
+    the kind found), I, C, K (B, n, n). Roots on the imaginary axis are grouped and tested as
+    there — clusters of nearby roots by ascending Im λ, the zero roots first; a cluster is
+    defective when the null space of Q(μ) = μ² E + μ C̃ + K̃ (mass-normalised) at its centre
+    is smaller than the cluster — with one stacked SVD over every cluster of every system.
+    """
+    lam = np.asarray(lam, complex)
+    B, m = lam.shape
+    mag = np.abs(lam)
+    zero_tol = np.maximum(rtol * np.max(mag, axis=-1, initial=0.0), np.finfo(float).tiny)
+    axis = (np.abs(lam.real) <= rtol * mag) | (mag <= zero_tol[:, None])
+    growing = (lam.real > 0) & ~axis
+    grows = np.any(growing, axis=-1)
+    settles = ~grows & np.any(axis, axis=-1)
+    kind = np.where(grows, "unstable", np.where(settles, "stable", "asymptotically stable")).astype(object)
+    verdict = kind.copy()
+    worst = np.argmax(np.where(growing, lam.real, -np.inf), axis=-1)
+    for b in np.flatnonzero(grows):
+        verdict[b] = "unstable: " + _growing_reason(lam[b, worst[b]])
+    sel = np.flatnonzero(settles)
+    if sel.size == 0:
+        return kind, verdict
+    L, on, tol = lam[sel], axis[sel], zero_tol[sel]
+    S = sel.size
+    n = K.shape[-1]
+    _, Ct, Kt = mass_normalised(I[sel], C[sel], K[sel])
+    c_norm = np.linalg.norm(Ct, 2, axis=(-2, -1))
+    k_norm = np.linalg.norm(Kt, 2, axis=(-2, -1))
+    zero = on & (np.abs(L) <= tol[:, None])
+    # the non-zero axis roots by ascending Im λ; a root joins the previous one's cluster when
+    # within 10·rtol·|λ| of it, and a cluster's spread ρ is set by its first root
+    ranked = np.argsort(np.where(on & ~zero, L.imag, np.inf), axis=-1, kind="stable")
+    Ls = np.take_along_axis(L, ranked, -1)
+    member = np.take_along_axis(on & ~zero, ranked, -1)
+    near = np.abs(Ls - np.roll(Ls, 1, axis=-1)) <= 10 * rtol * np.abs(Ls)
+    near[:, 0] = False
+    start = member & ~near
+    cluster = np.cumsum(start, axis=-1) - 1
+    # column 0: the zero cluster; columns 1…m: the others in order
+    onehot = member[:, :, None] & (cluster[:, :, None] == np.arange(m))  # (S, roots, clusters)
+    size = np.concatenate([zero.sum(-1)[:, None], onehot.sum(axis=1)], axis=-1)
+    imag_sum = np.where(onehot, Ls.imag[:, :, None], 0.0).sum(axis=1)
+    mu = np.concatenate([np.zeros((S, 1)), imag_sum / np.maximum(size[:, 1:], 1)], axis=-1) * 1j
+    first = np.where(onehot & start[:, :, None], np.abs(Ls)[:, :, None], 0.0).sum(axis=1)
+    rho = np.concatenate([tol[:, None], 10 * rtol * first], axis=-1)
+    s_i, c_i = np.nonzero(size > 0)
+    mu_k = mu[s_i, c_i]
+    Q = mu_k[:, None, None] * mu_k[:, None, None] * np.eye(n) + mu_k[:, None, None] * Ct[s_i] + Kt[s_i]
+    sv = np.linalg.svd(Q, compute_uv=False)
+    a_mu, r = np.abs(mu_k), rho[s_i, c_i]
+    null_tol = (10 * r * (2 * a_mu + c_norm[s_i] + r)
+                + 100 * np.finfo(float).eps * (a_mu ** 2 + a_mu * c_norm[s_i] + k_norm[s_i]))
+    shapes = np.zeros((S, m + 1), int)
+    shapes[s_i, c_i] = np.sum(sv <= null_tol[:, None], axis=-1)
+    defective = (size > 0) & (shapes < size)
+    bad = np.argmax(defective, axis=-1)
+    for k, b in enumerate(sel):
+        c = bad[k]
+        if defective[k, c]:
+            kind[b] = "unstable"
+            verdict[b] = "unstable: " + _defective_reason(mu[k, c], int(size[k, c]), int(shapes[k, c]), c == 0)
+        else:
+            verdict[b] = "stable: " + _semisimple_reason(int(size[k, 1:].sum()), int(size[k, 0]))
+    return kind, verdict
+
+
+def positive_definite(M, rtol: float = DEFAULT_EIGEN_RTOL) -> np.ndarray:
+    """Whether :func:`definiteness` calls each matrix of a stack "positive definite", ``(...)``."""
+    lam = np.linalg.eigvalsh(equilibrate(M))
+    scale = np.max(np.abs(lam), axis=-1)
+    return (scale > 0) & np.all(lam > (rtol * scale)[..., None], axis=-1)
+
+
+def sweep_figures(I, C, K, usable, eig_rtol: float = DEFAULT_EIGEN_RTOL, root_rtol: float = DEFAULT_ROOT_RTOL):
+    """What :func:`analyze` reports at each of P systems I q̈ + C q̇ + K q = 0 (..., n, n):
+    verdict (str; "failed" where analyze raises NumericalError, "" where not ``usable``),
+    stable, margin = slowest decay rate (1/s), the 2n roots in analyze's pair order (1/s; NaN
+    where not computed; None if none is) and why a point failed ("" elsewhere). Returns None
+    when the stacked eigen solve breaks down.
+    """
+    usable = np.asarray(usable, bool)
+    P = usable.shape[0]
+    n = K.shape[-1]
+    shape = (P, n, n)
+    I, C, K = (np.broadcast_to(M, shape) for M in (I, C, K))
+    verdict = np.full(P, "", dtype=object)
+    why = np.full(P, "", dtype=object)
+    stable = np.zeros(P, bool)
+    margin = np.full(P, np.nan)
+    idx = np.flatnonzero(usable)
+    finite = np.all(np.isfinite(I[idx]) & np.isfinite(C[idx]) & np.isfinite(K[idx]), axis=(-2, -1))
+    verdict[idx[~finite]], why[idx[~finite]] = "failed", "K, C or I has non-finite entries"
+    idx = idx[finite]
+    pd = positive_definite(I[idx], eig_rtol) if idx.size else np.zeros(0, bool)
+    verdict[idx[~pd]], why[idx[~pd]] = "failed", "the inertia matrix I is not positive definite"
+    idx = idx[pd]
+    if idx.size == 0:
+        return verdict.astype(str), stable, margin, None, why.astype(str)
+    try:
+        lam, _, Y = quadratic_eigen(I[idx], C[idx], K[idx])
+    except (NumericalError, np.linalg.LinAlgError):
+        return None
+    pairs, paired = pair_roots_batched(lam, Y)
+    verdict[idx[~paired]], why[idx[~paired]] = "failed", "the roots of eq. (49) do not pair up"
+    lam = np.take_along_axis(lam, pairs.reshape(len(idx), 2 * n), axis=-1)[paired]
+    idx = idx[paired]
+    roots = np.full((P, 2 * n), np.nan, dtype=lam.dtype)
+    roots[idx] = lam
+    margin[idx] = np.min(-lam.real, axis=-1)
+    kind, said = classify_batched(lam, I[idx], C[idx], K[idx], root_rtol)
+    kind, said = energy_check_batched(kind, said, stiffness_sign(K[idx], eig_rtol))
+    verdict[idx] = np.where(kind == "stable", np.char.add("marginally ", said.astype(str)), said)
+    stable[idx] = kind == "asymptotically stable"
+    return verdict.astype(str), stable, margin, roots, why.astype(str)
+
+
+
+MARGIN_NAME = "slowest decay rate s_min"  # > 0 exactly where asymptotically stable
+
+
+def headline(classification: str, reason: str) -> str:
+    """The verdict of one system: "asymptotically stable", "marginally stable: …" (no root grows,
+    but one never decays: Lyapunov-stable, not asymptotically) or "unstable: …".
+
+    >>> headline("stable", "undamped mode 2")
+    'marginally stable: undamped mode 2'
+    """
+    if classification == "asymptotically stable":
+        return classification
+    word = "marginally stable" if classification == "stable" else classification
+    return f"{word}: {reason}"

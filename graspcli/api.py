@@ -1,0 +1,93 @@
+"""graspcli from Python: load a spec, analyze it, sweep it, read a result file.
+
+The same code path as the command line (spec → validated model → analyzers → result tree), for
+notebooks and scripts. Errors are the CLI's: :class:`graspcli.errors.SpecError` (invalid input,
+with file and field path) and :class:`graspcli.errors.NumericalError`.
+
+>>> from graspcli import api
+>>> spec = api.load("specs/example1.yaml")
+>>> result = api.analyze(spec)
+>>> {name: v.verdict for name, v in api.verdicts(result).items()}
+{'sliding': 'unstable', 'rolling': 'stable'}
+>>> print(api.verdicts(result)["sliding"].reason)
+unstable: stiffness -1.41e3 N/m along y (translation)
+>>> round(float(result["rolling/grasp/stiffness"].data[1, 1]), 1)   # N/m
+18117.6
+>>> api.to_dict(result)["rolling"]["attrs"]["stable"]
+True
+
+A sweep over a field path (as in error messages; ``[*]`` for every index):
+
+>>> grid = api.sweep(spec, vary=["fingers[*].contact.normal_force=5:50:10"], analyzers=("rolling",))
+>>> grid["sweep/rolling/stable"].data.all(), grid["sweep/rolling/margin"].units
+(np.True_, 'mixed (N/m, N/rad, N·m/rad)')
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Union
+
+from graspcli import pipeline
+from graspcli import verdict as _verdict
+from graspcli.results import Group
+from graspcli.spec import load_spec
+from graspcli.spec.model import GraspSpec
+
+__all__ = ["load", "analyze", "verdicts", "sweep", "read", "write", "to_dict"]
+
+
+def load(source: Union[str, Path], text: str | None = None) -> GraspSpec:
+    """The validated model of a spec file (or of ``text``, named ``source`` in messages)."""
+    return load_spec(str(source), text)
+
+
+def analyze(spec: GraspSpec, analyzers: tuple[str, ...] = ()) -> Group:
+    """Run the spec's analyzers (or the ones named) and return the result tree: one group per
+    analyzer, every array with its units (``result["rolling/grasp/stiffness"].units``)."""
+    return pipeline.analyze(spec, tuple(analyzers))
+
+
+def verdicts(result: Group) -> dict[str, _verdict.Verdict]:
+    """The verdict record of each analyzer in a result tree (from :func:`analyze` or :func:`read`)."""
+    return {name: _verdict.read(g) for name, g in result.children.items()
+            if isinstance(g, Group) and "verdict" in g.attrs and name not in ("spec", "provenance")}
+
+
+def sweep(spec: GraspSpec, vary: tuple[str, ...] | list[str] = (), values: tuple[str, ...] | list[str] = (),
+          analyzers: tuple[str, ...] = (), locate_boundary: bool = True) -> Group:
+    """``graspcli sweep``: ``vary`` holds ``PATH=START:STOP:N`` ranges, ``values`` ``PATH=v1,v2``
+    lists; the result holds the axes with units and, per analyzer, the verdict, stable flag,
+    margin and eigenvalues at every grid point and the located boundary."""
+    from graspcli import sweep as _sweep
+
+    axes = _sweep.make_axes(spec, tuple(vary), tuple(values))
+    return _sweep.run_sweep(spec, axes, tuple(analyzers), locate_boundary=locate_boundary)
+
+
+def read(path: Union[str, Path]) -> Group:
+    """A result file (HDF5 ``.h5`` or JSON) as a result tree."""
+    path = Path(path)
+    if path.suffix.lower() == ".json":
+        from graspcli.io.jsonio import result_from_json
+
+        return result_from_json(path.read_text(), source=str(path))
+    from graspcli.io.hdf5 import read_result
+
+    return read_result(path)
+
+
+def write(result: Group, path: Union[str, Path]) -> None:
+    """Write a result tree to HDF5, atomically (a failed write leaves no partial file)."""
+    from graspcli.io.hdf5 import write_result
+
+    write_result(result, path)
+
+
+def to_dict(result: Group) -> dict:
+    """The result tree as plain Python data (what ``--format json`` prints, decoded)."""
+    import json
+
+    from graspcli.io.jsonio import result_to_json
+
+    return json.loads(result_to_json(result))

@@ -1,0 +1,69 @@
+"""Every registered analyzer keeps the contract and is documented, exemplified and baselined."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from graspcli import pipeline
+from graspcli.analyzers import ANALYZERS, Analyzer
+from graspcli.io.hdf5 import read_result
+from graspcli.spec import load_spec
+from graspcli.verdict import FIELDS
+
+from tests.conftest import ROOT, SPECS
+
+EXAMPLES = sorted(SPECS.glob("*.yaml"))
+
+
+@pytest.mark.parametrize("name", sorted(ANALYZERS))
+def test_each_analyzer_module_keeps_the_contract(name):
+    module = ANALYZERS[name]
+    assert isinstance(module, Analyzer) and module.NAME == name
+    from graspcli.spec import sections
+
+    assert module.SECTION in {s.KEY for s in sections.SECTIONS}
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
+def test_every_result_carries_the_whole_verdict_record(path):
+    """verdict, stable, margin (> 0 exactly where stable), margin_name, margin_units and a
+    reason that starts with the verdict."""
+    root = pipeline.analyze(load_spec(str(path)))
+    groups = [n for n in root.children if n in ANALYZERS]
+    assert groups
+    for name in groups:
+        attrs = root[name].attrs
+        assert set(FIELDS) <= set(attrs), (name, set(FIELDS) - set(attrs))
+        assert isinstance(attrs["stable"], (bool, np.bool_)) and math.isfinite(attrs["margin"])
+        assert (attrs["margin"] > 0) == bool(attrs["stable"]), (name, attrs["margin"], attrs["verdict"])
+        assert attrs["reason"].startswith(attrs["verdict"].split(":")[0]), (name, attrs["reason"])
+        assert attrs["margin_name"] and attrs["margin_units"]
+
+
+@pytest.mark.parametrize("name", sorted(ANALYZERS))
+def test_each_analyzer_has_a_readme_row_an_example_spec_and_a_sample_run(name):
+    readme = (ROOT / "README.md").read_text()
+    assert f"| `{name}` |" in readme
+    covering = [p for p in EXAMPLES if name in load_spec(str(p)).analyses]
+    assert covering, f"no example spec in specs/ runs {name}"
+    for p in covering:
+        sample = ROOT / "sample_runs" / f"{p.stem}.h5"
+        assert sample.exists(), f"{sample} missing: regenerate with graspcli batch specs -o sample_runs"
+        assert name in read_result(sample).children
+
+
+def test_analyze_help_lists_every_analyzer(capsys):
+    import io
+
+    from rich.console import Console
+
+    from graspcli.cli import Environment, run
+
+    env = Environment(stdout=Console(file=io.StringIO(), width=100), stderr=Console(file=io.StringIO(), width=100))
+    assert run(["analyze", "--help"], env) == 0
+    text = " ".join((env.stdout.file.getvalue() + capsys.readouterr().out).split())
+    for name in ANALYZERS:
+        assert name in text
