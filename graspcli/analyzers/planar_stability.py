@@ -85,7 +85,7 @@ def _part(label: str, units: str, M: np.ndarray, rtol: float) -> Part:
     verdict = np.where(finite, eigen.definiteness_verdicts(np.where(finite[..., None], lam, 0.0), rtol),
                        "not guaranteed")
     tol = np.maximum(rtol * np.max(np.abs(np.where(finite[..., None], lam, 0.0)), axis=-1), np.finfo(float).tiny)
-    return Part(label=label, units=units, eigenvalues=lam, verdict=verdict.astype(object), tolerance=tol)
+    return Part(label=label, units=units, eigenvalues=lam, verdict=np.asarray(verdict, dtype="U14"), tolerance=tol)
 
 
 def grasp_stability(H: np.ndarray, fingers, reds: list[pl.FingerReduction], rtol: float) -> GraspStability:
@@ -103,10 +103,10 @@ def grasp_stability(H: np.ndarray, fingers, reds: list[pl.FingerReduction], rtol
     picked = np.take_along_axis(lam_min, pick[None], axis=0)[0]
     stable = worst == 0
     margin = np.where(stable, lam_min[0], np.minimum(np.nan_to_num(picked, nan=0.0), 0.0))
-    labels = np.array([p.label for p in parts], dtype=object)
-    verdict = np.asarray(np.array(["stable", "not guaranteed", "unstable"], dtype=object)[worst], dtype=object)
+    labels = np.array([p.label for p in parts])
+    verdict = np.asarray(np.array(["stable", "not guaranteed", "unstable"])[worst])
     return GraspStability(verdict=verdict, stable=np.asarray(stable), margin=np.asarray(margin),
-                          deciding=np.asarray(np.where(stable, "H", labels[pick]), dtype=object), parts=parts)
+                          deciding=np.asarray(np.where(stable, "H", labels[pick])), parts=parts)
 
 
 def reason(gs: GraspStability, eigenvectors: np.ndarray, contact: str, rtol: float) -> str:

@@ -86,23 +86,22 @@ def sweep_figures(spec, options: dict, contact: str, overrides: dict[str, np.nda
     G = np.broadcast_to(pl.grasp_wrench(inputs, G_o), (n, 3))
     pr.equilibrium_check(rej, spec, inputs, G, options, contact, skip=rej.valid & singular)
     valid = rej.valid
-    messages = rej.text().astype(object)
+    for f, red in zip(grasp.fingers, reds):  # the first singular finger names the failure, as analyze does
+        rej.check(~(valid & ~np.all(np.isfinite(red.H), axis=(-1, -2))), "",
+                  f"finger {f.name!r}: the internal {contact} stiffness U_tt (eq. 33b / 45b) is singular")
+    messages = rej.text()
     ok = valid & ~singular
-    for f, red in reversed(list(zip(grasp.fingers, reds))):  # the first singular finger names the failure
-        bad = valid & ~np.all(np.isfinite(red.H), axis=(-1, -2))
-        messages[bad] = f"finger {f.name!r}: the internal {contact} stiffness U_tt (eq. 33b / 45b) is singular"
     lam = np.full((n, 3), np.nan)
     margin = np.full(n, np.nan)
-    deciding = np.full(n, "", dtype=object)
-    verdict = np.where(valid, "failed", "invalid").astype(object)
+    deciding = np.full(n, "", dtype="U32")
+    verdict = np.where(valid, "failed", "invalid").astype("U14")
     if np.any(ok):
         lam[ok] = eigen.sorted_eigh(H[ok])[0]
         gs = ps.grasp_stability(H[ok], grasp.fingers, [_take(r, ok) for r in reds], options.get("eigen_rtol", 1e-9))
         verdict[ok], margin[ok], deciding[ok] = gs.verdict, gs.margin, gs.deciding
-    return SweepFigures(verdict=verdict.astype(str), stable=verdict == "stable", margin=margin,
+    return SweepFigures(verdict=verdict, stable=verdict == "stable", margin=margin,
                         eigenvalues=lam, margin_name=ps.MARGIN_NAME, margin_units=ps.MARGIN_UNITS,
-                        eigen_units="mixed (N/m, N/rad, N·m/rad)", messages=messages.astype(str),
-                        deciding=deciding.astype(str))
+                        eigen_units="mixed (N/m, N/rad, N·m/rad)", messages=messages, deciding=deciding)
 
 
 def _take(red: pl.FingerReduction, mask: np.ndarray) -> pl.FingerReduction:

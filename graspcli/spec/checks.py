@@ -29,29 +29,35 @@ class Rejections:
     def __init__(self, n: int):
         self.paths = np.full(n, "", dtype=object)
         self.messages = np.full(n, "", dtype=object)
+        self._valid = np.ones(n, dtype=bool)
 
     def check(self, ok, path: str, message: Message) -> None:
         """Record ``message`` (a string, or a function of the point index that formats the
         point's values) at every point where ``ok`` is false and no earlier check failed."""
-        ok = np.broadcast_to(np.asarray(ok, bool), self.messages.shape)
-        for i in np.flatnonzero(~ok & (self.messages == "")):
-            self.paths[i] = path
-            self.messages[i] = message if isinstance(message, str) else message(int(i))
+        ok = np.broadcast_to(np.asarray(ok, bool), self._valid.shape)
+        new = np.flatnonzero(~ok & self._valid)
+        if new.size == 0:
+            return
+        self._valid[new] = False
+        self.paths[new] = path
+        self.messages[new] = message if isinstance(message, str) else [message(int(i)) for i in new]
 
     @property
     def valid(self) -> np.ndarray:
         """(P,) bool: the points that passed every check so far."""
-        return self.messages == ""
+        return self._valid.copy()
 
     def text(self) -> np.ndarray:
         """(P,) str: ``"<path>: <message>"`` as a sweep records it, "" for valid points."""
-        out = np.where(self.paths != "", np.char.add(np.char.add(self.paths.astype(str), ": "),
-                                                      self.messages.astype(str)), self.messages.astype(str))
-        return out.astype(str)
+        bad = np.flatnonzero(~self._valid)
+        texts = [f"{p}: {m}" if p else str(m) for p, m in zip(self.paths[bad], self.messages[bad])]
+        out = np.full(self._valid.shape, "", dtype=f"U{max([1] + [len(t) for t in texts])}")
+        out[bad] = texts
+        return out
 
     def first(self) -> tuple[str, str] | None:
         """(path, message) of the first rejected point, None if every point is valid."""
-        bad = np.flatnonzero(~self.valid)
+        bad = np.flatnonzero(~self._valid)
         return None if bad.size == 0 else (str(self.paths[bad[0]]), str(self.messages[bad[0]]))
 
 
