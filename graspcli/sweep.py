@@ -23,6 +23,7 @@ import copy
 import math
 import re
 from concurrent.futures import ProcessPoolExecutor
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,6 +35,7 @@ from graspcli.spec.build import spec_from_document
 from graspcli.spec.load import Document, join_path, parse_yaml
 from graspcli.figures import SweepFigures  # noqa: F401 (part of this module's interface)
 from graspcli.spec.model import GraspSpec
+from graspcli.spec.checks import Rejections, bound_message
 from graspcli.spec.paths import parse_path
 
 CHUNK = 50_000  # points per vectorized evaluation: bounds the memory of the stacked matrices
@@ -310,11 +312,12 @@ def evaluate(spec: GraspSpec, doc: Document, analyzer: str, axes: list[Axis], po
         parts = []
         for start in range(0, len(points), CHUNK):
             chunk = points[start:start + CHUNK]
-            got = hook(spec, options, _overrides(axes, chunk))
+            overrides = _overrides(axes, chunk)
+            got = hook(spec, options, overrides)
             if got is None:
                 parts = None
                 break
-            parts.append(got)
+            parts.append(_with_schema_bounds(got, overrides))
         if parts is not None:
             return _concat(parts), True
     rows = [{t: float(points[i, k]) for k, axis in enumerate(axes) for t in axis.targets}
@@ -327,6 +330,45 @@ def evaluate(spec: GraspSpec, doc: Document, analyzer: str, axes: list[Axis], po
     else:
         results = [_point_figures(doc, spec.source, spec.text, analyzer, row) for row in rows]
     return _figures_from_points(results), False
+
+
+_BOUNDS = {"exclusiveMinimum": ("gt", np.greater), "minimum": ("ge", np.greater_equal)}
+
+
+def schema_bounds(overrides: dict[str, np.ndarray]) -> Rejections:
+    """The JSON Schema's bounds on each swept field at every point, worded as validation words
+    them: the point-by-point path validates the document before building it, so a value the
+    schema refuses is refused with the schema's message, whatever the section would say."""
+    from graspcli.spec.schema import field_schema
+
+    n = len(next(iter(overrides.values())))
+    rej = Rejections(n)
+    for path, values in overrides.items():
+        schema = field_schema(parse_path(path))
+        v = np.asarray(values, float)
+        for key, (word, op) in _BOUNDS.items():
+            if isinstance(schema.get(key), (int, float)):
+                rej.check(op(v, schema[key]), path, bound_message(v, **{word: schema[key]}))
+    return rej
+
+
+def _with_schema_bounds(figs: SweepFigures, overrides: dict[str, np.ndarray]) -> SweepFigures:
+    """A hook's figures with the points the schema refuses marked invalid, the schema's message first."""
+    rej = schema_bounds(overrides)
+    bad = ~rej.valid
+    if not bad.any():
+        return figs
+    verdict = figs.verdict.astype(object)
+    verdict[bad] = "invalid"
+    messages = np.where(bad, rej.text(), figs.messages if figs.messages is not None else "")
+    eig = None
+    if figs.eigenvalues is not None:
+        eig = figs.eigenvalues.copy()
+        eig[bad] = np.nan
+    return dataclasses.replace(
+        figs, verdict=verdict.astype(str), stable=figs.stable & ~bad, margin=np.where(bad, np.nan, figs.margin),
+        eigenvalues=eig, messages=messages.astype(str),
+        deciding=None if figs.deciding is None else np.where(bad, "", figs.deciding).astype(str))
 
 
 def _run_chunks(pool, spec, doc, analyzer, rows, jobs):

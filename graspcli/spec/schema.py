@@ -162,6 +162,18 @@ def _path_str(parts: list) -> str:
     return out
 
 
+def _first_of(errors: list):
+    """The top-level error best_match would pick, or the first one in document order that is the
+    same violation of the same schema rule (``contacts[0]`` before ``contacts[2]``, as a sweep
+    reports it)."""
+    rank = jsonschema.exceptions.relevance
+    top = jsonschema.exceptions.best_match(errors, key=rank)
+    while top.parent is not None:
+        top = top.parent
+    return next((e for e in errors if e.validator == top.validator and list(e.schema_path) == list(top.schema_path)
+                 and len(e.absolute_path) == len(top.absolute_path)), top)
+
+
 def validate_document(doc: Document, file: str) -> None:
     """Raise SpecError for the first schema violation, with its field path and position."""
     if not isinstance(doc.data, dict):
@@ -169,7 +181,7 @@ def validate_document(doc: Document, file: str) -> None:
     errors = sorted(_validator().iter_errors(doc.data), key=lambda e: (len(list(e.absolute_path)), str(e.absolute_path)))
     if not errors:
         return
-    err = jsonschema.exceptions.best_match(errors, key=jsonschema.exceptions.relevance)
+    err = jsonschema.exceptions.best_match([_first_of(errors), ], key=jsonschema.exceptions.relevance)
     # an anyOf over number/expression is clearer as its own message than as its best sub-error
     while err.parent is not None and err.parent.validator == "anyOf":
         err = err.parent

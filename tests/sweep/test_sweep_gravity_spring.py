@@ -131,7 +131,7 @@ def test_stiffness_by_cog_radius_grid_equals_point_by_point_with_non_positive_va
     _assert_same(hooked, single)
     grid, why = hooked.verdict.reshape(5, 6), hooked.messages.reshape(5, 6)
     assert np.all(grid[:2] == "invalid") and np.all(grid[:, :2] == "invalid")
-    assert why[0, 3] == "gravity_spring.fingers[0].stiffness[2]: must be > 0" and why[3, 1] == "gravity_spring.cog.r: must be > 0"
+    assert why[0, 3] == "gravity_spring.fingers[0].stiffness[2]: must be > 0, got -500" and why[3, 1] == "gravity_spring.cog.r: must be > 0, got 0"
     assert set(grid[2:, 2:].ravel()) <= {"stable", "unstable"} and np.any(hooked.stable)
 
 

@@ -323,7 +323,7 @@ def test_cli_sweep_of_the_example_spec_over_two_fields_writes_the_vectorized_gri
         assert g["margin"].attrs["units"] == "1/s" and g["eigenvalues"].attrs["units"] == "1/s"
         verdict = g["verdict"].asstr()[()].astype(str)
         assert np.all(verdict[0] == "invalid")  # stiffness −1 N·m/rad
-        assert g["message"].asstr()[0, 0] == "modal.contacts[0].finger.joint_defaults.stiffness: must be >= 0"
+        assert g["message"].asstr()[0, 0] == "modal.contacts[0].finger.joint_defaults.stiffness: must be >= 0, got -1"
         # K = 0: undamped the object drifts, damped it settles where pushed (zero roots)
         assert verdict[1, 0].startswith("unstable: a defective root")
         assert np.all(np.char.startswith(verdict[1, 1:], "marginally stable: not asymptotically: 6 zero root(s)"))

@@ -1,5 +1,6 @@
-"""The planar section's checks are stated once: a sweep point that breaks one gets the message,
-field path and value a single spec with that value raises (vectorized and point by point)."""
+"""Checks stated once: a sweep point that breaks a check gets the message, field path and value a
+single spec with that value raises, vectorized and point by point — the planar section's own
+checks, and the schema's bounds for every section."""
 
 from __future__ import annotations
 
@@ -69,3 +70,27 @@ def test_the_messages_carry_the_value_and_the_path():
     assert figs.messages.tolist() == [
         f"planar.fingers[0].contact.kappa_finger: kappa_object + kappa_finger must be > 0 for a single-point "
         f"contact, got {v:g} + 200 = {v + 200:g} 1/m" for v in (-300, -250)]
+
+
+@pytest.mark.parametrize("spec_name,assignment,analyzer", [
+    ("gravity_spring_cone.yaml", "object.mass=4,-1", "gravity-spring"),
+    ("modal_three_finger_cylinder.yaml", "modal.contacts[*].finger.joint_defaults.stiffness=10,-1", "modal"),
+    ("contact_dynamics_example5_ellipsoid.yaml", "contacts[*].rolling_resistance=0.001,-1", "contact-dynamics"),
+])
+def test_a_value_the_schema_refuses_reads_the_same_in_every_hook_and_point_by_point(spec_name, assignment,
+                                                                                    analyzer, monkeypatch):
+    """Whatever the section's hook would say, the schema speaks first, as in analyze."""
+    from graspcli.analyzers import ANALYZERS
+
+    spec = load_spec(spec_name, (SPECS / spec_name).read_text())
+    axes = sweep.make_axes(spec, (), (assignment,))
+    doc = sweep.parse_yaml(spec.text, spec.source)
+    pts = axes[0].values[:, None]
+    fast, was = sweep.evaluate(spec, doc, analyzer, axes, pts)
+    assert was
+    monkeypatch.delattr(ANALYZERS[analyzer], "sweep")
+    slow, was = sweep.evaluate(spec, doc, analyzer, axes, pts)
+    assert not was
+    assert list(fast.verdict[1:]) == list(slow.verdict[1:]) == ["invalid"]
+    assert fast.messages[1] == slow.messages[1] and ", got -1" in fast.messages[1]
+    assert fast.verdict[0] == slow.verdict[0] != "invalid"
