@@ -37,6 +37,7 @@ from graspcli.figures import SweepFigures  # noqa: F401 (part of this module's i
 from graspcli.spec.model import GraspSpec
 from graspcli.spec.checks import Rejections, bound_message
 from graspcli.spec.paths import parse_path
+from graspcli.verdict import read as read_verdict
 
 CHUNK = 50_000  # points per vectorized evaluation: bounds the memory of the stacked matrices
 MAX_POINTS = 10_000_000  # a grid larger than this would not fit the figures in memory
@@ -271,14 +272,10 @@ def _point_figures(doc: Document, name: str, text: str, analyzer: str, values: d
     except (NumericalError, np.linalg.LinAlgError) as exc:
         return {**out, "verdict": "failed", "message": str(exc)}
     lam, lam_units = key_eigenvalues(group, with_units=True)
-    margin = float(np.min(lam.real)) if lam is not None and lam.size else math.nan
-    if "margin" in group.attrs:  # the analyzer's own stability margin (> 0 where stable)
-        margin = float(group.attrs["margin"])
-    return {"verdict": str(group.attrs.get("verdict", "")), "stable": bool(group.attrs.get("stable", False)),
-            "margin": margin, "eigenvalues": lam, "message": "", "eigen_units": lam_units,
-            "deciding": str(group.attrs.get("deciding", "")),
-            "margin_name": str(group.attrs.get("margin_name", "smallest eigenvalue")),
-            "margin_units": str(group.attrs.get("margin_units", lam_units))}
+    record = read_verdict(group)  # the analyzer's verdict record, as every analyzer writes it
+    return {"verdict": record.verdict, "stable": record.stable, "margin": record.margin, "eigenvalues": lam,
+            "message": "", "eigen_units": lam_units, "deciding": str(group.attrs.get("deciding", "")),
+            "margin_name": record.margin_name, "margin_units": record.margin_units}
 
 
 def key_eigenvalues(group: Group, with_units: bool = False):
@@ -425,7 +422,6 @@ def boundaries(spec, doc, analyzer, axes, grid_stable: np.ndarray, jobs=1, execu
                grid_valid: np.ndarray | None = None) -> list[np.ndarray]:
     """Per axis k: the points (M, n_axes) where stability changes along axis k, refined by
     bisection on axis k's value; other coordinates are those of the grid line."""
-    shape = grid_stable.shape
     mesh = np.meshgrid(*[a.values for a in axes], indexing="ij")
     out = []
     for k, axis in enumerate(axes):
