@@ -340,7 +340,8 @@ def schema_bounds(overrides: dict[str, np.ndarray]) -> Rejections:
 
     n = len(next(iter(overrides.values())))
     rej = Rejections(n)
-    for path, values in overrides.items():
+    # validation reports the violation highest up in the document first
+    for path, values in sorted(overrides.items(), key=lambda item: len(parse_path(item[0]))):
         schema = field_schema(parse_path(path))
         v = np.asarray(values, float)
         for key, (word, op) in _BOUNDS.items():

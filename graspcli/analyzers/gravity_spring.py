@@ -26,6 +26,8 @@ import numpy as np
 from graspcli.analyzers.eigen import definiteness_verdict, sorted_eigh
 from graspcli.figures import SweepFigures
 from graspcli.errors import NumericalError, SpecError
+from graspcli.spec import gravity_spring as sec
+from graspcli.spec.checks import Rejections
 from graspcli.results import Group, stiffness_units
 from graspcli.verdict import Verdict, signed_margin
 
@@ -380,13 +382,12 @@ def analyze(spec, options: dict) -> Group:
     at, bt, ct, dt = (float(v) for v in tilde)
     e2, e2p = (float(v) for v in quadratic_roots(at, bt, dt))
     if not (np.all(np.isfinite(H)) and np.all(np.isfinite(tilde))):
-        raise NumericalError("the Hessian or the Schur complement is not finite", path=NAME)
+        raise NumericalError(NOT_FINITE, path=NAME)
 
     verdict, reason = _theorem1_verdict(params, tilde, e2, x, rtol)
     hverdict, eig_tol = scaled_definiteness(H, rtol)
     if {verdict, hverdict} == {"stable", "unstable"}:
-        raise NumericalError(f"Theorem 1 says {verdict} but the eigenvalues of the Hessian say {hverdict}: "
-                             "the Hessian is too ill-conditioned to decide", path=NAME)
+        raise NumericalError(ill_conditioned(verdict, hverdict), path=NAME)
     region = region_kind(ct, e2)
     beta_star = float(cone_half_angle(ct, e2))
     if not balanced:  # allow_unbalanced: u = 0 is no equilibrium, so no stable grasp either
@@ -616,11 +617,14 @@ _SWEPT_FIELD = re.compile(
     r"|contact\.(?:(?P<polar>r|alpha)|point\[(?P<pj>\d+)\]))"
     r"|cog\.(?:(?P<cog>r|alpha|beta)|point\[(?P<cj>\d+)\]))$")
 MASS_FIELD = "object.mass"
-#: The builder's slack on 0 ≤ β_g ≤ π (spec/gravity_spring.py, _cog).
-BETA_SLACK = 1e-12
 NOT_BALANCED = f"{SECTION}.fingers: the grasp is not in equilibrium (eqs. 5–6)"
 NOT_FINITE = "the Hessian or the Schur complement is not finite"
-ILL_CONDITIONED = "Theorem 1 and the eigenvalues of the Hessian disagree: the Hessian is too ill-conditioned to decide"
+
+
+def ill_conditioned(theorem: str, hessian: str) -> str:
+    """Why a point whose Theorem 1 and eigenvalue verdicts contradict each other failed."""
+    return (f"Theorem 1 says {theorem} but the eigenvalues of the Hessian say {hessian}: the Hessian is too "
+            "ill-conditioned to decide")
 
 
 @dataclass
@@ -651,6 +655,13 @@ class SweptGrasp:
         return SweptGrasp(**{name: v if name == "g" else v[idx] for name, v in vars(self).items()})
 
 
+def _merge(message: np.ndarray, rej: Rejections) -> None:
+    """A section check's rejections into the hook's messages, where no earlier reason stands."""
+    bad = ~rej.valid & (message == "")
+    if bad.any():
+        message[bad] = rej.text()[bad]
+
+
 def _raw_vector(items: list, size: int, kind: str | None) -> np.ndarray:
     """Spec items in SI as the builder reads them, zero-padded to ``size``."""
     from graspcli.spec.expr import parse_quantity
@@ -676,8 +687,6 @@ def swept_grasp(grasp, data: dict, overrides: dict[str, np.ndarray]) -> SweptGra
     Forces given in the spec stay the given quantity: δ̄_i = −K_i⁻¹ R_giᵀ f_i is recomputed
     wherever k_i, α_i or f_i change, as the builder would.
     """
-    from graspcli.spec.gravity_spring import COLLINEAR_RTOL
-
     n_pts = len(next(iter(overrides.values())))
     raw_fingers, raw_cog = data[SECTION]["fingers"], data[SECTION]["cog"]
     n = len(grasp.fingers)
@@ -700,7 +709,7 @@ def swept_grasp(grasp, data: dict, overrides: dict[str, np.ndarray]) -> SweptGra
         reject(~np.isfinite(values), f"{path}: expected a finite number")
         if path == MASS_FIELD:
             mass = values.copy()
-            reject(~(mass > 0), f"{path}: must be > 0 for the gravity-spring model")
+            _merge(message, sec.mass_check(Rejections(n_pts), mass))
             continue
         m = _SWEPT_FIELD.match(path)
         if m is None:
@@ -757,8 +766,7 @@ def swept_grasp(grasp, data: dict, overrides: dict[str, np.ndarray]) -> SweptGra
             elif m["cog"] == "alpha":
                 cog_alpha = values.copy()
             else:
-                reject(~((values >= -BETA_SLACK) & (values <= math.pi + BETA_SLACK)),
-                       f"{path}: expected 0 ≤ β_g ≤ π (the polar angle from the upward vertical)")
+                _merge(message, sec.beta_check(Rejections(n_pts), path, values))
                 cog_beta = np.clip(values, 0.0, math.pi)
         else:
             j = int(m["cj"])
@@ -788,12 +796,8 @@ def swept_grasp(grasp, data: dict, overrides: dict[str, np.ndarray]) -> SweptGra
         cog_alpha = np.where(rho > 0, np.arctan2(cog_p[:, 1], cog_p[:, 0]), 0.0)
         cog_beta = np.arctan2(rho, cog_p[:, 2])
     if moved:  # the builder's collinearity check, on the points that pass the others
-        sel = np.flatnonzero(message == "")
-        xy = contact_points(r[sel], alpha[sel])[..., :2]
-        s = np.linalg.svd(xy - xy.mean(axis=-2, keepdims=True), compute_uv=False)
-        bad = np.zeros(n_pts, dtype=bool)
-        bad[sel] = ~(s[:, -1] > COLLINEAR_RTOL * s[:, 0])
-        reject(bad, f"{SECTION}.fingers: the contacts are collinear (expected n ≥ 3 contacts not on one line)")
+        _merge(message, sec.collinear_check(Rejections(n_pts), f"{SECTION}.fingers", r, alpha,
+                                                 where=message == ""))
     return SweptGrasp(r=r, alpha=alpha, k=k, delta=delta, mass=mass, cog_r=cog_r, cog_alpha=cog_alpha,
                       cog_beta=cog_beta, g=grasp.g, message=message)
 
@@ -858,7 +862,7 @@ def swept_verdicts(sg: SweptGrasp, solve: bool, opts: dict) -> tuple[np.ndarray,
     eigenvalues of ∇²U(0) (P, 6; mixed units; nan where invalid or failed) and why ("" elsewhere)."""
     n_pts = len(sg.mass)
     verdict = np.full(n_pts, "failed", dtype=object)
-    message = np.full(n_pts, NOT_FINITE, dtype=object)
+    message = np.full(n_pts, f"{NAME}: {NOT_FINITE}", dtype=object)  # as NumericalError(path=NAME) reads
     lam = np.full((n_pts, 6), np.nan)
     if n_pts == 0:
         return verdict, lam, message
@@ -883,7 +887,9 @@ def swept_verdicts(sg: SweptGrasp, solve: bool, opts: dict) -> tuple[np.ndarray,
     found = np.where(balanced[sel], theorem, "not an equilibrium").astype(object)
     found[conflict] = "failed"
     verdict[sel] = found
-    message[sel] = np.where(conflict, ILL_CONDITIONED, "")
+    message[sel] = ""
+    for k in np.flatnonzero(conflict):  # rare: formatted one by one
+        message[sel[k]] = f"{NAME}: {ill_conditioned(theorem[k], eigen[k])}"
     decided = sel[~conflict]
     # sorted_eigh's eigenvalues; eigh, not eigvalsh, so they are the per-point path's to the bit
     lam[decided] = np.linalg.eigh(H[decided])[0][..., ::-1]

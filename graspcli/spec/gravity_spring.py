@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from graspcli.spec.checks import Rejections
 from graspcli.spec.fields import ANGLE, LENGTH, obj, quantity, vector
 from graspcli.spec.load import join_path
 
@@ -177,9 +178,7 @@ def _mass(b, raw: dict, body) -> float:
     if not given:
         raise b.error("the gravity-spring model needs the object's mass: set object.mass (kg, > 0)",
                       "object" if "object" in raw else "gravity_spring")
-    if not body.mass > 0:
-        raise b.error(f"must be > 0 for the gravity-spring model (M = r_g m g normalises the Hessian), "
-                      f"got {body.mass:g} kg", "object.mass")
+    _raise_first(b, mass_check(Rejections(1), body.mass))
     return float(body.mass)
 
 
@@ -264,19 +263,58 @@ def _cog(b, c: dict, path: str) -> tuple[float, float, float]:
                           path)
     r = b.number(c["r"], join_path(path, "r"), "length", gt=0.0)
     beta = b.number(c["beta"], join_path(path, "beta"), "angle")
-    if not -1e-12 <= beta <= math.pi + 1e-12:
-        raise b.error(f"β_g is the polar angle from the upward vertical: expected 0 ≤ β_g ≤ π, got {beta:g} rad",
-                      join_path(path, "beta"))
+    _raise_first(b, beta_check(Rejections(1), join_path(path, "beta"), beta))
     alpha = b.number(c.get("alpha", 0.0), join_path(path, "alpha"), "angle")
     return r, alpha, min(max(beta, 0.0), math.pi)
 
 
 def _check_not_collinear(b, fingers: list[SpringFinger], path: str) -> None:
-    pts = np.array([[f.r * math.cos(f.alpha), f.r * math.sin(f.alpha)] for f in fingers])
-    s = np.linalg.svd(pts - pts.mean(axis=0), compute_uv=False)
-    if s[-1] <= COLLINEAR_RTOL * s[0]:
-        raise b.error("the contacts are collinear: the vertical forces cannot balance a moment about their line "
-                      "(expected n ≥ 3 contacts not on one line)", path)
+    r = np.array([[f.r for f in fingers]])
+    alpha = np.array([[f.alpha for f in fingers]])
+    _raise_first(b, collinear_check(Rejections(1), path, r, alpha))
+
+
+# --- the section's checks on stacks (the builder is a stack of one; sweeps use them as masks) ---
+
+#: The builder's slack on 0 ≤ β_g ≤ π.
+BETA_SLACK = 1e-12
+
+
+def mass_check(rej: Rejections, mass) -> Rejections:
+    """The object's mass (kg) must be > 0: M = r_g m g normalises the Hessian."""
+    m = np.atleast_1d(np.asarray(mass, float))
+    rej.check(m > 0, "object.mass", lambda i: f"must be > 0 for the gravity-spring model (M = r_g m g normalises "
+                                               f"the Hessian), got {m[i if m.size > 1 else 0]:g} kg")
+    return rej
+
+
+def beta_check(rej: Rejections, path: str, beta) -> Rejections:
+    """0 ≤ β_g ≤ π (rad) within BETA_SLACK: the polar angle from the upward vertical."""
+    v = np.atleast_1d(np.asarray(beta, float))
+    rej.check((v >= -BETA_SLACK) & (v <= math.pi + BETA_SLACK), path,
+              lambda i: f"β_g is the polar angle from the upward vertical: expected 0 ≤ β_g ≤ π, got "
+                        f"{v[i if v.size > 1 else 0]:g} rad")
+    return rej
+
+
+def collinear_check(rej: Rejections, path: str, r, alpha, where=None) -> Rejections:
+    """The n ≥ 3 contacts (polar r (P, n) m, α (P, n) rad) must not lie on one line: the vertical
+    forces could not balance a moment about it. ``where``: the points to judge (default all)."""
+    r, alpha = np.atleast_2d(r), np.atleast_2d(alpha)
+    sel = np.arange(r.shape[0]) if where is None else np.flatnonzero(where)
+    ok = np.ones(r.shape[0], dtype=bool)
+    if sel.size:
+        xy = np.stack([r[sel] * np.cos(alpha[sel]), r[sel] * np.sin(alpha[sel])], axis=-1)
+        s = np.linalg.svd(xy - xy.mean(axis=-2, keepdims=True), compute_uv=False)
+        ok[sel] = s[:, -1] > COLLINEAR_RTOL * s[:, 0]
+    rej.check(ok, path, "the contacts are collinear: the vertical forces cannot balance a moment about their "
+                        "line (expected n ≥ 3 contacts not on one line)")
+    return rej
+
+
+def _raise_first(b, rej: Rejections) -> None:
+    if rej.first():
+        raise b.error(rej.first()[1], rej.first()[0])
 
 
 def _rz(a: float) -> np.ndarray:

@@ -78,8 +78,11 @@ def _both(spec, fields: dict, monkeypatch):
 def _assert_same(hooked, single):
     np.testing.assert_array_equal(hooked.verdict, single.verdict)
     np.testing.assert_array_equal(hooked.stable, single.stable)
-    # a reason exactly where the point-by-point path has one (the wording is the hook's own)
+    # a reason exactly where the point-by-point path has one, in its words (the equilibrium
+    # message is still the hook's own: without the residual and the hint)
     np.testing.assert_array_equal(hooked.messages != "", single.messages != "")
+    worded = ~np.char.startswith(hooked.messages.astype(str), gs.NOT_BALANCED)
+    np.testing.assert_array_equal(hooked.messages[worded], single.messages[worded])
     np.testing.assert_array_equal(np.isnan(hooked.margin), np.isnan(single.margin))
     if single.eigenvalues is None:  # no point analyzed: the hook still gives its (P, 6) array, all nan
         assert hooked.eigenvalues.shape == (len(single.verdict), 6)
@@ -119,7 +122,8 @@ def test_cog_beta_sweep_with_delta_z_solved_equals_point_by_point_including_marg
     # the builder's slack on 0 ≤ β_g ≤ π: 1e-12
     assert v[math.pi + 5e-13] == "stable" and v[-5e-13] == "unstable"
     assert v[math.pi + 2e-12] == v[-2e-12] == "invalid"
-    assert why[-2e-12] == "gravity_spring.cog.beta: expected 0 ≤ β_g ≤ π (the polar angle from the upward vertical)"
+    assert why[-2e-12] == ("gravity_spring.cog.beta: β_g is the polar angle from the upward vertical: expected "
+                           "0 ≤ β_g ≤ π, got -2e-12 rad")  # the builder's words
     assert set(_counts(hooked)) == {"stable", "unstable", "marginal", "invalid"}
 
 
@@ -215,7 +219,8 @@ def test_collinear_contacts_are_invalid(monkeypatch):
     _assert_same(hooked, single)
     grid = hooked.verdict.reshape(4, 2)
     assert np.all(grid[:2, 0] == "invalid") and "invalid" not in set(grid[2:].ravel()) | set(grid[:, 1])
-    assert hooked.messages[0] == "gravity_spring.fingers: the contacts are collinear (expected n ≥ 3 contacts not on one line)"
+    assert hooked.messages[0] == ("gravity_spring.fingers: the contacts are collinear: the vertical forces cannot "
+                                  "balance a moment about their line (expected n ≥ 3 contacts not on one line)")
 
 
 def test_displacement_sweep_equals_point_by_point(monkeypatch):
@@ -279,7 +284,7 @@ def test_a_numerical_breakdown_is_a_failed_point_not_a_crash(monkeypatch):
     hooked, single, _ = _both(spec, {"gravity_spring.fingers[0].stiffness[2]": [500.0, 1e300]}, monkeypatch)
     _assert_same(hooked, single)
     assert list(hooked.verdict) == ["stable", "failed"]
-    assert hooked.messages[1] == "the Hessian or the Schur complement is not finite"
+    assert hooked.messages[1] == "gravity-spring: the Hessian or the Schur complement is not finite"
     assert not hooked.stable[1] and np.isnan(hooked.margin[1]) and np.all(np.isnan(hooked.eigenvalues[1]))
 
 
