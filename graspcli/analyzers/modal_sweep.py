@@ -20,7 +20,11 @@ from graspcli import kinematics as kin
 from graspcli.analyzers import planar as pl
 from graspcli.analyzers.planar_sweep import batched_inputs
 from graspcli.figures import SweepFigures
+from graspcli.analyzers import planar_result as pr
 from graspcli.errors import NumericalError
+from graspcli.spec import modal as modal_spec
+from graspcli.spec import planar as planar_spec
+from graspcli.spec.checks import Rejections, bound_message
 from graspcli.spec.load import parse_yaml
 from graspcli.analyzers.modal_kernels import (
     DEFAULT_EIGEN_RTOL, DEFAULT_ROOT_RTOL, MARGIN_NAME, planar_damping, planar_link_inertia,
@@ -82,15 +86,19 @@ class _Leaves:
     def __init__(self, n_points: int):
         self.n = n_points
         self.arrays: dict = {}
-        self.messages = np.full(n_points, "", dtype=object)
+        self.rej = Rejections(n_points)  # the spec's checks, in the builder's words
         self.failures = np.full(n_points, "", dtype=object)
         self.whole: set = set()
         self.entries: set = set()
         self.definite: dict = {}  # key → (kind "pd" | "psd", field path): eigenvalue checks at the end
 
+    @property
+    def messages(self) -> np.ndarray:
+        """(P,) str: the first check each point fails, "<field path>: <message>" ("" if none)."""
+        return self.rej.text()
+
     def reject(self, bad, why: str) -> None:
-        bad = np.broadcast_to(bad, (self.n,))
-        self.messages[bad & (self.messages == "")] = why
+        self.rej.check(~np.broadcast_to(bad, (self.n,)), "", why)
 
     def array(self, key, base) -> np.ndarray:
         if key not in self.arrays:
@@ -99,7 +107,8 @@ class _Leaves:
         return self.arrays[key]
 
     def bound(self, values, strict: bool, path: str) -> None:
-        self.reject(~((values > 0) if strict else (values >= 0)), f"{path}: must be {'>' if strict else '>='} 0")
+        self.rej.check((values > 0) if strict else (values >= 0), path,
+                       bound_message(values, **({"gt": 0.0} if strict else {"ge": 0.0})))
 
     def diagonal(self, key, base, j: int, values) -> bool:
         """A per-joint value: diagonal entry j of the finger's (diagonal) matrix."""
@@ -141,15 +150,10 @@ class _Leaves:
         return True
 
     def check_definite(self) -> None:
-        """The builder's eigenvalue tests of the swept full matrices: smallest eigenvalue > 0
-        ("pd"), ≥ −1e-12·max|M| ("psd")."""
+        """The builder's eigenvalue tests of the swept full matrices (spec/modal.py)."""
         for key, (kind, path) in self.definite.items():
-            M = self.arrays[key]
-            low = np.linalg.eigvalsh(M)[..., 0]
-            if kind == "pd":
-                self.reject(~(low > 0), f"{path}: the matrix must be positive definite")
-            self.reject(low < -1e-12 * np.max(np.abs(M), axis=(-2, -1)),
-                        f"{path}: the matrix must be positive semidefinite")
+            modal_spec.definiteness_checks(self.rej, path, self.arrays[key], key[-1].split("_")[-1],
+                                           pd=kind == "pd", psd=kind == "psd")
 
 
 _SPATIAL_FIELD = re.compile(
@@ -173,14 +177,14 @@ def _object_leaves(spec, leaves: _Leaves, path: str, values, planar: bool) -> bo
     body = spec.object
     if m["mass"]:
         leaves.array("mass", body.mass)[:] = values
-        leaves.bound(values, True, path)
+        modal_spec.object_mass_check(leaves.rej, values)
         return True
     idx = [int(i) for i in _INDEX.findall(m["idx"])]
     if planar:
         if idx or body.inertia is None or np.ndim(body.inertia) != 0:
             return False
         leaves.array("inertia", body.inertia)[:] = values
-        leaves.bound(values, True, path)
+        modal_spec.planar_inertia_check(leaves.rej, values)
         return True
     if len(idx) != 2 or idx[0] != idx[1] or idx[0] > 2 or np.shape(body.inertia) != (3, 3):
         return False
@@ -194,13 +198,7 @@ def _swept_body(spec, leaves: _Leaves):
 
     body = spec.object
     if "inertia" in leaves.arrays and np.ndim(body.inertia) == 2:
-        J = leaves.arrays["inertia"]
-        scale = np.max(np.abs(J), axis=(-2, -1))
-        symmetric = np.all(np.abs(J - np.swapaxes(J, -1, -2)) <= 1e-12 * scale[:, None, None], axis=(-2, -1))
-        leaves.reject(~symmetric, "object.inertia: the inertia tensor must be symmetric")
-        lam = np.linalg.eigvalsh(J)
-        leaves.reject(~(lam[:, 0] > 1e-12 * np.maximum(lam[:, -1], 0.0)),
-                      "object.inertia: the inertia tensor is singular or not positive definite")
+        modal_spec.inertia_tensor_checks(leaves.rej, leaves.arrays["inertia"])
     return dataclasses.replace(body, mass=leaves.arrays.get("mass", body.mass),
                                inertia=leaves.arrays.get("inertia", body.inertia))
 
@@ -351,15 +349,16 @@ def _planar_sweep_system(spec, model, overrides: dict, n_points: int):
                 tau = tau + masses[:, j, None] * t_j
                 S_g = S_g + masses[:, j, None, None] * s_j
             inputs[i] = dataclasses.replace(fi, tau_g=tau, S_g=S_g)
-    for i, fi in enumerate(inputs):
-        where = f"planar.fingers[{i}]"
-        leaves.reject(~(fi.kappa_o + fi.kappa_f > 0), f"{where}.contact: kappa_object + kappa_finger must be > 0")
-        leaves.reject(~(fi.w[..., 0] < 0), f"{where}.contact.normal_force: must be > 0")
-        leaves.reject(~np.all(fi.stiffness > 0, axis=-1), f"{where}.joints: stiffness must be > 0")
-        if model.contact_model == "sliding":
-            leaves.reject(fi.w[..., 1] != 0.0, f"{where}.contact.tangential_force: frictionless sliding contact "
-                          "carries no tangential force (eq. 35)")
+    for f, fi in zip(grasp.fingers, inputs):  # the planar section's checks (spec/planar.py)
+        for j in range(fi.n_joints):
+            s_j = np.broadcast_to(fi.stiffness[..., j], (n_points,))
+            leaves.rej.check(s_j > 0, f"{f.path}.joints[{j}].stiffness", bound_message(s_j, gt=0))
+        planar_spec.contact_checks(leaves.rej, f.contact.path, np.broadcast_to(fi.kappa_o, (n_points,)),
+                                   np.broadcast_to(fi.kappa_f, (n_points,)))
+        f_n = np.broadcast_to(-fi.w[..., 0], (n_points,))
+        leaves.rej.check(f_n > 0, f"{f.contact.path}.normal_force", bound_message(f_n, gt=0))
     body = _swept_body(spec, leaves)
+    pr.contact_model_checks(leaves.rej, spec, inputs, model.contact_model)
     # planar.full_hessian takes its batch shape from J, w and κ, not from the joint gains or S_g:
     # κ_o with the sweep's shape lets swept joint gains alone stack too
     inputs = [dataclasses.replace(fi, kappa_o=np.broadcast_to(fi.kappa_o, (n_points,))) for fi in inputs]
@@ -368,14 +367,17 @@ def _planar_sweep_system(spec, model, overrides: dict, n_points: int):
     K = pl.grasp_stiffness(weight[..., None, None] * pl.object_stiffness(1.0, grasp.object_pose, spec.gravity,
                                                                          grasp.object_com), reds)
     singular = ~np.all(np.isfinite(K), axis=(-2, -1))
-    leaves.failures[singular] = f"a finger's internal {model.contact_model} stiffness U_tt is singular"
+    for f, red in reversed(list(zip(grasp.fingers, reds))):  # the first singular finger, as analyze says
+        bad = ~np.all(np.isfinite(red.H), axis=(-2, -1))
+        leaves.failures[bad] = (f"finger {f.name!r}: the internal {model.contact_model} stiffness U_tt "
+                                "(eq. 33b / 45b) is singular")
     # planar_model checks the equilibrium after the reduction: a breakdown there comes first
     G_o = weight[..., None] * pl.object_wrench(1.0, grasp.object_pose, spec.gravity, grasp.object_com)
-    Gw = pl.grasp_wrench(inputs, G_o)
-    if not model.allow_unbalanced:
-        leaves.reject(~singular & ~pl.balanced(Gw, inputs, model.equilibrium_rtol),
-                      "planar.fingers: the planar grasp is not in wrench equilibrium (a modal analysis linearises "
-                      "about an equilibrium; set modal.allow_unbalanced: true to go on)")
+    Gw = np.broadcast_to(pl.grasp_wrench(inputs, G_o), (n_points, 3))
+    pr.equilibrium_check(leaves.rej, spec, inputs, Gw, {"equilibrium_rtol": model.equilibrium_rtol,
+                                                         "allow_unbalanced": model.allow_unbalanced},
+                         model.contact_model, unbalanced_option=f"{SECTION}.allow_unbalanced",
+                         skip=singular | ~leaves.rej.valid)
     C = np.zeros((3, 3))
     I_f = np.zeros((3, 3))
     for i, (finger, fi, red) in enumerate(zip(grasp.fingers, inputs, reds)):

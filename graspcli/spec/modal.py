@@ -28,6 +28,7 @@ import numpy as np
 
 from graspcli.spec.fields import ANGLE, LENGTH, obj, quantity
 from graspcli.spatial import dh_frames
+from graspcli.spec.checks import Rejections
 from graspcli.spec.load import join_path
 
 KEY = "modal"
@@ -293,18 +294,15 @@ class _Modal:
         if "contact_model" not in d:
             raise self.error("source 'planar' needs contact_model: sliding or rolling (which H to use)", self.path)
         body = common["object"]
-        if not body.mass > 0:
-            raise self.error("a modal analysis needs the object's mass > 0 (else the inertia matrix I is "
-                             "singular)", "object.mass" if "mass" in self.b.doc.data.get("object", {}) else "object")
+        self._raise(object_mass_check(Rejections(1), body.mass,
+                                      "object.mass" if "mass" in self.b.doc.data.get("object", {}) else "object"))
         inertia = body.inertia
         if inertia is None or np.ndim(inertia) != 0:
             raise self.error("source 'planar' needs object.inertia as a number, the moment of inertia about "
                              "the object's z axis (kg·m²)" + ("" if inertia is None else f", got shape "
                                                                f"{np.shape(inertia)}"),
                              "object.inertia" if inertia is not None else "object")
-        if not float(inertia) > 0:
-            raise self.error(f"the object's moment of inertia must be > 0 (else I is singular), got "
-                             f"{float(inertia):g} kg·m²", "object.inertia")
+        self._raise(planar_inertia_check(Rejections(1), float(inertia)))
         rtol = self.number(d.get("equilibrium_rtol", 1e-6), self.p("equilibrium_rtol"), gt=0.0)
         return ModalModel(contact_model=d["contact_model"], allow_unbalanced=bool(d.get("allow_unbalanced", False)),
                           equilibrium_rtol=rtol, **kw)
@@ -472,21 +470,12 @@ class _Modal:
     # -- object ---------------------------------------------------------------------------
     def object_inertia(self, body) -> None:
         obj_d = self.b.doc.data.get("object", {})
-        if not body.mass > 0:
-            raise self.error("a modal analysis needs the object's mass > 0 (else the inertia matrix I is singular)",
-                             "object.mass" if "mass" in obj_d else "object")
+        self._raise(object_mass_check(Rejections(1), body.mass, "object.mass" if "mass" in obj_d else "object"))
         J = body.inertia
         if J is None or np.shape(J) != (3, 3):
             raise self.error("a spatial modal analysis needs object.inertia as the 3 × 3 inertia tensor about the "
                              "centroid in the object frame (kg·m²)", "object.inertia" if J is not None else "object")
-        J = np.asarray(J, float)
-        if not np.allclose(J, J.T, rtol=0, atol=1e-12 * np.abs(J).max()):
-            raise self.error("the inertia tensor must be symmetric", "object.inertia")
-        lam = np.linalg.eigvalsh(J)
-        if not lam.min() > 1e-12 * max(lam.max(), 0.0):
-            raise self.error(f"the inertia tensor is singular or not positive definite (eigenvalues "
-                             f"{', '.join(f'{v:.4g}' for v in lam)} kg·m²): the inertia matrix I would be singular",
-                             "object.inertia")
+        self._raise(inertia_tensor_checks(Rejections(1), np.asarray(J, float)[None]))
 
     # -- contacts and fingers ---------------------------------------------------------------
     def contact(self, c: dict, path: str, source: str, need_position: bool, reach: float, i: int) -> ModalContact:
@@ -645,6 +634,11 @@ class _Modal:
         return np.array([[self.number(v, join_path(join_path(path, i), j)) for j, v in enumerate(r)]
                          for i, r in enumerate(rows)])
 
+    def _raise(self, rej: Rejections) -> None:
+        """Raise the first of a section check's rejections (building one spec: a stack of one)."""
+        if rej.first():
+            raise self.error(rej.first()[1], rej.first()[0])
+
     def square_matrix(self, value, path: str, n: int, what: str, *, psd: bool = False, pd: bool = False,
                       quantity_name: str = "value") -> np.ndarray:
         """n × n from a number (× E), a list (the diagonal) or rows (full, symmetric).
@@ -670,12 +664,52 @@ class _Modal:
             raise self.error(f"the {quantity_name} matrix must be symmetric", path)
         M = 0.5 * (M + M.T)
         if psd or pd:
-            lam = np.linalg.eigvalsh(M)
-            if pd and not lam.min() > 0:
-                raise self.error(f"the {quantity_name} matrix must be positive definite, its smallest eigenvalue is "
-                                 f"{lam.min():.4g}", path)
-            if lam.min() < -1e-12 * max(scale, 0.0):
-                neg = "negative damping: " if quantity_name == "damping" else ""
-                raise self.error(f"{neg}the {quantity_name} matrix must be positive semidefinite, it has the "
-                                 f"eigenvalue {lam.min():.4g}", path)
+            rej = definiteness_checks(Rejections(1), path, M[None], quantity_name, pd=pd, psd=psd)
+            if rej.first():
+                raise self.error(rej.first()[1], path)
         return M
+
+
+# --- the section's checks on stacks (the builder is a stack of one; the sweep hook uses them) ---
+
+def definiteness_checks(rej: Rejections, path: str, M: np.ndarray, quantity_name: str, *, pd: bool,
+                        psd: bool) -> Rejections:
+    """A full symmetric matrix (P, n, n): positive definite with ``pd``, positive semidefinite
+    (smallest eigenvalue ≥ −1e-12·max|M|) with ``psd`` or ``pd``."""
+    lam = np.linalg.eigvalsh(M)[..., 0]
+    scale = np.max(np.abs(M), axis=(-2, -1))
+    if pd:
+        rej.check(lam > 0, path, lambda i: f"the {quantity_name} matrix must be positive definite, its smallest "
+                                           f"eigenvalue is {lam[i]:.4g}")
+    neg = "negative damping: " if quantity_name == "damping" else ""
+    rej.check(lam >= -1e-12 * np.maximum(scale, 0.0), path,
+              lambda i: f"{neg}the {quantity_name} matrix must be positive semidefinite, it has the eigenvalue "
+                        f"{lam[i]:.4g}")
+    return rej
+
+
+def object_mass_check(rej: Rejections, mass, path: str = "object.mass") -> Rejections:
+    """The object's mass (kg) must be > 0, else the inertia matrix I is singular."""
+    rej.check(np.asarray(mass, float) > 0, path,
+              "a modal analysis needs the object's mass > 0 (else the inertia matrix I is singular)")
+    return rej
+
+
+def planar_inertia_check(rej: Rejections, inertia) -> Rejections:
+    """The planar object's moment of inertia about z (kg·m²) must be > 0."""
+    v = np.atleast_1d(np.asarray(inertia, float))
+    rej.check(v > 0, "object.inertia", lambda i: f"the object's moment of inertia must be > 0 (else I is singular), "
+                                                 f"got {v[i if v.size > 1 else 0]:g} kg·m²")
+    return rej
+
+
+def inertia_tensor_checks(rej: Rejections, J: np.ndarray) -> Rejections:
+    """The object's inertia tensor (P, 3, 3) kg·m²: symmetric, positive definite."""
+    scale = np.max(np.abs(J), axis=(-2, -1))
+    symmetric = np.all(np.abs(J - np.swapaxes(J, -1, -2)) <= 1e-12 * scale[..., None, None], axis=(-2, -1))
+    rej.check(symmetric, "object.inertia", "the inertia tensor must be symmetric")
+    lam = np.linalg.eigvalsh(0.5 * (J + np.swapaxes(J, -1, -2)))
+    rej.check(lam[..., 0] > 1e-12 * np.maximum(lam[..., -1], 0.0), "object.inertia",
+              lambda i: f"the inertia tensor is singular or not positive definite (eigenvalues "
+                        f"{', '.join(f'{v:.4g}' for v in lam[i])} kg·m²): the inertia matrix I would be singular")
+    return rej

@@ -114,6 +114,7 @@ def _assert_same(hook, ref):
     margin and roots to 1e-10 of the point's largest root (zero roots are round-off in both)."""
     np.testing.assert_array_equal(hook.verdict, ref.verdict)
     np.testing.assert_array_equal(hook.messages != "", np.isin(ref.verdict, ["invalid", "failed"]))
+    np.testing.assert_array_equal(hook.messages, ref.messages)  # the builder's and the analyzer's words
     np.testing.assert_array_equal(hook.stable, ref.stable)
     assert ref.eigenvalues is not None and hook.eigenvalues.shape == ref.eigenvalues.shape
     scale = np.nanmax(np.abs(ref.eigenvalues), axis=-1, initial=0.0)
@@ -211,7 +212,7 @@ def test_invalid_points_are_marked_not_raised():
     got = modal.sweep(spec, {}, {f"modal.contacts[{i}].finger.joint_defaults.stiffness": values for i in range(3)})
     assert list(got.verdict[:1]) == ["invalid"] and not got.stable[0] and np.isnan(got.margin[0])
     assert np.all(np.isnan(got.eigenvalues[0]))
-    assert got.messages[0] == "modal.contacts[0].finger.joint_defaults.stiffness: must be >= 0"
+    assert got.messages[0] == "modal.contacts[0].finger.joint_defaults.stiffness: must be >= 0, got -1"  # as the builder words it
     # zero joint stiffness is valid input: K = 0, the damped object settles where it is pushed
     assert got.verdict[1].startswith("marginally stable: not asymptotically: 6 zero root(s)") and not got.stable[1]
     assert got.verdict[2] == "asymptotically stable" and got.margin[2] > 0 and list(got.messages[1:]) == ["", ""]
