@@ -32,7 +32,7 @@ import numpy as np
 
 from graspcli.errors import NumericalError, SpecError
 from graspcli.results import POSE_LABELS, POSE_UNITS, Group, stiffness_units
-from graspcli.verdict import Verdict
+from graspcli.verdict import Verdict, signed_margin
 
 NAME = "modal"
 SECTION = "modal"  # the spec section it reads
@@ -969,7 +969,8 @@ def analyze(spec, options: dict) -> Group:
         summary="matrices/K, matrices/C, roots/eigenvalues, pairs/s, pairs/tau, pairs/omega_n, pairs/zeta",
         summary_attrs=summary_attrs)
     Verdict(verdict=headline(classification, reason), stable=classification == "asymptotically stable",
-            margin=float(root.attrs["slowest_decay_rate"]), margin_name=MARGIN_NAME, margin_units="1/s",
+            margin=float(signed_margin(root.attrs["slowest_decay_rate"], classification == "asymptotically stable")),
+            margin_name=MARGIN_NAME, margin_units="1/s",
             reason=f"{headline(classification, '')}{reason}" if classification != "asymptotically stable"
             else f"asymptotically stable: every root decays, the slowest at s_min = "
                  f"{root.attrs['slowest_decay_rate']:.3g} 1/s (τ = {1 / root.attrs['slowest_decay_rate']:.3g} s)"
@@ -977,7 +978,7 @@ def analyze(spec, options: dict) -> Group:
     return root
 
 
-MARGIN_NAME = "slowest decay rate s_min"  # > 0 exactly where asymptotically stable
+MARGIN_NAME = "slowest decay rate s_min"  # > 0 exactly where asymptotically stable; clipped to ≤ 0 elsewhere (verdict.signed_margin)
 
 
 def headline(classification: str, reason: str) -> str:
@@ -1280,11 +1281,12 @@ def sweep_figures(I, C, K, usable, eig_rtol: float = DEFAULT_EIGEN_RTOL, root_rt
     idx = idx[paired]
     roots = np.full((P, 2 * n), np.nan, dtype=lam.dtype)
     roots[idx] = lam
-    margin[idx] = np.min(-lam.real, axis=-1)
     kind, said = classify_batched(lam, I[idx], C[idx], K[idx], root_rtol)
     kind, said = energy_check_batched(kind, said, stiffness_sign(K[idx], eig_rtol))
     verdict[idx] = np.where(kind == "stable", np.char.add("marginally ", said.astype(str)), said)
     stable[idx] = kind == "asymptotically stable"
+    # round-off leaves axis roots with Re λ ≈ −1e-13: clipped, so margin > 0 exactly where stable
+    margin[idx] = signed_margin(np.min(-lam.real, axis=-1), stable[idx])
     return verdict.astype(str), stable, margin, roots, why.astype(str)
 
 
