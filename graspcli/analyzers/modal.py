@@ -28,7 +28,7 @@ import numpy as np
 
 from graspcli.errors import NumericalError
 from graspcli.results import POSE_LABELS, POSE_UNITS, Group, stiffness_units
-from graspcli.verdict import Verdict
+from graspcli.verdict import Verdict, signed_margin
 from graspcli.analyzers.modal_kernels import (  # noqa: F401 (re-exported)
     DEFAULT_EIGEN_RTOL, DEFAULT_ROOT_RTOL, MARGIN_NAME, MODAL_COND_LIMIT, assemble_contacts, classify,
     classify_batched, companion, congruence, definiteness, energy_check, energy_check_batched,
@@ -208,7 +208,8 @@ def analyze(spec, options: dict) -> Group:
         summary="matrices/K, matrices/C, roots/eigenvalues, pairs/s, pairs/tau, pairs/omega_n, pairs/zeta",
         summary_attrs=summary_attrs)
     Verdict(verdict=headline(classification, reason), stable=classification == "asymptotically stable",
-            margin=float(root.attrs["slowest_decay_rate"]), margin_name=MARGIN_NAME, margin_units="1/s",
+            margin=float(signed_margin(root.attrs["slowest_decay_rate"], classification == "asymptotically stable")),
+            margin_name=MARGIN_NAME, margin_units="1/s",
             reason=f"{headline(classification, '')}{reason}" if classification != "asymptotically stable"
             else f"asymptotically stable: every root decays, the slowest at s_min = "
                  f"{root.attrs['slowest_decay_rate']:.3g} 1/s (τ = {1 / root.attrs['slowest_decay_rate']:.3g} s)"

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from graspcli.errors import NumericalError
+from graspcli.verdict import signed_margin
 from graspcli.spatial import contact_blocks
 
 DEFAULT_ROOT_RTOL = 1e-7
@@ -678,16 +679,17 @@ def sweep_figures(I, C, K, usable, eig_rtol: float = DEFAULT_EIGEN_RTOL, root_rt
     idx = idx[paired]
     roots = np.full((P, 2 * n), np.nan, dtype=lam.dtype)
     roots[idx] = lam
-    margin[idx] = np.min(-lam.real, axis=-1)
     kind, said = classify_batched(lam, I[idx], C[idx], K[idx], root_rtol)
     kind, said = energy_check_batched(kind, said, stiffness_sign(K[idx], eig_rtol))
     verdict[idx] = np.where(kind == "stable", np.char.add("marginally ", said.astype(str)), said)
     stable[idx] = kind == "asymptotically stable"
+    # round-off leaves axis roots with Re λ ≈ −1e-13: clipped, so margin > 0 exactly where stable
+    margin[idx] = signed_margin(np.min(-lam.real, axis=-1), stable[idx])
     return verdict.astype(str), stable, margin, roots, why.astype(str)
 
 
 
-MARGIN_NAME = "slowest decay rate s_min"  # > 0 exactly where asymptotically stable
+MARGIN_NAME = "slowest decay rate s_min"  # > 0 exactly where asymptotically stable; clipped to ≤ 0 elsewhere (verdict.signed_margin)
 
 
 def headline(classification: str, reason: str) -> str:
