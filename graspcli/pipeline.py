@@ -28,9 +28,11 @@ def selected_analyses(spec: GraspSpec, names: tuple[str, ...] = ()) -> dict[str,
     for name in names:
         if name not in ANALYZERS:
             raise SpecError(f"unknown analyzer {name!r} (available: {', '.join(ANALYZERS)})")
-        section = ANALYZERS[name].SECTION
-        if section not in spec.sections:
-            raise SpecError(f"the {name} analyzer needs a {section!r} section", file=spec.source, path=section)
+        module = ANALYZERS[name]
+        sources = getattr(module, "SOURCES", (module.SECTION,))
+        if not any(s in spec.sections for s in sources):
+            raise SpecError(f"the {name} analyzer needs a " + " or ".join(repr(s) for s in sources) + " section",
+                            file=spec.source, path=module.SECTION)
         out[name] = dict(spec.analyses.get(name, {}))
     return out
 

@@ -61,6 +61,11 @@ def spec_from_document(doc: Document, name: str, text: str) -> GraspSpec:
     return Builder(doc, name).spec(text)
 
 
+def available(section, models: dict) -> bool:
+    """Whether a section's analyzers can run on these models: its own, or any of its ``SOURCES``."""
+    return any(key in models for key in getattr(section, "SOURCES", (section.KEY,)))
+
+
 class Builder:
     """Turns validated plain data into model values, raising SpecError with field paths."""
 
@@ -140,14 +145,15 @@ class Builder:
         owner = {name: section for section in sections.SECTIONS for name in section.ANALYZER_OPTIONS}
         if given is None:
             # every analyzer the model supports, unless its section says the model does not suit it
-            return {name: {} for name, section in owner.items() if section.KEY in models
-                    and name in getattr(section, "default_analyzers", lambda m: (name,))(models[section.KEY])}
+            return {name: {} for name, section in owner.items() if available(section, models)
+                    and name in getattr(section, "default_analyzers", lambda m: (name,))(models.get(section.KEY))}
         out = {}
         for name, opts in given.items():
             path = join_path("analyses", name)
             section = owner[name]
-            if section.KEY not in models:
-                raise self.error(f"the {name} analyzer needs a {section.KEY!r} section", path)
+            if not available(section, models):
+                raise self.error(f"the {name} analyzer needs a " + " or ".join(
+                    repr(k) for k in getattr(section, "SOURCES", (section.KEY,))) + " section", path)
             out[name] = section.build_options(self, name, dict(opts or {}), path)
         if not out:
             raise self.error("names no analyzer (expected one or more of: " + ", ".join(owner) + ")", "analyses")

@@ -1,0 +1,294 @@
+"""Friction cones, primitive wrenches, force closure and the Ferrari–Canny grasp quality.
+
+Kernels of the ``closure`` analyzer (docs/closure.md), numpy on stacks: contacts on the
+second-last axis (positions, inward normals ``(..., n, d)``, d = 2 planar or 3 spatial),
+primitive wrenches ``(..., K, D)`` (D = 3 planar: (f_x, f_y, τ/L); D = 6 spatial:
+(f, τ/L)). Every force is per unit normal force (N/N = 1) and every moment is divided by the
+torque length L (m), so a wrench-space distance is dimensionless: ε = 0.3 means the contacts,
+pushing with normal forces that sum to 1 N (L1) or are each at most 1 N (L∞), can resist any
+disturbance of 0.3 N, or 0.3·L N·m, or a combination of that norm.
+
+Cones. A Coulomb cone |f_t| ≤ μ f_n is linearised by m edges f = n + μ (cos θ_k t₁ + sin θ_k t₂),
+θ_k = 2πk/m: the inscribed pyramid, which contains the cone of friction μ cos(π/m) — the
+linearisation never claims closure that the true cone lacks, and it loses at most the factor
+cos(π/m) of μ. Planar cones are exact with their two edges n ± μ t. A soft contact (spatial
+only) adds the torsional moments ±γ f_n about the normal (γ in m): the hull of the m edges and
+the two pure-torsion wrenches is inscribed in the elliptic soft-finger set
+|f_t|²/μ² + m_n²/γ² ≤ f_n².
+
+Force closure (Nguyen; Murray–Li–Sastry Prop. 5.2): the primitive wrenches positively span
+R^D, i.e. they span R^D and some strictly positive combination of them is zero — exactly
+Yamada App. F's condition on the matrix of eq. (A33) for frictionless contacts. Equivalently
+the origin lies strictly inside their convex hull, whose distance to the hull's boundary is
+Ferrari–Canny's ε_L1.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from functools import lru_cache
+
+import numpy as np
+
+#: Most points (contacts × choices) of the Minkowski sum of the per-contact wrench sets whose
+#: hull ε_L∞ is computed on; larger grasps report ε_L∞ as NaN.
+LINF_MAX_POINTS = 4096
+
+
+# --- cones and wrenches -------------------------------------------------------------------------
+
+
+def planar_tangent(normal) -> np.ndarray:
+    """t = R(π/2) n: the tangent of each planar contact (..., 2), unit when n is."""
+    n = np.asarray(normal, float)
+    return np.stack([-n[..., 1], n[..., 0]], axis=-1)
+
+
+def tangent_basis(normal) -> np.ndarray:
+    """Two unit tangents (t₁, t₂) of each spatial unit normal, right-handed with n: (..., 3) → (..., 2, 3).
+
+    t₁ is the normalised component of the world axis least aligned with n orthogonal to n, so
+    the basis is continuous in n away from the switch between axes."""
+    n = np.asarray(normal, float)
+    axis = np.argmin(np.abs(n), axis=-1)
+    e = np.zeros_like(n)
+    np.put_along_axis(e, axis[..., None], 1.0, axis=-1)
+    t1 = e - np.sum(e * n, axis=-1, keepdims=True) * n
+    t1 /= np.linalg.norm(t1, axis=-1, keepdims=True)
+    t2 = np.cross(n, t1)
+    return np.stack([t1, t2], axis=-2)
+
+
+def cone_edges(normal, mu, edges: int = 8) -> np.ndarray:
+    """Edge forces of the linearised friction cones, per unit normal force (1).
+
+    Planar (``normal`` (..., n, 2)): the exact cone's two edges n ± μ t, (..., n, 2, 2).
+    Spatial ((..., n, 3)): ``edges`` = m edges n + μ (cos θ_k t₁ + sin θ_k t₂), θ_k = 2πk/m,
+    (..., n, m, 3). ``mu`` (..., n) ≥ 0; μ = 0 gives m copies of n (a frictionless contact).
+    """
+    n = np.asarray(normal, float)
+    mu = np.asarray(mu, float)[..., None, None]
+    if n.shape[-1] == 2:
+        t = planar_tangent(n)[..., None, :]
+        sign = np.array([1.0, -1.0])[:, None]
+        return n[..., None, :] + mu * sign * t
+    theta = 2 * math.pi * np.arange(edges) / edges
+    T = tangent_basis(n)  # (..., n, 2, 3)
+    ring = np.cos(theta)[:, None] * T[..., 0:1, :] + np.sin(theta)[:, None] * T[..., 1:2, :]  # (..., n, m, 3)
+    return n[..., None, :] + mu * ring
+
+
+def effective_mu(mu, edges: int, dimension: int) -> np.ndarray:
+    """μ cos(π/m): the friction of the largest circular cone inside the m-edge pyramid (spatial);
+    μ itself for planar cones, which two edges describe exactly."""
+    mu = np.asarray(mu, float)
+    return mu if dimension == 2 else mu * math.cos(math.pi / edges)
+
+
+def contact_wrenches(positions, forces, center, torque_length) -> np.ndarray:
+    """Wrenches (f, τ/L) of forces applied at contact points, about ``center``.
+
+    ``positions`` (..., n, d) m, ``forces`` (..., n, k, d) (k forces per contact; N or per unit
+    normal force), ``center`` (..., d) m, ``torque_length`` L (...) m > 0. Planar (d = 2):
+    τ = (p − c) × f (scalar), wrench (..., n, k, 3); spatial: (..., n, k, 6).
+    """
+    p = np.asarray(positions, float) - np.asarray(center, float)[..., None, :]
+    f = np.asarray(forces, float)
+    L = np.asarray(torque_length, float)[..., None, None]
+    r = p[..., None, :]
+    if p.shape[-1] == 2:
+        tau = r[..., 0] * f[..., 1] - r[..., 1] * f[..., 0]
+        return np.concatenate([f, (tau / L)[..., None]], axis=-1)
+    tau = np.cross(np.broadcast_to(r, f.shape), f)
+    return np.concatenate([f, tau / L[..., None]], axis=-1)
+
+
+def primitive_wrenches(positions, normals, mu, center, torque_length, edges: int = 8, gamma=None) -> np.ndarray:
+    """The primitive contact wrenches of the linearised cones, per contact: (..., n, E, D).
+
+    E = 2 (planar) or m (spatial), plus 2 for spatial grasps with soft contacts: the wrenches
+    (n, ±γ n / L) of the torsional moments, γ in m (``gamma`` (..., n), 0 for contacts that are
+    not soft; the two then repeat the normal, which changes no hull). Units: 1 (per unit
+    normal force; moments divided by L). See :func:`cone_edges`, :func:`contact_wrenches`.
+    """
+    normals = np.asarray(normals, float)
+    W = contact_wrenches(positions, cone_edges(normals, mu, edges), center, torque_length)
+    if gamma is None or normals.shape[-1] == 2:
+        return W
+    gamma = np.asarray(gamma, float)
+    if not np.any(gamma):
+        return W
+    base = contact_wrenches(positions, normals[..., None, :], center, torque_length)  # (..., n, 1, 6)
+    twist = (gamma / np.asarray(torque_length, float)[..., None])[..., None, None] * normals[..., None, :]
+    sign = np.array([1.0, -1.0])[:, None]
+    soft = np.concatenate([np.repeat(base[..., :3], 2, axis=-2), base[..., 3:] + sign * twist], axis=-1)
+    return np.concatenate([W, soft], axis=-2)
+
+
+def default_torque_length(positions, center) -> np.ndarray:
+    """L = the largest distance from the centre of mass to a contact (m), (..., n, d) → (...)."""
+    p = np.asarray(positions, float) - np.asarray(center, float)[..., None, :]
+    return np.max(np.linalg.norm(p, axis=-1), axis=-1)
+
+
+# --- the exact test: a linear program -------------------------------------------------------------
+
+
+def positive_span(W, rtol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Do the columns of each ``W`` (..., K, D) — the rows here — positively span R^D?
+
+    The linear program (scipy HiGHS) max t s.t. Σ λ_k w_k = 0, Σ λ_k = 1, λ_k ≥ t, t ≤ 1/K:
+    t* > 0 iff a strictly positive combination of the wrenches is zero; with rank W = D this is
+    force closure. Returns (closure bool (...), t*·K (...) — 1 when the equal weights balance,
+    ≤ 0 when no positive combination does, NaN when the LP is infeasible, i.e. the origin is
+    outside the hull — and rank (...)). One LP per grasp: scipy has no batched LP.
+    """
+    from scipy.optimize import linprog
+
+    W = np.asarray(W, float)
+    batch, (K, D) = W.shape[:-2], W.shape[-2:]
+    flat = W.reshape((-1, K, D))
+    scale = np.maximum(np.max(np.abs(flat), axis=(-2, -1)), np.finfo(float).tiny)
+    s = np.linalg.svd(flat / scale[:, None, None], compute_uv=False)
+    rank = np.sum(s > rtol * max(K, D) * np.maximum(s[:, :1], np.finfo(float).tiny), axis=-1)
+    t_star = np.full(len(flat), np.nan)
+    c = np.zeros(K + 1)
+    c[-1] = -1.0  # maximise t
+    A_ub = np.hstack([-np.eye(K), np.ones((K, 1))])  # t − λ_k ≤ 0
+    b_ub = np.zeros(K)
+    bounds = [(0, None)] * K + [(None, 1.0 / K)]
+    for i, w in enumerate(flat):
+        A_eq = np.vstack([np.hstack([(w / scale[i]).T, np.zeros((D, 1))]), np.r_[np.ones(K), 0.0]])
+        b_eq = np.r_[np.zeros(D), 1.0]
+        res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs")
+        if res.status == 0:
+            t_star[i] = res.x[-1] * K
+    closure = (rank == D) & (np.nan_to_num(t_star, nan=-1.0) > rtol)
+    return closure.reshape(batch), t_star.reshape(batch), rank.reshape(batch)
+
+
+# --- hulls: ε_L1, ε_L∞, volume ----------------------------------------------------------------------
+
+
+def hull_quality(points, rtol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The signed distance from the origin to the boundary of conv(points), the outward unit
+    normal of the nearest facet, and the hull's volume, for each point set (..., K, D).
+
+    Signed distance = min over facets of −b_f (facet planes u_f·x + b_f = 0, u_f unit, the hull
+    on the side u_f·x + b_f ≤ 0): > 0 is the radius of the largest ball about the origin inside
+    the hull (Ferrari–Canny ε); ≤ 0 when the origin is not strictly inside (then minus the
+    largest distance by which the origin lies beyond a facet plane, at most the distance to the
+    hull). A hull that is flat (points spanning fewer than D dimensions) has distance 0,
+    direction NaN and volume 0. Per point set, scipy.spatial.ConvexHull (Qhull); units those
+    of the points (volume: their D-th power).
+    """
+    from scipy.spatial import ConvexHull, QhullError
+
+    P = np.asarray(points, float)
+    batch, (K, D) = P.shape[:-2], P.shape[-2:]
+    flat = P.reshape((-1, K, D))
+    dist, direction, volume = np.zeros(len(flat)), np.full((len(flat), D), np.nan), np.zeros(len(flat))
+    for i, pts in enumerate(flat):
+        scale = max(float(np.max(np.abs(pts))), np.finfo(float).tiny)
+        centred = pts - pts.mean(axis=0)
+        s = np.linalg.svd(centred / scale, compute_uv=False)
+        if len(s) < D or s[D - 1] <= rtol * max(K, D) * s[0]:
+            continue  # flat: the wrenches span less than R^D
+        try:
+            hull = ConvexHull(pts)
+        except QhullError:
+            hull = ConvexHull(pts, qhull_options="QJ")  # nearly flat: joggled input
+        offsets = -hull.equations[:, -1]
+        j = int(np.argmin(offsets))
+        dist[i], direction[i], volume[i] = offsets[j], hull.equations[j, :-1], hull.volume
+    return dist.reshape(batch), direction.reshape(batch + (D,)), volume.reshape(batch)
+
+
+def minkowski_points(W) -> np.ndarray:
+    """All sums Σ_i v_i with v_i ∈ {0} ∪ {w_i,1 … w_i,E}: the points whose hull is the L∞ wrench
+    set ⊕_i conv({0} ∪ W_i) (every normal force at most 1). (..., n, E, D) → (..., (E+1)^n, D)."""
+    W = np.asarray(W, float)
+    n, E, D = W.shape[-3:]
+    choices = np.concatenate([np.zeros(W.shape[:-3] + (n, 1, D)), W], axis=-2)  # (..., n, E+1, D)
+    total = choices[..., 0, :, :]
+    for i in range(1, n):
+        total = (total[..., :, None, :] + choices[..., i, None, :, :]).reshape(W.shape[:-3] + (-1, D))
+    return total
+
+
+def minkowski_size(n: int, E: int) -> int:
+    """(E + 1)^n: how many points :func:`minkowski_points` makes."""
+    return (E + 1) ** n
+
+
+# --- the planar case, vectorized --------------------------------------------------------------------
+
+
+@lru_cache(maxsize=None)
+def _triples(K: int) -> np.ndarray:
+    return np.array(list(itertools.combinations(range(K), 3)), dtype=np.intp).reshape(-1, 3)
+
+
+def planar_hull_quality(points, rtol: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`hull_quality`'s signed distance and nearest-facet normal for point sets in R³
+    (..., K, 3), vectorized over the stack with no Qhull call.
+
+    Every triple of non-collinear points spans a candidate plane; it is a facet's plane when all
+    K points lie on one side of it (within rtol of the set's size): a supporting plane through
+    three non-collinear points of the set meets the hull in a 2-D face. The signed distance is
+    the least support value among those planes, oriented away from the points. C(K, 3) planes × K
+    points per grasp: meant for the few contacts of a planar grasp (3 contacts: 20 × 6).
+    A flat point set has distance 0 and direction NaN, as in :func:`hull_quality`.
+    """
+    P = np.asarray(points, float)
+    batch, K = P.shape[:-2], P.shape[-2]
+    flat = P.reshape((-1, K, 3))
+    idx = _triples(K)
+    a, b, c = flat[:, idx[:, 0]], flat[:, idx[:, 1]], flat[:, idx[:, 2]]  # (B, T, 3)
+    normal = np.cross(b - a, c - a)
+    size = np.max(np.linalg.norm(flat - flat.mean(axis=1, keepdims=True), axis=-1), axis=-1)  # (B,)
+    norm = np.linalg.norm(normal, axis=-1)
+    proper = norm > rtol * np.maximum(size, np.finfo(float).tiny)[:, None] ** 2 * 4
+    u = normal / np.where(proper, norm, 1.0)[..., None]
+    height = np.einsum("btk,bpk->btp", u, flat) - np.einsum("btk,btk->bt", u, a)[..., None]  # (B, T, K)
+    tol = rtol * np.maximum(size, np.finfo(float).tiny)[:, None, None] * 4
+    below, above = np.all(height <= tol, axis=-1), np.all(height >= -tol, axis=-1)
+    facet = proper & (below | above)
+    flip = np.where(below, 1.0, -1.0)  # orient u away from the points
+    u = u * flip[..., None]
+    support = np.einsum("btk,btk->bt", u, a)  # = max over the points of u·x
+    support = np.where(facet, support, np.inf)
+    # a set whose points all lie on one plane has that plane supporting it from both sides
+    flat_set = np.all(~facet | (below & above), axis=-1)
+    j = np.argmin(support, axis=-1)
+    dist = np.take_along_axis(support, j[:, None], axis=-1)[:, 0]
+    direction = np.take_along_axis(u, j[:, None, None], axis=-2)[:, 0]
+    dist = np.where(flat_set | ~np.isfinite(dist), 0.0, dist)
+    direction = np.where((flat_set | ~np.isfinite(dist))[:, None], np.nan, direction)
+    return dist.reshape(batch), direction.reshape(batch + (3,))
+
+
+# --- the spec's forces against their cones ---------------------------------------------------------
+
+
+def cone_ratio(forces, normals, mu) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Each contact force f (..., n, d) N against its cone of friction μ (..., n) about the
+    inward unit normal n: (f_n N, |f_t| N, ratio |f_t| / (μ f_n) (1), friction margin N).
+
+    margin = μ f_n − |f_t| for a pushing contact (f_n > 0): > 0 inside the cone, < 0 where the
+    contact would slip; f_n − |f_t| (≤ 0) for a contact that pulls or carries no normal force.
+    ratio: 0 with no tangential force on a pushing contact (frictionless ones included), inf with a
+    tangential force and μ f_n ≤ 0 (a frictionless contact cannot carry one), NaN for a contact
+    that carries no force or pulls without tangential force.
+    """
+    f, n = np.asarray(forces, float), np.asarray(normals, float)
+    mu = np.asarray(mu, float)
+    fn = np.sum(f * n, axis=-1)
+    ft = np.linalg.norm(f - fn[..., None] * n, axis=-1)
+    cap = mu * fn
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(cap > 0, ft / np.where(cap > 0, cap, 1.0),
+                         np.where(ft > 0, np.inf, np.where(fn > 0, 0.0, np.nan)))
+    margin = np.where(fn > 0, cap - ft, fn - ft)
+    return fn, ft, ratio, margin
