@@ -29,7 +29,7 @@ def selected_analyses(spec: GraspSpec, names: tuple[str, ...] = ()) -> dict[str,
         if name not in ANALYZERS:
             raise SpecError(f"unknown analyzer {name!r} (available: {', '.join(ANALYZERS)})")
         module = ANALYZERS[name]
-        sources = getattr(module, "SOURCES", (module.SECTION,))
+        sources = getattr(module, "SECTIONS", (module.SECTION,))
         if not any(s in spec.sections for s in sources):
             raise SpecError(f"the {name} analyzer needs a " + " or ".join(repr(s) for s in sources) + " section",
                             file=spec.source, path=module.SECTION)

@@ -1,7 +1,7 @@
 """The analyzer registry: name → module.
 
 An analyzer module has ``NAME`` (as in ``--analyzer`` and the result group), ``SECTION`` (the
-spec section it reads, see :mod:`graspcli.spec.sections`; optionally ``SOURCES``, every
+spec section it reads, see :mod:`graspcli.spec.sections`; optionally ``SECTIONS``, every
 section it can read, any one of which makes it available) and ``analyze(spec, options) ->
 Group``. Analyzers compute; they never print or touch files.
 """

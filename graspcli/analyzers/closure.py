@@ -29,7 +29,8 @@ from graspcli.spec.load import join_path
 
 NAME = "closure"
 SECTION = KEY
-# SOURCES (imported above): the sections it reads contacts from; any one makes it available
+#: The sections it reads contacts from, in order of preference; any one makes it available.
+SECTIONS = SOURCES
 
 MARGIN_NAME = "ε_L1 (Ferrari–Canny, signed)"
 MARGIN_UNITS = "1 (per unit normal force; moments / L)"

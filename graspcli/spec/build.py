@@ -62,8 +62,8 @@ def spec_from_document(doc: Document, name: str, text: str) -> GraspSpec:
 
 
 def available(section, models: dict) -> bool:
-    """Whether a section's analyzers can run on these models: its own, or any of its ``SOURCES``."""
-    return any(key in models for key in getattr(section, "SOURCES", (section.KEY,)))
+    """Whether a section's analyzers can run on these models: its own, or any of its ``ANALYZER_SECTIONS``."""
+    return any(key in models for key in getattr(section, "ANALYZER_SECTIONS", (section.KEY,)))
 
 
 class Builder:
@@ -153,7 +153,7 @@ class Builder:
             section = owner[name]
             if not available(section, models):
                 raise self.error(f"the {name} analyzer needs a " + " or ".join(
-                    repr(k) for k in getattr(section, "SOURCES", (section.KEY,))) + " section", path)
+                    repr(k) for k in getattr(section, "ANALYZER_SECTIONS", (section.KEY,))) + " section", path)
             out[name] = section.build_options(self, name, dict(opts or {}), path)
         if not out:
             raise self.error("names no analyzer (expected one or more of: " + ", ".join(owner) + ")", "analyses")

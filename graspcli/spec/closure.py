@@ -85,6 +85,8 @@ DEFAULT_OPTIONS = {"edges": DEFAULT_EDGES, "torque_length": None, "closure_rtol"
                    "mu": 0.0, "model": "point", "gamma": 0.0, "per_contact": {}, "source": None}
 #: Sections the closure analyzer can read contacts from, in order of preference.
 SOURCES = ("contacts", "planar", "contact_dynamics")
+#: Any of these sections makes the closure analyzer available (graspcli.spec.build).
+ANALYZER_SECTIONS = SOURCES
 
 
 @dataclass(frozen=True)

@@ -103,9 +103,10 @@ def test_a_tangential_force_leaves_sliding_out_of_the_default_analyzers(example1
     data = copy.deepcopy(example1_data)
     del data["analyses"]
     data["planar"]["fingers"][0]["contact"]["tangential_force"] = 1.0
-    assert list(load_data(data).analyses) == ["rolling"]
+    # closure reads the fingers' contacts too, and runs by default beside the stiffness analyzers
+    assert list(load_data(data).analyses) == ["rolling", "closure"]
     data["planar"]["fingers"][0]["contact"]["tangential_force"] = 0.0
-    assert list(load_data(data).analyses) == ["sliding", "rolling"]
+    assert list(load_data(data).analyses) == ["sliding", "rolling", "closure"]
 
 
 @pytest.mark.parametrize("source, fragment", [("does/not/exist.yaml", "no such file"), (str(SPECS), "is a directory")])
