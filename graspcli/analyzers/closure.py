@@ -287,11 +287,14 @@ def _swept_arrays(cs: ContactSet, options: dict, overrides: dict, n_pts: int):
     frictionless = np.array([ct.model == "frictionless" for ct in cs.contacts])
     opath = join_path("analyses", NAME)
     geometry = re.compile(r"^contacts\.points\[(\d+)\]\.position\[(\d)\]$")
+    # a contact's own μ, also where the spec leaves it to the default (the sweep creates the leaf)
+    own = {join_path(join_path(join_path(cs.path, "points"), i), "mu") if cs.source == KEY else
+           join_path(join_path(join_path(opath, "per_contact"), ct.name), "mu"): i for i, ct in enumerate(cs.contacts)}
     for path, values in overrides.items():
         values = np.asarray(values, float)
         m = geometry.match(path)
-        if path in cs.mu_paths:
-            hit = np.array([p == path for p in cs.mu_paths]) & ~frictionless
+        if path in cs.mu_paths or path in own:
+            hit = (np.array([p == path for p in cs.mu_paths]) | (np.arange(n) == own.get(path, -1))) & ~frictionless
             mu[:, hit] = values[:, None]
             bad = ~(values >= 0)
             message[bad & (message == "")] = f"{path}: must be >= 0"
