@@ -72,3 +72,4 @@ planar:
 analyses:
   sliding: {}
   rolling: {}
+  closure: {}                         # first-order: force closure (frictionless here), ε, forces against their cones

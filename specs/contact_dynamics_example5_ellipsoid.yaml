@@ -28,3 +28,4 @@ contact_dynamics:
       normal_force: 5
 analyses:
   contact-dynamics: {}
+  closure: {}                         # first-order: force closure (frictionless here), ε, forces against their cones

@@ -27,3 +27,4 @@ contact_dynamics:
       normal_force: 4
 analyses:
   contact-dynamics: {}
+  closure: {}                         # first-order: force closure (frictionless here), ε, forces against their cones

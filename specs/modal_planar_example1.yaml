@@ -53,3 +53,4 @@ modal:
 analyses:
   rolling: {}
   modal: {}
+  closure: {}                         # first-order: force closure (frictionless here), ε, forces against their cones
