@@ -161,8 +161,16 @@ def report(result: Path, fmt: str, detail: bool) -> None:
               help="Evaluate point-by-point fields on the Dask cluster of this scheduler (pip install "
                    "'graspcli[distributed]'; the workers need graspcli installed).")
 @click.option("--no-boundary", is_flag=True, help="Skip locating the stability boundary by bisection.")
+@click.option("--sample", "samples", multiple=True, metavar="PATH=normal(MEAN,SD)",
+              help="Sample a field instead of a grid: normal(MEAN,SD), uniform(A,B) or lognormal(MU,SIGMA) "
+                   "(repeatable); reports P(stable) with its 95 % Wilson interval, margin quantiles and each "
+                   "field's rank correlation with the margin.")
+@click.option("-n", "n_samples", type=click.IntRange(1), default=1000, show_default=True,
+              help="Points drawn with --sample.")
+@click.option("--seed", type=int, default=None, help="Seed of the --sample generator (default: fresh entropy).")
 def sweep(spec: str, ranges: tuple[str, ...], lists: tuple[str, ...], output: Path | None,
-          analyzers: tuple[str, ...], fmt: str, jobs: int, scheduler: str | None, no_boundary: bool) -> None:
+          analyzers: tuple[str, ...], fmt: str, jobs: int, scheduler: str | None, no_boundary: bool,
+          samples: tuple[str, ...] = (), n_samples: int = 1000, seed: int | None = None) -> None:
     """Run the spec's analyzers over a grid of field values and locate the stability boundary.
 
     \b
@@ -180,6 +188,11 @@ def sweep(spec: str, ranges: tuple[str, ...], lists: tuple[str, ...], output: Pa
     from graspcli.spec import load_spec
 
     env = _env()
+    if samples:  # robustness by sampling (graspcli.sampling), not a grid
+        if ranges or lists or scheduler:
+            raise click.UsageError("--sample draws random points: not with --vary, --values or --scheduler")
+        _sampled_sweep(spec, samples, n_samples, seed, analyzers, jobs, output, fmt, env)
+        return
     if not ranges and not lists:
         raise click.UsageError("give at least one --vary PATH=START:STOP:N or --values PATH=v1,v2")
     if scheduler and jobs != 1:
@@ -200,6 +213,19 @@ def sweep(spec: str, ranges: tuple[str, ...], lists: tuple[str, ...], output: Pa
             backend.close()
     else:
         root = sw.run_sweep(model, axes, analyzers, jobs=jobs, locate_boundary=not no_boundary)
+    root.children["provenance"] = pipeline.provenance(model)
+    _write_and_emit(root, output, fmt, env)
+
+
+def _sampled_sweep(spec, samples, n, seed, analyzers, jobs, output, fmt, env) -> None:
+    from graspcli import pipeline
+    from graspcli.sampling import run_sampled
+    from graspcli.spec import load_spec
+
+    if output is not None:
+        _check_writable(output, spec)
+    model = load_spec(spec)
+    root = run_sampled(model, samples, n, seed, analyzers, jobs=jobs)
     root.children["provenance"] = pipeline.provenance(model)
     _write_and_emit(root, output, fmt, env)
 
