@@ -151,8 +151,8 @@ def analyze(spec, options: dict) -> Group:
         closure_lp, t_star, rank = (v[()] for v in ws.positive_span(flat, rtol))
         eps, direction, volume = (v[()] if np.ndim(v) == 0 else v for v in ws.hull_quality(flat, rtol))
         eps, volume = float(eps), float(volume)
-        linf_points = ws.minkowski_size(n, E)
-        linf_done = linf_points <= int(opts["linf_max_points"]) and eps > rtol
+        linf_points, linf_cap = ws.minkowski_size(n, E), opts["linf_max_points"] or ws.LINF_MAX_POINTS[d]
+        linf_done = linf_points <= int(linf_cap) and eps > rtol
         eps_inf = float(ws.hull_quality(ws.minkowski_points(W), rtol)[0]) if linf_done else math.nan
         if not linf_done and eps <= rtol:
             eps_inf = 0.0  # not in closure: the origin is on the L∞ set's boundary
@@ -177,7 +177,7 @@ def analyze(spec, options: dict) -> Group:
         "epsilon_linf_note": "computed" if linf_done else (
             "0: not in force closure" if eps <= rtol else
             f"not computed: the Minkowski sum has {linf_points} points, more than linf_max_points = "
-            f"{int(opts['linf_max_points'])}"),
+            f"{int(linf_cap)}"),
         "volume": volume, "volume_units": f"1 (per unit normal force, moments / L; {D}-D)",
         "wrench_rank": int(rank), "lp_min_weight": float(t_star) if np.isfinite(t_star) else math.nan,
         "closure_rtol": rtol,

@@ -31,9 +31,10 @@ from functools import lru_cache
 
 import numpy as np
 
-#: Most points (contacts × choices) of the Minkowski sum of the per-contact wrench sets whose
-#: hull ε_L∞ is computed on; larger grasps report ε_L∞ as NaN.
-LINF_MAX_POINTS = 4096
+#: Most points ((edges + 1)^contacts) of the Minkowski sum of the per-contact wrench sets whose
+#: hull ε_L∞ is computed on, by default: planar (3-D hulls, milliseconds) and spatial (6-D hulls:
+#: Qhull takes about a second per 100 points there); larger grasps report ε_L∞ as NaN.
+LINF_MAX_POINTS = {2: 4096, 3: 300}
 
 
 # --- cones and wrenches -------------------------------------------------------------------------

@@ -68,7 +68,8 @@ OPTIONS = obj({
     "closure_rtol": quantity("|ε| below this (per unit normal force) counts as zero: verdict marginal; "
                              "default 1e-9.", exclusiveMinimum=0),
     "linf_max_points": {"type": "integer", "minimum": 1, "description": "ε_L∞ is computed when the "
-                        "Minkowski sum has at most this many points, (edges + 1)^contacts; default 4096."},
+                        "Minkowski sum has at most this many points, (edges + 1)^contacts; default 4096 "
+                        "planar, 300 spatial (6-D hulls are slow)."},
     "mu": {**_MU, "description": _MU["description"] + " For contacts from the planar or contact_dynamics "
            "section; default 0 (frictionless). The contacts section sets its own."},
     "model": {**_MODEL, "description": _MODEL["description"] + " For contacts from other sections; default point."},
@@ -81,7 +82,7 @@ OPTIONS = obj({
 }, (), "Options of the closure analyzer.")
 
 ANALYZER_OPTIONS = {ANALYZER: OPTIONS}
-DEFAULT_OPTIONS = {"edges": DEFAULT_EDGES, "torque_length": None, "closure_rtol": 1e-9, "linf_max_points": 4096,
+DEFAULT_OPTIONS = {"edges": DEFAULT_EDGES, "torque_length": None, "closure_rtol": 1e-9, "linf_max_points": None,
                    "mu": 0.0, "model": "point", "gamma": 0.0, "per_contact": {}, "source": None}
 #: Sections the closure analyzer can read contacts from, in order of preference.
 SOURCES = ("contacts", "planar", "contact_dynamics")

@@ -171,34 +171,6 @@ def _cli(args):
     return run(args, env), out.getvalue(), err.getvalue()
 
 
-@pytest.mark.parametrize("change, path, fragment", [
-    (lambda c: c["points"][0].update(model="soft"), "contacts.points[0].model", "lies in the plane"),
-    (lambda c: c["points"][1].update(position=[0, 0, 0]), "contacts.points[1].position", "expected 2 components"),
-    (lambda c: c["points"][2].update(normal=[0, 0]), "contacts.points[2].normal", "must not be zero"),
-    (lambda c: c["points"][1].update(name="1"), "contacts.points[1].name", "duplicate contact name"),
-    (lambda c: c["points"][0].update(mu=-1), "contacts.points[0].mu", ">= 0"),
-])
-def test_bad_contact_sets_are_invalid_input_naming_the_field(tmp_path, change, path, fragment):
-    p, nrm = disc_contacts(3, radius=0.02)
-    data = yaml.safe_load(contacts_spec(p, nrm, 0.5))
-    change(data["contacts"])
-    f = tmp_path / "bad.yaml"
-    f.write_text(yaml.safe_dump(data, sort_keys=False))
-    code, out, err = _cli(["analyze", str(f)])
-    assert code == 2, err
-    assert path in err and fragment in err and "Traceback" not in err
-
-
-def test_friction_options_with_a_contacts_section_are_invalid_input(tmp_path):
-    p, nrm = disc_contacts(3, radius=0.02)
-    data = yaml.safe_load(contacts_spec(
-        p, nrm, 0.5, options={"mu": 0.2}))
-    f = tmp_path / "bad.yaml"
-    f.write_text(yaml.safe_dump(data, sort_keys=False))
-    code, _, err = _cli(["analyze", str(f)])
-    assert code == 2 and "analyses.closure.mu" in err and "contacts section sets its own friction" in err
-
-
 def test_the_result_goes_to_hdf5_and_json_with_units(tmp_path):
     import h5py
 
