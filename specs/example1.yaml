@@ -44,4 +44,3 @@ analyses:
   sliding: {}
   rolling:
     weights: [0.001, 0.001, pi/180]   # also report H_M for (mm, mm, deg), eq. (69)
-  closure: {}                         # first-order: force closure (frictionless here), ε, forces against their cones

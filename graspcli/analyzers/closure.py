@@ -200,7 +200,8 @@ def analyze(spec, options: dict) -> Group:
         labels=(names, None, labels))
     q = g.group("quality", "Ferrari–Canny ε_L1: distance from the origin to the hull of the primitive wrenches")
     q.add("worst_direction", direction, "1", "outward unit normal u of the nearest hull facet: the contacts "
-          "reach only ε_L1 along u, a disturbance along −u is the hardest to resist (NaN for a flat hull)",
+          "reach only ε_L1 along u, a disturbance along −u is the hardest to resist (out of closure: the facet "
+          "plane the origin lies farthest beyond; NaN for a flat hull)",
           labels=(labels,))
     scale = np.r_[np.ones(d), np.full(D - d, L)]
     q.add("worst_wrench", eps * direction * scale, np.array(["N"] * d + ["N·m"] * (D - d)),
