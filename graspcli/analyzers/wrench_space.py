@@ -244,6 +244,8 @@ def planar_hull_quality(points, rtol: float = 1e-9) -> tuple[np.ndarray, np.ndar
     """
     P = np.asarray(points, float)
     batch, K = P.shape[:-2], P.shape[-2]
+    if K < 4:  # fewer than four points span no solid: flat
+        return np.zeros(batch), np.full(batch + (3,), np.nan)
     flat = P.reshape((-1, K, 3))
     idx = _triples(K)
     a, b, c = flat[:, idx[:, 0]], flat[:, idx[:, 1]], flat[:, idx[:, 2]]  # (B, T, 3)

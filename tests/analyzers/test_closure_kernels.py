@@ -99,8 +99,10 @@ def test_vectorized_planar_hull_gives_qhulls_distance_and_facet_normal():
 
 def test_flat_point_sets_have_zero_distance_and_no_direction():
     flat = np.array([[[1.0, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]]])
-    for d, u in (ws.planar_hull_quality(flat), ws.hull_quality(flat)[:2]):
-        assert d[0] == 0 and np.all(np.isnan(u[0]))
+    few = np.array([[[1.0, 0, 0], [-1, 0, 0]]])  # one planar contact's two edges
+    for pts in (flat, few):
+        for d, u in (ws.planar_hull_quality(pts), ws.hull_quality(pts)[:2]):
+            assert d[0] == 0 and np.all(np.isnan(u[0]))
 
 
 @pytest.mark.parametrize("n", [3, 4, 5, 7])

@@ -58,3 +58,12 @@ def test_friction_options_with_a_contacts_section_are_invalid_input(tmp_path):
     assert code == 2 and "analyses.closure.mu" in err and "contacts section sets its own friction" in err
 
 
+
+
+def test_a_source_the_spec_lacks_is_invalid_input(tmp_path):
+    data = yaml.safe_load((__import__("conftest").SPECS / "example1.yaml").read_text())
+    data["analyses"] = {"closure": {"source": "contact_dynamics"}}
+    f = tmp_path / "bad.yaml"
+    f.write_text(yaml.safe_dump(data, sort_keys=False))
+    code, _, err = _cli(["analyze", str(f)])
+    assert code == 2 and "analyses.closure.source" in err and "needs contacts" in err
