@@ -18,6 +18,7 @@ span less than the whole wrench space; < 0 when the origin lies outside their hu
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 
@@ -275,10 +276,40 @@ def _reason(verdict: str, eps: float, rank: int, D: int, closure_lp: bool, cs: C
 # --- sweeps --------------------------------------------------------------------------------------
 
 
-def _swept_arrays(cs: ContactSet, options: dict, overrides: dict, n_pts: int):
+#: Planar fields that leave the contacts' geometry and friction alone: swept, they change no
+#: closure figure, only whether the spec builder accepts the point (the rules below).
+_PASSIVE = re.compile(r"^planar\.fingers\[(\d+)\]\.(?:contact\.(kappa_object|kappa_finger|normal_force|"
+                      r"tangential_force)|joints\[\d+\]\.(stiffness|damping|mass)|"
+                      r"joint_defaults\.(stiffness|damping|mass))$")
+
+
+def _passive_rejections(grasp, overrides: dict, message: np.ndarray) -> bool:
+    """Mark the points the planar builder would reject for swept passive fields (κ_o + κ_f > 0,
+    normal force > 0, stiffness > 0, damping and mass ≥ 0); False when a field is not passive."""
+    kappa: dict[int, dict[str, np.ndarray]] = {}
+    for path, values in overrides.items():
+        m = _PASSIVE.match(path)
+        if m is None:
+            return False
+        values = np.asarray(values, float)
+        key = next(k for k in m.groups()[1:] if k)
+        if key in ("kappa_object", "kappa_finger"):
+            kappa.setdefault(int(m.group(1)), {})[key] = values
+        elif key in ("normal_force", "stiffness"):
+            message[~(values > 0) & (message == "")] = f"{path}: must be > 0"
+        elif key in ("damping", "mass"):
+            message[~(values >= 0) & (message == "")] = f"{path}: must be >= 0"
+    for i, k in kappa.items():
+        c = grasp.fingers[i].contact
+        total = k.get("kappa_object", c.kappa_object) + k.get("kappa_finger", c.kappa_finger)
+        message[~(total > 0) & (message == "")] = f"planar.fingers[{i}].contact: kappa_object + kappa_finger must be > 0"
+    return True
+
+
+def _swept_arrays(cs: ContactSet, options: dict, overrides: dict, n_pts: int, grasp=None):
     """μ (P, n), positions, normals (P, n, 2) and L (P,) at every point, or None when a field
-    outside μ, L and the contacts section's positions is varied; plus the per-point rejection messages."""
-    import re
+    outside μ, L, the contacts section's positions and the planar passive fields is varied; plus
+    the per-point rejection messages."""
 
     n = len(cs.contacts)
     mu = np.tile(cs.mu, (n_pts, 1))
@@ -288,6 +319,7 @@ def _swept_arrays(cs: ContactSet, options: dict, overrides: dict, n_pts: int):
     frictionless = np.array([ct.model == "frictionless" for ct in cs.contacts])
     opath = join_path("analyses", NAME)
     geometry = re.compile(r"^contacts\.points\[(\d+)\]\.position\[(\d)\]$")
+    passive = {}
     # a contact's own μ, also where the spec leaves it to the default (the sweep creates the leaf)
     own = {join_path(join_path(join_path(cs.path, "points"), i), "mu") if cs.source == KEY else
            join_path(join_path(join_path(opath, "per_contact"), ct.name), "mu"): i for i, ct in enumerate(cs.contacts)}
@@ -304,8 +336,12 @@ def _swept_arrays(cs: ContactSet, options: dict, overrides: dict, n_pts: int):
             message[~(values > 0) & (message == "")] = f"{path}: must be > 0"
         elif m and cs.source == KEY:
             pos[:, int(m.group(1)), int(m.group(2))] = values
+        elif cs.source == "planar" and _PASSIVE.match(path):
+            passive[path] = values
         else:
             return None
+    if passive and not _passive_rejections(grasp, passive, message):
+        return None
     if options.get("torque_length") is None and join_path(opath, "torque_length") not in overrides:
         L = ws.default_torque_length(pos, cs.center)
         message[~(L > 0) & (message == "")] = "every contact is at the centre of mass: set analyses.closure.torque_length"
@@ -314,8 +350,10 @@ def _swept_arrays(cs: ContactSet, options: dict, overrides: dict, n_pts: int):
 
 def sweep(spec, options: dict, overrides: dict):
     """Vectorized figures over swept μ (``contacts.mu``, ``contacts.points[i].mu``,
-    ``analyses.closure.mu``, ``analyses.closure.per_contact.NAME.mu``), the torque length and, for
-    the contacts section, contact positions — planar contact sets only; None
+    ``analyses.closure.mu``, ``analyses.closure.per_contact.NAME.mu``), the torque length, for
+    the contacts section contact positions, and for planar fingers the fields that leave the
+    contacts alone (curvatures, contact forces, joint stiffness, damping, masses: constant figures,
+    with the builder's rules on them) — planar contact sets only; None
     otherwise (then point by point). The verdict is the hull test of :func:`closure_verdicts`
     (closed-form planar hull, no Qhull and no LP per point), the margin ε_L1 as in ``analyze``.
     """
@@ -331,7 +369,7 @@ def sweep(spec, options: dict, overrides: dict):
     if cs.dimension != 2:
         return None
     n_pts = len(next(iter(overrides.values())))
-    got = _swept_arrays(cs, opts, overrides, n_pts)
+    got = _swept_arrays(cs, opts, overrides, n_pts, spec.sections.get("planar"))
     if got is None:
         return None
     mu, pos, nrm, L, message = got

@@ -82,3 +82,13 @@ def test_fields_the_hook_does_not_stack_fall_back_to_the_point_by_point_path():
     fast, vectorized, slow = _both(spec, ("contacts.points[0].normal[1]=0.2:0.8:3",))
     assert not vectorized
     _assert_same(fast, slow)
+
+
+def test_planar_fields_that_leave_the_contacts_alone_are_stacked_with_the_builders_rules():
+    spec = _spec(SPECS / "appendix_f_four_fingers.yaml")
+    fast, vectorized, slow = _both(spec, ("fingers[0].contact.kappa_object=-300:100:5",
+                                          "fingers[1].contact.normal_force=-5:10:4"),
+                                   ("fingers[2].joints[1].stiffness=-1,5",))
+    assert vectorized
+    _assert_same(fast, slow)
+    assert np.any(fast.verdict == "invalid") and np.any(fast.stable)
