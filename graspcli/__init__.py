@@ -7,3 +7,7 @@ FORMAT_VERSION = 1
 
 #: Version of the spec format this release reads.
 SPEC_FORMAT_VERSION = 1
+
+#: The analyzers' names, in registry order (graspcli.analyzers.ANALYZERS, which a test keeps
+#: equal), for help texts that must not import the analyzers to start up.
+ANALYZER_NAMES = ("sliding", "rolling", "gravity-spring", "contact-dynamics", "modal", "closure")

@@ -77,3 +77,4 @@ planar:
 analyses:
   sliding: {}
   rolling: {}
+  closure: {}                         # first-order: force closure (frictionless here), ε, forces against their cones

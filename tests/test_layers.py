@@ -21,7 +21,7 @@ LAYERS = [
     {"graspcli.spec"},
     {"graspcli.analyzers", "graspcli.io"},
     {"graspcli.pipeline", "graspcli.diff"},
-    {"graspcli.sweep", "graspcli.batch", "graspcli.api"},
+    {"graspcli.sweep", "graspcli.sampling", "graspcli.batch", "graspcli.api"},
     {"graspcli.report", "graspcli.plot"},
     {"graspcli.cli", "graspcli.__main__"},
 ]

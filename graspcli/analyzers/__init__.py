@@ -1,7 +1,8 @@
 """The analyzer registry: name → module, and the contract every analyzer module keeps.
 
 An analyzer module (:class:`Analyzer`) has ``NAME`` (as in ``--analyzer`` and the result group),
-``SECTION`` (the spec section it reads, see :mod:`graspcli.spec.sections`), ``analyze(spec,
+``SECTION`` (the spec section it reads, see :mod:`graspcli.spec.sections`; optionally
+``SECTIONS``, every section it can read, any one of which makes it available), ``analyze(spec,
 options) -> Group`` whose group carries the verdict record (:mod:`graspcli.verdict`), and
 optionally ``sweep(spec, options, overrides) -> SweepFigures | None``, the vectorized
 evaluation of a sweep (None: evaluate point by point). Analyzers compute; they never print or
@@ -12,7 +13,7 @@ from __future__ import annotations
 
 from typing import Protocol, runtime_checkable
 
-from graspcli.analyzers import contact_dynamics, gravity_spring, modal, rolling, sliding
+from graspcli.analyzers import closure, contact_dynamics, gravity_spring, modal, rolling, sliding
 from graspcli.results import Group
 
 
@@ -27,4 +28,5 @@ class Analyzer(Protocol):
         """The analyzer's result group for ``spec`` with the given options (SI units)."""
 
 
-ANALYZERS: dict[str, Analyzer] = {m.NAME: m for m in (sliding, rolling, gravity_spring, contact_dynamics, modal)}
+ANALYZERS: dict[str, Analyzer] = {m.NAME: m for m in (sliding, rolling, gravity_spring, contact_dynamics, modal,
+                                                         closure)}

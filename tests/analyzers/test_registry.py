@@ -55,6 +55,12 @@ def test_each_analyzer_has_a_readme_row_an_example_spec_and_a_sample_run(name):
         assert name in read_result(sample).children
 
 
+def test_the_light_list_of_names_is_the_registry():
+    from graspcli import ANALYZER_NAMES
+
+    assert ANALYZER_NAMES == tuple(ANALYZERS)
+
+
 def test_analyze_help_lists_every_analyzer(capsys):
     import io
 
