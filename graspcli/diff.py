@@ -14,7 +14,7 @@ Rules (B is the reference, as ``b`` in ``numpy.isclose``):
 * a dataset named ``eigenvalues`` or ``*_eigenvalues`` is compared as a set along its last axis
   (each value paired with its nearest on the other side: real and complex alike, so an order
   that LAPACK may change is no difference);
-* the sibling ``eigenvectors`` / ``*_eigenvectors`` (column k belongs to eigenvalue k) follows
+* the sibling ``eigenvectors`` / ``*_eigenvectors`` / ``mode_shapes`` (column k belongs to eigenvalue k) follows
   that pairing and is compared up to sign (phase, for complex vectors) per column; for
   eigenvalues equal within the tolerances on either side only the subspace the columns span is
   compared: B's columns are replaced by the projection of A's columns onto B's subspace, so the
@@ -186,8 +186,9 @@ class _Comparer:
         handled: set[str] = set()
         for name in names_a:
             if name in b.children and isinstance(a.children[name], Array):
-                pair = _eigenvector_sibling(name)
-                if pair and all(isinstance(t.children.get(pair), Array) for t in (a, b)):
+                pair = next((p for p in _eigenvector_siblings(name)
+                             if all(isinstance(t.children.get(p), Array) for t in (a, b))), None)
+                if pair:
                     self.eigen(a.children[name], b.children[name], a.children[pair], b.children[pair],
                                f"{path}/{name}", f"{path}/{pair}")
                     handled.update((name, pair))
@@ -384,12 +385,14 @@ def _orthonormal_basis(B: np.ndarray) -> np.ndarray:
 # --- helpers ---------------------------------------------------------------------------
 
 
-def _eigenvector_sibling(name: str) -> str | None:
+def _eigenvector_siblings(name: str) -> tuple[str, ...]:
+    """The datasets that may hold the eigenvectors of eigenvalues ``name`` (column k belongs to
+    eigenvalue k): ``eigenvectors``, or a modal analysis's ``mode_shapes``."""
     if name == "eigenvalues":
-        return "eigenvectors"
+        return ("eigenvectors", "mode_shapes")
     if name.endswith("_eigenvalues"):
-        return name[: -len("eigenvalues")] + "eigenvectors"
-    return None
+        return (name[: -len("eigenvalues")] + "eigenvectors",)
+    return ()
 
 
 def _is_eigenvalues(name: str) -> bool:

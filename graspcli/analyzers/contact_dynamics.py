@@ -211,6 +211,19 @@ def sorted_spectrum(eigenvalues: np.ndarray) -> np.ndarray:
     return np.take_along_axis(lam, order, -1)
 
 
+def full_spectrum(remaining: np.ndarray, size: int) -> np.ndarray:
+    """All ``size`` eigenvalues of A (1/s): the spectrum of A restricted to the invariant
+    complement of the structural null directions, and zeros for those directions (A S = S A_red,
+    so the spectrum of A is the union), in :func:`sorted_spectrum` order.
+
+    >>> full_spectrum(np.array([-1.0 + 2j, -1.0 - 2j]), 4).tolist()
+    [0j, 0j, (-1+2j), (-1-2j)]
+    """
+    remaining = np.asarray(remaining, dtype=complex)
+    zeros = np.zeros(remaining.shape[:-1] + (size - remaining.shape[-1],), dtype=complex)
+    return sorted_spectrum(np.concatenate([zeros, remaining], axis=-1))
+
+
 def stability_verdict(eigenvalues: np.ndarray, rtol: float) -> tuple[str, float, float]:
     """(verdict, tolerance 1/s, max Re λ 1/s) of one spectrum: borderline when the largest real
     part is within rtol·max|λ| of zero, else stable (< 0) or unstable (> 0)."""
@@ -317,8 +330,8 @@ def analyze(spec, options: dict) -> Group:
                              f"residual {residual:.3g}); contacts that are only nearly opposed need a smaller "
                              f"analyses.{NAME}.geometry_rtol (now {opts['geometry_rtol']:g})", path=NAME)
     try:
-        lam_all = sorted_spectrum(np.linalg.eigvals(A))
         lam = sorted_spectrum(np.linalg.eigvals(A_red))
+        lam_all = full_spectrum(lam, A.shape[-1])
     except np.linalg.LinAlgError as exc:
         raise NumericalError(f"eigenvalues of A did not converge: {exc}", path=NAME) from None
     verdict, tol, max_re = stability_verdict(lam, opts["stability_rtol"])
@@ -370,9 +383,9 @@ def analyze(spec, options: dict) -> Group:
     ig.add("M22", M22, "1/(kg·m²)", "I23 R0ᵀ M⁻¹ R0 I23ᵀ (the same at contact 2, in C2)", labels=(XY, XY))
 
     root.add("A", A, state_units(), "d/dt [Δθ; Δθ̇] = A [Δθ; Δθ̇] (eqs. 13–14)", labels=(STATE_LABELS, STATE_LABELS))
-    root.add("eigenvalues", lam_all, "1/s", "all eigenvalues of A (numerical; the structural zeros form "
-             f"Jordan blocks{' of size 2' if opts['dissipation'] == 'coupled' else ''}, so they come out "
-             "as small round-off numbers)")
+    root.add("eigenvalues", lam_all, "1/s", "all eigenvalues of A: its structural zeros, exactly (they form "
+             f"Jordan blocks{' of size 2' if opts['dissipation'] == 'coupled' else ''}, whose numerical "
+             "eigenvalues would scatter at round-off's square root), and the remaining spectrum")
     root.add("remaining_eigenvalues", lam, "1/s", f"spectrum of A without its {n_zero} structural zeros: "
              "decides the verdict")
     sg = root.group("structural", f"the {n_zero} structural zero eigenvalues: {reason}")
@@ -696,10 +709,10 @@ def batched_figures(g: BatchedGrasp, opts: dict) -> dict:
     lam_all = np.full((n, 8), np.nan, dtype=complex)
     lam = np.full((n, A_red.shape[-1]), np.nan, dtype=complex)
     if np.any(ok):
-        lam_ok, conv_all = _eigenvalues_rows(A[ok])
         red_ok, conv_red = _eigenvalues_rows(A_red[ok])
-        lam_all[ok], lam[ok] = sorted_spectrum(lam_ok), sorted_spectrum(red_ok)
-        diverged = np.flatnonzero(ok)[~(conv_all & conv_red)]
+        lam[ok] = sorted_spectrum(red_ok)
+        lam_all[ok] = full_spectrum(lam[ok], 8)
+        diverged = np.flatnonzero(ok)[~conv_red]
         failed[diverged] = True
         messages[diverged] = "eigenvalues of A did not converge"
         ok = ~invalid & ~failed

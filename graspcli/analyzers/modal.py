@@ -32,7 +32,7 @@ from graspcli.verdict import Verdict, signed_margin
 from graspcli.analyzers.modal_kernels import (  # noqa: F401 (re-exported)
     DEFAULT_EIGEN_RTOL, DEFAULT_ROOT_RTOL, MARGIN_NAME, MODAL_COND_LIMIT, assemble_contacts, classify,
     classify_batched, companion, congruence, definiteness, energy_check, energy_check_batched,
-    equilibrate, free_response, grasp_map, headline, mass_normalised, numerical_rank, objective,
+    equilibrate, free_response, grasp_map, headline, mass_normalised, numerical_rank, objective, orthonormal_clusters,
     pair_parameters, pair_roots, pair_roots_batched, planar_damping, planar_link_inertia,
     planar_object_inertia, positive_definite, quadratic_eigen, root_parameters, series_combination,
     series_contact_stiffness, series_stiffness, series_stiffness_dense, spatial_object_inertia,
@@ -140,8 +140,8 @@ def analyze(spec, options: dict) -> Group:
     lam, P, Y = quadratic_eigen(I, C, K)
     pairs = pair_roots(lam, Y)
     order = pairs.reshape(-1)
-    lam, P, Y = lam[order], P[:, order], Y[:, order]
-    P = _fix_phase(P)
+    lam, Y = lam[order], orthonormal_clusters(lam[order], Y[:, order])
+    P = _fix_phase(np.swapaxes(mass_normalised(I, C, K)[0], -1, -2) @ Y)
     root_labels = tuple(f"λ{i + 1}" for i in range(2 * n))
     eig = root.group("roots", "the 2n roots of det(I λ² + C λ + K) = 0 (eq. 49), in pairs (eq. 56)")
     eig.add("eigenvalues", lam, "1/s", "λ; pair p is roots 2p−1, 2p", labels=(root_labels,))

@@ -280,6 +280,31 @@ def quadratic_eigen(I, C, K) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return lam, P, Y
 
 
+def orthonormal_clusters(lam: np.ndarray, Y: np.ndarray, rtol: float = 1e-11) -> np.ndarray:
+    """Mass-normalised modal columns Y (n, 2n) with each cluster of equal roots (within
+    rtol·max|λ|, as symmetric grasps repeat them) given an orthonormal basis of its span;
+    defective clusters (dependent columns) are left as they are.
+
+    Within a cluster any basis is as good, so the eigen-solver's choice differs from machine to
+    machine; an orthonormal one makes what depends on the basis only through the cluster's span —
+    the condition number of [P; PΛ], the free response — the same everywhere.
+    """
+    lam = np.asarray(lam)
+    Y = np.array(Y, dtype=complex)
+    scale = max(float(np.max(np.abs(lam))), np.finfo(float).tiny)
+    done = np.zeros(lam.shape[-1], dtype=bool)
+    for i in range(lam.shape[-1]):
+        if done[i]:
+            continue
+        cluster = np.flatnonzero(~done & (np.abs(lam - lam[i]) <= rtol * scale))
+        done[cluster] = True
+        if 1 < cluster.size <= Y.shape[0]:
+            sv = np.linalg.svd(Y[:, cluster], compute_uv=False)
+            if sv[-1] > 1e-8 * sv[0]:  # semisimple: a basis to replace (a defective cluster has none)
+                Y[:, cluster] = np.linalg.qr(Y[:, cluster])[0]
+    return Y
+
+
 def root_parameters(lam) -> dict[str, np.ndarray]:
     """Per root: s = −Re λ (1/s), ω_d = |Im λ| (rad/s), ω_n = |λ| (rad/s), ζ = −Re λ/|λ| (nan for
     λ = 0), τ = 1/s (s; inf for s = 0, negative for a growing root) (eqs. 56–57 per root)."""
