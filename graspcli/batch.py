@@ -50,7 +50,7 @@ import numpy as np
 
 from graspcli import FORMAT_VERSION, __version__, pipeline
 from graspcli.errors import ExitStatus, GraspcliError, NumericalError, SpecError
-from graspcli.io.atomic import write_bytes
+from graspcli.io.atomic import describe_os_error, os_error, replacing_all, write_bytes
 from graspcli.io.hdf5 import write_result
 from graspcli.results import Array, Group, units_text
 from graspcli.spec import load_spec, read_source
@@ -91,7 +91,8 @@ class SpecFile:
     """A spec found by :func:`discover`: its path as shown, and its result path under OUTDIR."""
 
     source: str  # the path as found (the PATH argument joined with the relative path)
-    output: str  # POSIX path relative to OUTDIR: the relative path with the suffix .h5
+    output: str  # POSIX path relative to OUTDIR: the relative path with the suffix .h5 ("" with an error)
+    error: str = ""  # why the entry cannot be read (an unreadable folder): it is reported invalid
 
 
 def discover(paths: Sequence[str]) -> list[SpecFile]:
@@ -100,8 +101,10 @@ def discover(paths: Sequence[str]) -> list[SpecFile]:
     A folder is searched recursively for ``*.yaml`` / ``*.yml`` (hidden files and folders
     skipped) and its specs keep their path relative to it; a file is taken as it is (relative
     path: its name); a glob (``*``, ``?``, ``[``, ``**``) is expanded and each match treated
-    so, relative to the glob's leading folder. Raises SpecError for a path that matches
-    nothing and BatchSetupError when no spec is found or two specs would write one result.
+    so, relative to the glob's leading folder. A folder that cannot be listed is an entry
+    with an ``error`` (reported invalid, the others analyzed); so is a symbolic link loop
+    (when read). Raises SpecError for a path that matches nothing and BatchSetupError when no
+    spec is found or two specs would write one result.
     """
     found: list[SpecFile] = []
     seen: set[Path] = set()
@@ -124,16 +127,25 @@ def discover(paths: Sequence[str]) -> list[SpecFile]:
             else:
                 files = []
             for f in files:
-                resolved = Path(f).resolve()
+                if isinstance(f, SpecFile):  # a folder that could not be listed
+                    found.append(f)
+                    continue
+                try:
+                    resolved = Path(f).resolve()
+                except (OSError, RuntimeError):  # a symbolic link loop: reading it will say so
+                    resolved = Path(os.path.abspath(f))
                 if resolved in seen:
                     continue
                 seen.add(resolved)
                 rel = Path(os.path.relpath(f, base or "."))
                 found.append(SpecFile(f, rel.with_suffix(".h5").as_posix()))
-    if not found:
-        raise BatchSetupError(f"no *.yaml or *.yml spec under {', '.join(paths)}")
+    if not any(not s.error for s in found):
+        unreadable = "".join(f"; {s.source}: {s.error}" for s in found)
+        raise BatchSetupError(f"no *.yaml or *.yml spec under {', '.join(paths)}{unreadable}")
     by_output: dict[str, str] = {}
     for s in found:
+        if s.error:
+            continue
         other = by_output.setdefault(s.output, s.source)
         if other != s.source:
             raise BatchSetupError(f"{other} and {s.source} would both write {s.output}; rename one")
@@ -142,13 +154,21 @@ def discover(paths: Sequence[str]) -> list[SpecFile]:
     return found
 
 
-def _spec_files_under(folder: str) -> list[str]:
-    out = []
-    for dirpath, dirnames, filenames in os.walk(folder):
+def _spec_files_under(folder: str) -> list:
+    """Spec paths under ``folder``, and a SpecFile with an error for each folder that cannot
+    be listed (os.walk would skip it silently)."""
+    out: list = []
+    errors: list[SpecFile] = []
+
+    def unreadable(exc: OSError) -> None:
+        where = exc.filename if isinstance(exc.filename, str) else folder
+        errors.append(SpecFile(where, "", f"cannot read the folder: {exc.strerror or exc}"))
+
+    for dirpath, dirnames, filenames in os.walk(folder, onerror=unreadable):
         dirnames[:] = sorted(d for d in dirnames if not d.startswith("."))
         out += [os.path.join(dirpath, n) for n in sorted(filenames)
                 if n.endswith(SPEC_SUFFIXES) and not n.startswith(".")]
-    return sorted(out, key=lambda p: Path(os.path.relpath(p, folder)).parts)
+    return sorted(out + errors, key=lambda p: Path(os.path.relpath(getattr(p, "source", p), folder)).parts)
 
 
 def _static_prefix(pattern: str) -> str:
@@ -562,6 +582,7 @@ def run_batch(specs: Sequence[SpecFile], outdir: Path, backend, *, resume: bool 
         raise BatchSetupError(f"cannot create the output folder {str(outdir)!r}: {exc.strerror}") from None
     if not outdir.is_dir():
         raise BatchSetupError(f"the output folder {str(outdir)!r} is not a folder")
+    _check_writable_folder(outdir)
     coordinator = _Coordinator(list(specs), outdir, backend, resume, fail_fast, command,
                                on_outcome or (lambda *a: None), on_notice or (lambda *a: None))
     stop = _Stop()
@@ -593,6 +614,17 @@ def run_batch(specs: Sequence[SpecFile], outdir: Path, backend, *, resume: bool 
     if fatal is not None:
         raise fatal
     return report
+
+
+def _check_writable_folder(outdir: Path) -> None:
+    """Refuse an output folder no file can be created in, before any spec is analyzed."""
+    try:
+        fd, probe = tempfile.mkstemp(dir=outdir, prefix=f".graspcli-probe.{os.getpid()}.")
+    except OSError as exc:
+        raise BatchSetupError(f"cannot write into the output folder {str(outdir)!r}: "
+                              f"{describe_os_error(exc)}") from None
+    os.close(fd)
+    os.unlink(probe)
 
 
 class _Coordinator:
@@ -655,6 +687,9 @@ class _Coordinator:
     def _prepare(self, i: int) -> SpecTask | None:
         """Read the spec and decide: submit (the task), or done already (resume) / unreadable."""
         spec = self.specs[i]
+        if spec.error:
+            self._record(Outcome(i, "invalid", error=f"{spec.source}: {spec.error}"))
+            return None
         try:
             text, _ = read_source(spec.source)
         except SpecError as exc:
@@ -696,7 +731,7 @@ class _Coordinator:
                     target.parent.mkdir(parents=True, exist_ok=True)
                     write_bytes(target, outcome.data)
                 except OSError as exc:
-                    outcome = Outcome(i, "error", error=f"cannot write {target}: {exc.strerror or exc}")
+                    outcome = Outcome(i, "error", error=f"cannot write {target}: {describe_os_error(exc)}")
                 outcome.data = None
         self._record(outcome)
 
@@ -786,7 +821,10 @@ def _known_sha(spec: SpecFile) -> str:
 
 
 def write_summary(report: BatchReport, command: str) -> None:
-    """summary.csv and summary.h5 in OUTDIR, each atomically.
+    """summary.csv and summary.h5 in OUTDIR, together: both are written under temporary names
+    and only then renamed, so they always describe the same run. When either cannot be
+    written (a full disk), neither changes and the old pair is removed — it would describe
+    results that are no longer the ones on disk — and a WriteError names the file and why.
 
     summary.h5 is a graspcli result: the columns are datasets of /summary, except the ones
     that change from run to run (wall_time_s, resumed, and the spec path as written on the
@@ -798,7 +836,35 @@ def write_summary(report: BatchReport, command: str) -> None:
     writer.writerow(SUMMARY_COLUMNS)
     for row in table:
         writer.writerow([_csv_value(row[c]) for c in SUMMARY_COLUMNS])
-    write_bytes(report.outdir / SUMMARY_CSV, buf.getvalue().encode("utf-8"))
+    root = _summary_tree(report, table, command)
+    targets = [report.outdir / SUMMARY_CSV, report.outdir / SUMMARY_H5]
+    writing = targets[0]
+    try:
+        with replacing_all(targets) as (csv_tmp, h5_tmp):
+            csv_tmp.write_bytes(buf.getvalue().encode("utf-8"))
+            writing = targets[1]
+            write_result(root, h5_tmp)
+            writing = targets[0]  # the renames: the folder's fault, named by the first file
+    except (OSError, RuntimeError) as exc:
+        failed = os_error(exc, writing)
+        if failed is None:
+            raise
+        from graspcli.errors import WriteError
+
+        removed = []
+        for old in targets:
+            try:
+                old.unlink()
+                removed.append(old.name)
+            except OSError:
+                pass
+        note = (f"removed the old {' and '.join(removed)} (they described other results); "
+                "run the batch again with --resume to write the summary") if removed else ""
+        raise WriteError(str(writing), failed, note) from None
+
+
+def _summary_tree(report: BatchReport, table: list[dict], command: str) -> Group:
+    """summary.h5's tree: the columns that are results under /summary, the rest under /provenance."""
 
     root = Group(attrs={"graspcli_version": __version__, "format_version": FORMAT_VERSION,
                         "kind": "batch-summary", "specs": len(report.specs),
@@ -829,7 +895,7 @@ def write_summary(report: BatchReport, command: str) -> None:
              "s", "per row: loading and analyzing the spec (NaN: not run)")
     prov.add("resumed", np.array([bool(r["resumed"]) for r in table], dtype=bool).reshape(len(table)), "",
              "per row: taken from an up-to-date result file (--resume)")
-    write_result(root, report.outdir / SUMMARY_H5)
+    return root
 
 
 def _csv_value(v) -> str:

@@ -504,11 +504,20 @@ def _write_and_emit(root, output: Path | None, fmt: str, env: Environment, detai
 
 
 def _writing(output: Path, write) -> None:
-    """Run ``write``; an operating-system refusal is the user's to fix (exit 2), not a crash."""
+    """Run ``write``; an operating-system refusal names the file and the reason: exit 2 when
+    the path is at fault (permission, read-only), 1 when the machine is (a full disk)."""
+    from graspcli.errors import WriteError
+    from graspcli.io.atomic import os_error
+
     try:
         write()
-    except OSError as exc:
-        raise SpecError(f"cannot write: {exc.strerror or exc}", file=str(output)) from None
+    except (OSError, RuntimeError) as exc:
+        failed = os_error(exc, output)
+        if failed is None:
+            if isinstance(exc, RuntimeError):
+                raise
+            failed = exc
+        raise WriteError(str(output), failed) from None
 
 
 def _check_writable(output: Path, *inputs: str) -> None:

@@ -80,3 +80,25 @@ class ResultFileError(GraspcliError):
     """A file that is not a readable graspcli result (or of another format version)."""
 
     exit_status = ExitStatus.INVALID_INPUT
+
+
+class WriteError(GraspcliError):
+    """An output that could not be written: names the file and the reason.
+
+    Exit status 2 when the path is at fault (no permission, a read-only file system, no such
+    folder: the user's to fix like any input), 1 when the machine is (no space left on device,
+    an I/O error).
+
+    >>> str(WriteError("out/r.h5", OSError(28, "No space left on device")))
+    'out/r.h5: cannot write: no space left on device'
+    >>> int(WriteError("out/r.h5", OSError(13, "Permission denied")).exit_status)
+    2
+    """
+
+    def __init__(self, file: str, exc: OSError, note: str = ""):
+        from graspcli.io.atomic import PATH_ERRNOS, describe_os_error
+
+        self.file = str(file)
+        self.reason = describe_os_error(exc)
+        self.exit_status = ExitStatus.INVALID_INPUT if exc.errno in PATH_ERRNOS else ExitStatus.ERROR
+        super().__init__(f"{self.file}: cannot write: {self.reason}" + (f"; {note}" if note else ""))

@@ -17,6 +17,7 @@ import numpy as np
 
 from graspcli import kinematics as kin
 from graspcli.errors import SpecError
+from graspcli.limits import MAX_SPEC_BYTES, READ_CHUNK
 from graspcli.spec.expr import ExpressionError, parse_quantity
 from graspcli.spec.load import Document, join_path, parse_yaml
 from graspcli.spec import sections
@@ -24,26 +25,52 @@ from graspcli.spec.model import GraspSpec, ObjectBody
 from graspcli.spec.schema import validate_document
 
 def read_source(source: str) -> tuple[str, str]:
-    """The text of a spec file (``-`` for standard input) and the name used in messages."""
+    """The text of a spec file (``-`` for standard input) and the name used in messages.
+
+    Read in chunks and cut off past :data:`graspcli.limits.MAX_SPEC_BYTES`, so an endless
+    stream (``< /dev/zero``, ``yes |``) is refused at once instead of filling memory.
+    """
     if source == "-":
-        data = sys.stdin.buffer.read() if hasattr(sys.stdin, "buffer") else sys.stdin.read().encode("utf-8")
+        name = "<stdin>"
+        stream = sys.stdin
+        if stream is None or getattr(stream, "closed", False):  # started with stdin closed (<&-)
+            raise SpecError("no standard input (it is closed); give a spec file or pipe one in", file=name)
         try:
-            return data.decode("utf-8"), "<stdin>"
-        except UnicodeDecodeError as exc:
-            raise SpecError(f"not UTF-8 text (byte {exc.start})", file="<stdin>") from None
-    path = Path(source)
-    if not path.exists():
-        raise SpecError("no such file", file=source)
-    if path.is_dir():
-        raise SpecError("is a directory, expected a spec file (use `graspcli batch` for folders)", file=source)
+            data = _read_limited(getattr(stream, "buffer", None) or stream, name)
+        except OSError as exc:
+            raise SpecError(f"cannot read standard input: {exc.strerror or exc}", file=name) from None
+    else:
+        name = source
+        path = Path(source)
+        try:
+            if path.is_dir():
+                raise SpecError("is a directory, expected a spec file (use `graspcli batch` for folders)", file=source)
+            with open(path, "rb") as fh:
+                data = _read_limited(fh, source)
+        except FileNotFoundError:
+            broken = " (a symbolic link to nothing)" if path.is_symlink() else ""
+            raise SpecError(f"no such file{broken}", file=source) from None
+        except OSError as exc:  # permission, a symbolic link loop, an I/O error
+            raise SpecError(f"cannot read: {exc.strerror or exc}", file=source) from None
     try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise SpecError(f"cannot read: {exc.strerror}", file=source) from None
-    try:
-        return data.decode("utf-8"), source
+        return data.decode("utf-8"), name
     except UnicodeDecodeError as exc:
-        raise SpecError(f"not UTF-8 text (byte {exc.start})", file=source) from None
+        raise SpecError(f"not UTF-8 text (byte {exc.start})", file=name) from None
+
+
+def _read_limited(stream, name: str) -> bytes:
+    """At most MAX_SPEC_BYTES from ``stream`` (binary, or text encoded as UTF-8), else SpecError."""
+    chunks, size = [], 0
+    while True:
+        chunk = stream.read(READ_CHUNK)
+        if not chunk:
+            return b"".join(chunks)
+        if isinstance(chunk, str):
+            chunk = chunk.encode("utf-8", "surrogateescape")
+        size += len(chunk)
+        if size > MAX_SPEC_BYTES:
+            raise SpecError(f"spec is larger than {MAX_SPEC_BYTES:,} bytes (the limit); stopped reading", file=name)
+        chunks.append(chunk)
 
 
 def load_spec(source: str, text: str | None = None) -> GraspSpec:

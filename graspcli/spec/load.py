@@ -2,8 +2,11 @@
 
 Only YAML's plain data types are constructed (mapping, sequence, str, int, float, bool,
 null); any other tag — the ones that would build Python objects included — is an error.
-Duplicate keys are errors (YAML would silently keep the last), and the number of nodes
-is capped so alias expansion ("billion laughs") cannot exhaust memory.
+Duplicate keys are errors (YAML would silently keep the last). Before any node is built,
+the text's events are counted and their nesting measured by libyaml's C parser (PyYAML's pure
+Python one where libyaml is missing), so a spec of a million keys or lists nested a thousand
+deep is refused at once (:data:`graspcli.limits.MAX_SPEC_VALUES`, :data:`~graspcli.limits.MAX_NESTING`);
+the number of values after alias expansion is capped as well ("billion laughs").
 """
 
 from __future__ import annotations
@@ -14,9 +17,16 @@ from dataclasses import dataclass, field
 import yaml
 
 from graspcli.errors import SpecError
+from graspcli.limits import MAX_NESTING, MAX_SPEC_BYTES, MAX_SPEC_VALUES
 
-MAX_BYTES = 5_000_000
-MAX_NODES = 200_000
+MAX_BYTES = MAX_SPEC_BYTES
+MAX_NODES = MAX_SPEC_VALUES
+# libyaml's parser and composer (C) where PyYAML was built with it: the pure Python composer
+# takes about a minute and half a gigabyte for a 4.5 MB spec. Both keep every node's position.
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_OPEN = {yaml.MappingStartEvent, yaml.SequenceStartEvent}
+_CLOSE = {yaml.MappingEndEvent, yaml.SequenceEndEvent}
+_COUNTED = {yaml.ScalarEvent, yaml.AliasEvent, *_OPEN}
 
 _SAFE_TAGS = {
     "tag:yaml.org,2002:map", "tag:yaml.org,2002:seq", "tag:yaml.org,2002:str",
@@ -58,21 +68,13 @@ def join_path(parent: str, key) -> str:
 def parse_yaml(text: str, file: str) -> Document:
     """Parse ``text`` into a :class:`Document`; raise SpecError naming file, line and column."""
     if len(text.encode("utf-8", "surrogatepass")) > MAX_BYTES:
-        raise SpecError(f"spec is larger than {MAX_BYTES // 1_000_000} MB", file=file)
-    try:
-        loader = yaml.SafeLoader(text)
-    except yaml.YAMLError as exc:  # e.g. a control character the reader refuses
-        raise SpecError(f"malformed YAML: {' '.join(str(exc).split())}", file=file) from None
+        raise SpecError(f"spec is larger than {MAX_BYTES:,} bytes (the limit)", file=file)
+    _check_size(text, file)
+    loader = _loader(text, file)
     try:
         node = loader.get_single_node()
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        problem = exc.problem or str(exc)
-        raise SpecError(f"malformed YAML: {problem}", file=file,
-                        line=mark.line + 1 if mark else None,
-                        column=mark.column + 1 if mark else None) from None
     except yaml.YAMLError as exc:
-        raise SpecError(f"malformed YAML: {exc}", file=file) from None
+        raise _yaml_error(exc, file) from None
     finally:
         loader.dispose()
     if node is None:
@@ -83,10 +85,57 @@ def parse_yaml(text: str, file: str) -> Document:
     return doc
 
 
+def _loader(text: str, file: str):
+    try:
+        return _LOADER(text)
+    except yaml.YAMLError as exc:  # e.g. a control character the pure Python reader refuses
+        raise _yaml_error(exc, file) from None
+    except UnicodeError:  # text that is not valid Unicode (a lone surrogate)
+        raise SpecError("not valid Unicode text", file=file) from None
+
+
+def _yaml_error(exc: yaml.YAMLError, file: str) -> SpecError:
+    if isinstance(exc, yaml.MarkedYAMLError):
+        mark = exc.problem_mark or exc.context_mark
+        problem = exc.problem or str(exc)
+        return SpecError(f"malformed YAML: {problem}", file=file, line=mark.line + 1 if mark else None,
+                         column=mark.column + 1 if mark else None)
+    return SpecError(f"malformed YAML: {' '.join(str(exc).split())}", file=file)
+
+
+def _check_size(text: str, file: str) -> None:
+    """Count the text's values and measure its nesting from the parser's events, before any
+    node is composed: a hostile spec stops after at most MAX_NODES events."""
+    loader = _loader(text, file)
+    count = depth = 0
+    try:
+        while True:
+            event = loader.get_event()
+            kind = type(event)
+            if event is None or kind is yaml.StreamEndEvent:
+                return
+            if kind in _COUNTED:
+                count += 1
+                if count > MAX_NODES:
+                    raise SpecError(f"spec has more than {MAX_NODES:,} keys and values (the limit)", file=file,
+                                    line=event.start_mark.line + 1, column=event.start_mark.column + 1)
+            if kind in _OPEN:
+                depth += 1
+                if depth > MAX_NESTING:
+                    raise SpecError(f"mappings and lists nested more than {MAX_NESTING} deep (the limit)",
+                                    file=file, line=event.start_mark.line + 1, column=event.start_mark.column + 1)
+            elif kind in _CLOSE:
+                depth -= 1
+    except yaml.YAMLError as exc:
+        raise _yaml_error(exc, file) from None
+    finally:
+        loader.dispose()
+
+
 def _build(node, path: str, doc: Document, loader, file: str, counter: list[int]):
     counter[0] += 1
     if counter[0] > MAX_NODES:
-        raise SpecError(f"spec has more than {MAX_NODES} values (alias expansion?)", file=file)
+        raise SpecError(f"aliases expand the spec to more than {MAX_NODES:,} values (the limit)", file=file)
     line, col = node.start_mark.line + 1, node.start_mark.column + 1
     doc.positions.setdefault(path, (line, col))
     if node.tag not in _SAFE_TAGS:
