@@ -255,12 +255,23 @@ def _failed(task: SpecTask, status: str, message: str, start: float) -> Outcome:
                    sha256=_sha256(task.text))
 
 
+_scratch: list[str] = []  # the scratch folder a worker is writing in, for _exit_with_parent
+
+
 def _result_bytes(root: Group) -> bytes:
     with tempfile.TemporaryDirectory(prefix="graspcli-batch-", dir=_SCRATCH_BASE) as folder:
-        path = os.path.join(folder, "result.h5")
-        write_result(root, path)
-        with open(path, "rb") as fh:
-            return fh.read()
+        _scratch.append(folder)
+        try:
+            path = os.path.join(folder, "result.h5")
+            write_result(root, path)
+            with open(path, "rb") as fh:
+                return fh.read()
+        finally:
+            _scratch.remove(folder)
+
+
+#: How often a local worker checks that its coordinator is alive (seconds).
+PARENT_POLL_S = 0.25
 
 
 def _init_local_worker() -> None:
@@ -268,6 +279,30 @@ def _init_local_worker() -> None:
     # what stops, so a worker finishes the spec it holds.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _exit_with_parent()
+
+
+def _exit_with_parent() -> None:
+    """End this worker as soon as the process that started it is gone (``kill -9`` of the
+    coordinator): otherwise it would block for ever writing a result nobody reads, holding
+    the batch's stdout and stderr open (a CI job waiting for them would hang).
+
+    A daemon thread compares os.getppid() with the parent at start (an orphan is adopted by
+    another process), as the main thread may be blocked in a pipe write; portable, unlike
+    Linux's PR_SET_PDEATHSIG, which also fires when the parent *thread* ends.
+    """
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_S)
+        import shutil
+
+        for folder in list(_scratch):  # the only files a worker writes
+            shutil.rmtree(folder, ignore_errors=True)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="graspcli-parent-watch", daemon=True).start()
 
 
 def _ready() -> int:

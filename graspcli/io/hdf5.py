@@ -19,6 +19,8 @@ Because a group's description lives in its attribute namespace, a group attr nam
 
 from __future__ import annotations
 
+import itertools
+import os
 from pathlib import Path
 from typing import Union
 
@@ -37,6 +39,7 @@ __all__ = ["write_result", "read_result", "COMPRESS_ABOVE"]
 COMPRESS_ABOVE = 1000
 
 _STR = h5py.string_dtype("utf-8")
+_images = itertools.count()
 _DATA_KINDS = "biufcU"  # bool, int, uint, float, complex, unicode str
 
 
@@ -61,9 +64,15 @@ def write_result(root: Group, path: Union[str, Path]) -> None:
     if version != FORMAT_VERSION or isinstance(version, bool):
         raise ValueError(f"root attr format_version is {version!r}; this graspcli writes {FORMAT_VERSION}")
 
+    # built in memory, then written by one plain write: a full disk is an ordinary OSError
+    # (ENOSPC) and never an HDF5 failure half-way through its own writes and closes
+    name = f"graspcli-{os.getpid()}-{next(_images)}.h5"  # the in-memory file's name, unique per process
+    with h5py.File(name, "w", driver="core", backing_store=False, track_order=True) as f:
+        _write_group_contents(f, root, attrs, "/")
+        f.flush()
+        image = f.id.get_file_image()
     with replacing(path) as tmp:
-        with h5py.File(tmp, "w", track_order=True) as f:
-            _write_group_contents(f, root, attrs, "/")
+        tmp.write_bytes(image)
 
 
 def read_result(path: Union[str, Path]) -> Group:

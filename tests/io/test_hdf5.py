@@ -174,7 +174,7 @@ def test_write_result_leaves_no_file_when_interrupted(tmp_path, monkeypatch):
     _interrupt_on_second_array(monkeypatch, tmp_path, seen)
     with pytest.raises(KeyboardInterrupt):
         write_result(sample_tree, tmp_path / "run.h5")
-    assert len(seen) == 1 and seen[0].startswith(".run.h5")  # the write was under way
+    assert seen == []  # the file is built in memory: nothing on disk while it is under way
     assert not (tmp_path / "run.h5").exists()
     assert _leftovers(tmp_path) == [] and list(tmp_path.iterdir()) == []
 
@@ -188,7 +188,7 @@ def test_write_result_keeps_an_older_target_unchanged_when_interrupted(tmp_path,
     _interrupt_on_second_array(monkeypatch, tmp_path, seen)
     with pytest.raises(KeyboardInterrupt):
         write_result(sample_tree, target)
-    assert seen and target.read_bytes() == before and _leftovers(tmp_path) == []
+    assert seen == [] and target.read_bytes() == before and _leftovers(tmp_path) == []
     assert read_result(target).attrs["name"] == "old"
 
 
