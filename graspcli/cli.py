@@ -39,8 +39,8 @@ Units: SI throughout (m, rad, N, N·m, kg).
 class Environment:
     """Where the commands write: standard output and standard error as rich consoles."""
 
-    stdout: Console = field(default_factory=lambda: Console(highlight=False))
-    stderr: Console = field(default_factory=lambda: Console(stderr=True, highlight=False))
+    stdout: Console = field(default_factory=lambda: Console(highlight=False, emoji=False))
+    stderr: Console = field(default_factory=lambda: Console(stderr=True, highlight=False, emoji=False))
 
 
 def _env() -> Environment:
@@ -110,13 +110,13 @@ def validate(specs: tuple[str, ...]) -> None:
     for s in specs:
         try:
             pipeline.analyze(load_spec(s))
-            env.stdout.print(f"ok         {s}", markup=False, highlight=False, soft_wrap=True)
+            _plain(env.stdout, f"ok         {s}")
         except SpecError as exc:
             invalid += 1
-            env.stdout.print(f"invalid    {exc.with_file(s)}", markup=False, highlight=False, soft_wrap=True)
+            _plain(env.stdout, f"invalid    {exc.with_file(s)}")
         except NumericalError as exc:
             numerical += 1
-            env.stdout.print(f"numerical  {s}: {exc}", markup=False, highlight=False, soft_wrap=True)
+            _plain(env.stdout, f"numerical  {s}: {exc}")
     if invalid:
         raise SystemExit(int(ExitStatus.INVALID_INPUT))
     if numerical:
@@ -226,14 +226,14 @@ def plot(result: Path, output: Path | None, which: str | None, list_only: bool) 
     root = read_result(result)
     if list_only:
         for name in plotting.available_plots(root):
-            env.stdout.print(name, markup=False)
+            _plain(env.stdout, name)
         return
     output = output or result.with_suffix(".png")
     _check_writable(output, str(result))
     plotting.check_figure_path(output)
     fig = plotting.make_figure(root, which)
     _writing(output, lambda: plotting.save_figure(fig, output))
-    env.stderr.print(f"wrote {output}")
+    _plain(env.stderr, f"wrote {output}")
 
 
 @cli.command()
@@ -326,20 +326,26 @@ class _BatchDisplay:
         if self.progress is not None:
             self.progress.update(self.task, completed=done, ok=self.ok, failed=self.failed, rate=rate)
             if outcome.failed:
-                self.progress.console.print(f"{status:<9} {detail}", markup=False, highlight=False)
+                _plain(self.progress.console, f"{status:<9} {detail}")
             return
         width = len(str(self.total))
-        self.console.print(f"[{done:>{width}}/{self.total}] {status:<9} {spec.source}  {detail}",
-                           markup=False, highlight=False, soft_wrap=True)
+        _plain(self.console, f"[{done:>{width}}/{self.total}] {status:<9} {spec.source}  {detail}")
 
     def notice(self, text: str) -> None:
-        (self.progress.console if self.progress is not None else self.console).print(
-            f"note: {text}", markup=False, highlight=False, soft_wrap=True)
+        _plain(self.progress.console if self.progress is not None else self.console, f"note: {text}")
 
     def stop(self) -> None:
         if self.progress is not None:
             self.progress.stop()
             self.progress = None
+
+
+def _plain(console, text: str, soft_wrap: bool = True) -> None:
+    """Print ``text`` as it is: a rich Text is never read as markup (``[red]``) nor emoji
+    (``:100:``), whatever the console's settings — paths, names and messages are the user's."""
+    from rich.text import Text
+
+    console.print(Text(text), soft_wrap=soft_wrap)
 
 
 def _print_wide(console, table) -> None:
@@ -383,18 +389,16 @@ def _batch_report(env: Environment, report) -> None:
     resumed = f" ({report.resumed} up to date)" if report.resumed else ""
     computed = sum(o.status != "not run" and not o.resumed for o in report.outcomes)
     rate = f", {computed / report.elapsed_s:.1f} specs/s" if report.elapsed_s > 0 and computed else ""
-    env.stdout.print(f"{len(report.specs)} specs: {counts}{resumed} in {report.elapsed_s:.1f} s{rate} "
-                     f"on {report.backend}; summary in {report.outdir / 'summary.csv'} and summary.h5",
-                     markup=False, highlight=False, soft_wrap=True)
+    _plain(env.stdout, f"{len(report.specs)} specs: {counts}{resumed} in {report.elapsed_s:.1f} s{rate} "
+                     f"on {report.backend}; summary in {report.outdir / 'summary.csv'} and summary.h5")
     if report.signal is not None:
         import signal as _signal
 
         done = len(report.specs) - report.count("not run")
-        env.stderr.print(f"interrupted by {_signal.Signals(report.signal).name}: {done} of {len(report.specs)} "
-                         f"specs done; run the same command with --resume to finish", markup=False, soft_wrap=True)
+        _plain(env.stderr, f"interrupted by {_signal.Signals(report.signal).name}: {done} of {len(report.specs)} "
+                         f"specs done; run the same command with --resume to finish")
     elif report.stopped == "fail-fast":
-        env.stderr.print(f"stopped at the first failure (--fail-fast): {report.count('not run')} specs not run",
-                         markup=False, soft_wrap=True)
+        _plain(env.stderr, f"stopped at the first failure (--fail-fast): {report.count('not run')} specs not run")
 
 
 @cli.command()
@@ -441,7 +445,7 @@ def _diff_table(env: Environment, result) -> None:
 
     tol = f"rtol={result.rtol:g}, atol={result.atol:g}"
     if result.same:
-        env.stdout.print(f"same: {len(result.files)} file(s) compared ({tol})", markup=False, highlight=False)
+        _plain(env.stdout, f"same: {len(result.files)} file(s) compared ({tol})")
         return
     with_file = any(d.file for d in result.differences)
     table = Table()
@@ -466,8 +470,7 @@ def _diff_table(env: Environment, result) -> None:
     _print_wide(env.stdout, table)
     files = len({d.file for d in result.differences})
     total = len(result.files) + sum(d.path == "" for d in result.differences)  # + files on one side only
-    env.stdout.print(f"{len(result.differences)} difference(s) in {files} of {total} file(s) ({tol})",
-                     markup=False, highlight=False)
+    _plain(env.stdout, f"{len(result.differences)} difference(s) in {files} of {total} file(s) ({tol})")
 
 
 def _emit(root, fmt: str, env: Environment, detail: bool = False) -> None:
@@ -500,7 +503,7 @@ def _write_and_emit(root, output: Path | None, fmt: str, env: Environment, detai
     else:
         _emit(root, fmt, env, detail)
         if output is not None:
-            env.stderr.print(f"wrote {output}")
+            _plain(env.stderr, f"wrote {output}")
 
 
 def _writing(output: Path, write) -> None:
@@ -552,7 +555,7 @@ def run(argv: list[str] | None = None, env: Environment | None = None) -> int:
         env.stderr.print("terminated")
         return 143
     except GraspcliError as exc:
-        env.stderr.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
+        _plain(env.stderr, f"error: {exc}")
         return int(exc.exit_status)
     except click.exceptions.Abort:
         env.stderr.print("aborted")
@@ -568,8 +571,7 @@ def run(argv: list[str] | None = None, env: Environment | None = None) -> int:
     except Exception as exc:  # a bug: say so in one line; the traceback only on request
         if os.environ.get("GRASPCLI_DEBUG"):
             raise
-        env.stderr.print(f"internal error: {type(exc).__name__}: {exc} (set GRASPCLI_DEBUG=1 for the traceback)",
-                         markup=False)
+        _plain(env.stderr, f"internal error: {type(exc).__name__}: {exc} (set GRASPCLI_DEBUG=1 for the traceback)")
         return int(ExitStatus.ERROR)
     finally:
         _restore_sigterm(previous)

@@ -29,13 +29,14 @@ import numpy as np
 
 from graspcli import FORMAT_VERSION, __version__
 from graspcli.errors import NumericalError, SpecError
+from graspcli.limits import MAX_SWEEP_POINTS
 from graspcli.results import Group, units_text
 from graspcli.spec.build import spec_from_document
 from graspcli.spec.load import Document, join_path, parse_yaml
 from graspcli.spec.model import GraspSpec
 
 CHUNK = 50_000  # points per vectorized evaluation: bounds the memory of the stacked matrices
-MAX_POINTS = 10_000_000  # a grid larger than this would not fit the figures in memory
+MAX_POINTS = MAX_SWEEP_POINTS  # a grid larger than this would not fit the figures in memory
 BISECTION_STEPS = 40
 
 _TOKEN = re.compile(r"([^.\[\]]+)|\[(\d+|\*)\]")

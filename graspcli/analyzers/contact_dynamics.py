@@ -24,6 +24,7 @@ import itertools
 
 import numpy as np
 
+from graspcli.analyzers import tolerance as tol
 from graspcli.errors import NumericalError, SpecError
 from graspcli.results import Group
 
@@ -448,13 +449,14 @@ def equilibrium_residual(grasp, C: np.ndarray, F: np.ndarray, rtol: float) -> di
     U, sigma, _ = np.linalg.svd(C[:, :, 2].T)  # columns z1, z2
     normals = U[:, :int(np.sum(sigma > 1e-9 * sigma[0]))]  # basis of span(z1, z2)
     residual = net_torque - normals @ (normals.T @ net_torque)
-    f_scale = np.max(np.linalg.norm(F, axis=-1))
-    t_scale = f_scale * max(np.max(np.linalg.norm(arms, axis=-1)), 1e-300)
-    force_rel = float(np.linalg.norm(net_force) / f_scale)
-    torque_rel = float(np.linalg.norm(residual) / t_scale)
+    f_scale = float(np.max(tol.norm(F)))
+    t_scale = f_scale * max(float(np.max(tol.norm(arms))), 1e-300)
+    f_res, t_res = float(tol.norm(net_force)), float(tol.norm(residual))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        force_rel, torque_rel = f_res / f_scale, t_res / t_scale
     return {"net_force": net_force, "net_torque": net_torque, "torque_residual": residual,
             "force_rel": force_rel, "torque_rel": torque_rel,
-            "balanced": force_rel <= rtol and torque_rel <= rtol}
+            "balanced": bool(tol.within(f_res, f_scale, rtol) and tol.within(t_res, t_scale, rtol))}
 
 
 def special_class(grasp, C, r, F, kappa, K_r, M11, R22, k: int, opts: dict) -> dict | None:
@@ -614,10 +616,9 @@ def equilibrium_balanced(C: np.ndarray, positions: np.ndarray, com: np.ndarray, 
     U, sigma, _ = np.linalg.svd(C[:, :, 2].T)
     normals = U[:, :int(np.sum(sigma > 1e-9 * sigma[0]))]  # basis of span(z1, z2): friction takes it
     residual = net_torque - (net_torque @ normals) @ normals.T
-    f_scale = np.max(np.linalg.norm(F, axis=-1), axis=-1)
-    t_scale = f_scale * np.maximum(np.max(np.linalg.norm(arms, axis=-1), axis=-1), 1e-300)
-    return ((np.linalg.norm(net_force, axis=-1) / f_scale <= rtol)
-            & (np.linalg.norm(residual, axis=-1) / t_scale <= rtol))
+    f_scale = np.max(tol.norm(F), axis=-1)
+    t_scale = f_scale * np.maximum(np.max(tol.norm(arms), axis=-1), 1e-300)
+    return tol.within(tol.norm(net_force), f_scale, rtol) & tol.within(tol.norm(residual), t_scale, rtol)
 
 
 def _eigenvalues_rows(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -23,6 +23,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from graspcli.analyzers import tolerance as tol
 from graspcli.analyzers.eigen import definiteness_verdict, sorted_eigh
 from graspcli.errors import NumericalError, SpecError
 from graspcli.results import Group, stiffness_units
@@ -500,10 +501,10 @@ def _check_equilibrium(spec, grasp, opts, forces, residual) -> tuple[bool, float
     """Is the state balanced within tolerance? SpecError (exit 2) when not, unless allowed."""
     rtol = float(opts["equilibrium_rtol"])
     mg = grasp.mass * grasp.g
-    f_scale = max(mg, float(np.max(np.linalg.norm(forces, axis=-1))))
+    f_scale = max(mg, float(np.max(tol.norm(forces))))
     reach = max(float(np.max(grasp.r)), grasp.cog_r)
-    f_tol, m_tol = rtol * f_scale, rtol * f_scale * reach
-    balanced = bool(np.linalg.norm(residual[:3]) <= f_tol and np.linalg.norm(residual[3:]) <= m_tol)
+    f_tol, m_tol = max(rtol * f_scale, tol.FLOOR), max(rtol * f_scale * reach, tol.FLOOR)
+    balanced = bool(tol.norm(residual[:3]) <= f_tol and tol.norm(residual[3:]) <= m_tol)
     if not balanced and not opts.get("allow_unbalanced", False):
         F, Mo = residual[:3], residual[3:]
         in_plane = math.hypot(F[0], F[1]) > f_tol or abs(Mo[2]) > m_tol
@@ -791,11 +792,10 @@ def balanced_states(forces, residual, r, cog_r, mass, g, rtol: float) -> np.ndar
     L = max(max r_i, r_g) (m); ``forces`` (..., n, 3) N, ``residual`` (..., 6) N and N·m,
     ``r`` (..., n) m, ``cog_r``, ``mass`` (...) m, kg, ``g`` m/s²; bool (...).
     """
-    f_scale = np.maximum(np.asarray(mass, float) * g, np.max(np.linalg.norm(forces, axis=-1), axis=-1))
+    f_scale = np.maximum(np.asarray(mass, float) * g, np.max(tol.norm(forces), axis=-1))
     reach = np.maximum(np.max(r, axis=-1), cog_r)
-    f_tol, m_tol = rtol * f_scale, rtol * f_scale * reach
-    return ((np.linalg.norm(residual[..., :3], axis=-1) <= f_tol)
-            & (np.linalg.norm(residual[..., 3:], axis=-1) <= m_tol))
+    return tol.within(tol.norm(residual[..., :3]), f_scale, rtol) & tol.within(tol.norm(residual[..., 3:]),
+                                                                                f_scale * reach, rtol)
 
 
 def theorem1_verdicts(params, tilde, x, rtol: float) -> np.ndarray:

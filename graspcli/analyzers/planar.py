@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from graspcli import kinematics as kin
+from graspcli.analyzers import tolerance as tol
 from graspcli.errors import NumericalError
 
 from graspcli.spec.model import PlanarFinger
@@ -353,10 +354,11 @@ def grasp_wrench(fingers: list[FingerInputs], G_o: np.ndarray) -> np.ndarray:
 
 def balanced(G: np.ndarray, fingers: list[FingerInputs], rtol: float) -> np.ndarray:
     """Whether G is zero within rtol of the largest contact force (and that force times the
-    largest contact distance for the moment), batched over the leading shape."""
-    force = np.max(np.stack(np.broadcast_arrays(*[np.linalg.norm(fi.w[..., :2], axis=-1) for fi in fingers])),
-                   axis=0)
-    reach = max(float(np.max(np.linalg.norm(fi.tip_in_object[..., :2, 2], axis=-1))) for fi in fingers)
+    largest contact distance for the moment), with the absolute floor of
+    :mod:`graspcli.analyzers.tolerance`, batched over the leading shape."""
+    force = np.max(np.stack(np.broadcast_arrays(*[tol.norm(fi.w[..., :2]) for fi in fingers])), axis=0)
+    reach = max(float(np.max(tol.norm(fi.tip_in_object[..., :2, 2]))) for fi in fingers)
     moment = force * max(reach, 1e-12)
-    return (np.all(np.abs(G[..., :2]) <= rtol * force[..., None], axis=-1)) & (np.abs(G[..., 2]) <= rtol * moment)
+    return (np.all(tol.within(np.abs(G[..., :2]), force[..., None], rtol), axis=-1)
+            & tol.within(np.abs(G[..., 2]), moment, rtol))
 

@@ -23,6 +23,8 @@ from __future__ import annotations
 import math
 import re
 
+from graspcli.limits import MAX_EXPRESSION_DEPTH, MAX_EXPRESSION_LENGTH
+
 UNITS = {
     "angle": {"rad": 1.0, "deg": math.pi / 180.0},
     "length": {"m": 1.0, "cm": 0.01, "mm": 0.001},
@@ -31,7 +33,7 @@ UNITS = {
 _TOKEN = re.compile(r"\s*(?:(\d+\.?\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?)|([A-Za-z_]+)|(.))")
 
 
-MAX_DEPTH = 100  # nesting of parentheses and signs; deeper is not a number anyone writes
+MAX_DEPTH = MAX_EXPRESSION_DEPTH  # nesting of parentheses and signs; deeper is not a number anyone writes
 
 
 class ExpressionError(ValueError):
@@ -143,6 +145,9 @@ def parse_quantity(value, kind: str | None = None) -> float:
         except OverflowError:
             raise ExpressionError(f"number too large: {str(value)[:20]}…") from None
     elif isinstance(value, str):
+        if len(value) > MAX_EXPRESSION_LENGTH:
+            raise ExpressionError(f"expression longer than {MAX_EXPRESSION_LENGTH:,} characters (the limit): "
+                                  f"{value[:40]!r}…")
         toks = _tokens(value)
         factor = 1.0
         allowed = UNITS.get(kind or "", {})

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from graspcli.limits import MAX_FINGERS
 from graspcli.spec.fields import ANGLE, LENGTH, obj, quantity, vector
 from graspcli.spec.load import join_path
 
@@ -67,7 +68,7 @@ FINGER = obj({
    "force, not both.")
 
 SCHEMA = obj({
-    "fingers": {"type": "array", "items": FINGER, "minItems": 3,
+    "fingers": {"type": "array", "items": FINGER, "minItems": 3, "maxItems": MAX_FINGERS,
                 "description": "n ≥ 3 fingers whose contacts are not collinear."},
     "cog": COG,
     "solve_delta_z": {"type": "boolean", "description": "Solve the vertical displacements δ_z (the least change "

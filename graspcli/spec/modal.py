@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from graspcli.limits import MAX_JOINTS
 from graspcli.spec.fields import ANGLE, LENGTH, obj, quantity
 from graspcli.spec.load import join_path
 
@@ -76,7 +77,8 @@ FINGER = obj({
                          "the object frame, e.g. A_0(α) = R_y(α + 90°) R_z(90°) in Sec. 12."},
     "base_position": {**POINT3, "description": "Origin of the base frame in the object frame, m. Omit it to place "
                       "the base so that the fingertip meets its contact."},
-    "joints": {"type": "array", "items": JOINT, "minItems": 1, "description": "The D–H table, base to tip."},
+    "joints": {"type": "array", "items": JOINT, "minItems": 1, "maxItems": MAX_JOINTS,
+               "description": "The D–H table, base to tip."},
     "joint_defaults": obj({"stiffness": JOINT["properties"]["stiffness"],
                            "damping": JOINT["properties"]["damping"]}, (),
                           "Values used by every joint that does not set its own."),

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from graspcli import kinematics as kin
+from graspcli.limits import MAX_FINGERS, MAX_JOINTS
 from graspcli.spec.fields import ANGLE, LENGTH, NAME, POINT2, TRANSFORM, obj, quantity
 from graspcli.spec.load import join_path
 from graspcli.spec.model import Joint, PlanarContact, PlanarFinger, PlanarGrasp
@@ -47,14 +48,14 @@ FINGER = obj({
     "joint_defaults": obj({
         "stiffness": JOINT["properties"]["stiffness"], "damping": JOINT["properties"]["damping"],
         "mass": JOINT["properties"]["mass"]}, (), "Values used by every joint that does not set its own."),
-    "joints": {"type": "array", "items": JOINT, "minItems": 1},
+    "joints": {"type": "array", "items": JOINT, "minItems": 1, "maxItems": MAX_JOINTS},
     "tip": {**TRANSFORM, "description": "Fingertip contact frame Σ_Lf in the last joint's frame (A_Lf^{iN})."},
     "contact": CONTACT,
 }, ("joints", "tip", "contact"), "A finger: a serial chain of joints ending at a fingertip contact.")
 
 SCHEMA = obj({
     "object_pose": {**TRANSFORM, "description": "Object frame (at its centre of mass) in the base frame, A_o^b."},
-    "fingers": {"type": "array", "items": FINGER, "minItems": 1},
+    "fingers": {"type": "array", "items": FINGER, "minItems": 1, "maxItems": MAX_FINGERS},
     "reach_tolerance": obj({
         "position": quantity("m; default 1e-6.", exclusiveMinimum=0),
         "angle": quantity("rad; default 1e-6.", exclusiveMinimum=0)},
