@@ -98,7 +98,10 @@ def _yaml_error(exc: yaml.YAMLError, file: str) -> SpecError:
     if isinstance(exc, yaml.MarkedYAMLError):
         mark = exc.problem_mark or exc.context_mark
         problem = exc.problem or str(exc)
-        return SpecError(f"malformed YAML: {problem}", file=file, line=mark.line + 1 if mark else None,
+        # libyaml stops at a nesting of 1000 while scanning ahead, before the events say so
+        message = (f"mappings and lists nested more than {MAX_NESTING} deep (the limit)"
+                   if "maximum nesting depth" in problem else f"malformed YAML: {problem}")
+        return SpecError(message, file=file, line=mark.line + 1 if mark else None,
                          column=mark.column + 1 if mark else None)
     return SpecError(f"malformed YAML: {' '.join(str(exc).split())}", file=file)
 
