@@ -57,7 +57,8 @@ def replacing_all(paths: Sequence[str | Path], suffix: str = ".tmp") -> Iterator
     try:
         for path in paths:
             remove_stale_temporaries(path.parent)
-            fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.{os.getpid()}@{_HOST}.",
+            # the name is cut so that the temporary's stays within the 255 bytes of a file name
+            fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name[:180]}.{os.getpid()}@{_HOST}.",
                                         suffix=suffix)
             os.close(fd)
             tmps.append(Path(name))
