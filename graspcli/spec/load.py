@@ -81,7 +81,7 @@ def parse_yaml(text: str, file: str) -> Document:
         raise SpecError("the spec is empty (expected a YAML mapping)", file=file)
     doc = Document(data=None)
     counter = [0]
-    doc.data = _build(node, "", doc, loader, file, counter)
+    doc.data = _build(node, "", doc, loader, file, counter, ())
     return doc
 
 
@@ -135,11 +135,21 @@ def _check_size(text: str, file: str) -> None:
         loader.dispose()
 
 
-def _build(node, path: str, doc: Document, loader, file: str, counter: list[int]):
+def _build(node, path: str, doc: Document, loader, file: str, counter: list[int], within: tuple):
+    """Plain data of ``node``; ``within`` holds the collections it is inside (aliases may nest
+    what the text does not, or refer to a collection from inside it)."""
     counter[0] += 1
     if counter[0] > MAX_NODES:
         raise SpecError(f"aliases expand the spec to more than {MAX_NODES:,} values (the limit)", file=file)
     line, col = node.start_mark.line + 1, node.start_mark.column + 1
+    if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)):
+        if any(node is outer for outer in within):
+            raise SpecError("an alias refers to a mapping or list from inside it (a recursive structure)",
+                            file=file, path=path or None, line=line, column=col)
+        within = within + (node,)
+        if len(within) > MAX_NESTING:
+            raise SpecError(f"aliases nest mappings and lists more than {MAX_NESTING} deep (the limit)",
+                            file=file, path=path or None, line=line, column=col)
     doc.positions.setdefault(path, (line, col))
     if node.tag not in _SAFE_TAGS:
         raise SpecError(f"YAML tag {node.tag!r} is not allowed (specs hold plain data only)",
@@ -169,10 +179,10 @@ def _build(node, path: str, doc: Document, loader, file: str, counter: list[int]
                 key = str(key)
             child = join_path(path, key)
             doc.positions[child] = (knode.start_mark.line + 1, knode.start_mark.column + 1)
-            out[key] = _build(vnode, child, doc, loader, file, counter)
+            out[key] = _build(vnode, child, doc, loader, file, counter, within)
         return out
     if isinstance(node, yaml.SequenceNode):
-        return [_build(v, join_path(path, i), doc, loader, file, counter) for i, v in enumerate(node.value)]
+        return [_build(v, join_path(path, i), doc, loader, file, counter, within) for i, v in enumerate(node.value)]
     value = loader.construct_object(node)
     if isinstance(value, float) and not math.isfinite(value):
         raise SpecError(f"expected a finite number, got {node.value}", file=file,

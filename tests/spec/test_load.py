@@ -1,3 +1,5 @@
+import re
+
 import pytest
 
 from graspcli.errors import SpecError
@@ -91,3 +93,15 @@ def test_values_and_nesting_are_limited_with_either_loader(monkeypatch, loader):
 def test_a_lone_surrogate_is_an_input_error_not_a_crash():
     with pytest.raises(SpecError, match="Unicode"):
         parse_yaml("a: \ud800\n", "f.yaml")
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("a: &x [*x]\n", "recursive structure"),
+    ("a: &x {b: *x}\n", "recursive structure"),
+    ("a: &x {b: 1, c: {<<: *x}}\n", "recursive structure"),
+    ("k0: &k0 [1]\n" + "".join(f"k{i}: &k{i} [*k{i - 1}]\n" for i in range(1, 300)),
+     f"aliases nest mappings and lists more than {limits.MAX_NESTING} deep"),
+])
+def test_aliases_that_recurse_or_nest_too_deep_are_input_errors_not_a_recursion_error(text, fragment):
+    with pytest.raises(SpecError, match=re.escape(fragment)):
+        parse_yaml(text, "f.yaml")
