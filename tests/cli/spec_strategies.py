@@ -139,3 +139,27 @@ def mutated_specs(draw) -> dict:
             value = parent[key] * factor
             parent[key] = value if math.isfinite(value) else parent[key]
     return data
+
+
+TEXTS = {p.name: p.read_text() for p in sorted(SPECS.glob("*.yaml"))}
+#: Characters that change what YAML reads: structure, anchors and aliases, tags, quotes, tabs.
+YAML_CHARACTERS = list("[]{}:,-&*!|>'\"#%@`\t\n ") + ["!!python/object:os.system", "&a ", "*a", "<<: *a\n",
+                                                       "\x00", "\ufeff", "\u2028", "💯", "\ud7ff"]
+
+
+@st.composite
+def mutated_texts(draw) -> str:
+    """An example spec's text with one to four characters (or YAML tokens) inserted, deleted
+    or replaced at random places: malformed YAML, anchors, tags, control characters."""
+    text = TEXTS[draw(st.sampled_from(sorted(TEXTS)))]
+    for _ in range(draw(st.integers(1, 4))):
+        i = draw(st.integers(0, len(text)))
+        op = draw(st.sampled_from(["insert", "delete", "replace"]))
+        piece = draw(st.sampled_from(YAML_CHARACTERS))
+        if op == "insert":
+            text = text[:i] + piece + text[i:]
+        elif op == "delete":
+            text = text[:i] + text[i + 1:]
+        else:
+            text = text[:i] + piece + text[i + 1:]
+    return text

@@ -21,7 +21,7 @@ from rich.console import Console
 
 from graspcli.cli import Environment, run
 from graspcli.spec.schema import spec_schema
-from spec_strategies import EXAMPLES, from_schema, mutated_specs
+from spec_strategies import EXAMPLES, from_schema, mutated_specs, mutated_texts
 
 EXAMPLE_COUNT = int(os.environ.get("GRASPCLI_HYPOTHESIS_EXAMPLES", "15"))
 SETTINGS = settings(max_examples=EXAMPLE_COUNT, deadline=None, database=None, print_blob=True,
@@ -69,6 +69,12 @@ def test_a_mutated_example_is_a_result_or_a_clean_error_and_its_reserialised_cop
     first = analyze(dump(data, flow=False))
     second = analyze(dump(data, flow=True))  # flow style, keys sorted: the same data
     assert (first[0], first[1]) == (second[0], second[1]), (first, second)
+
+
+@SETTINGS
+@given(mutated_texts())
+def test_an_example_with_a_few_characters_changed_is_a_result_or_a_clean_error(text):
+    analyze(text)
 
 
 def test_every_example_spec_and_its_reserialised_copy_give_the_same_verdicts():
