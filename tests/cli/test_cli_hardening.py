@@ -140,11 +140,11 @@ def test_a_spec_of_300k_keys_is_refused_in_well_under_a_second_with_the_real_rea
     spec = tmp_path / "big.yaml"
     spec.write_text("format_version: 1\n" + "".join(f"k{i:06d}: {i}\n" for i in range(300_000)))
     assert 4_000_000 < spec.stat().st_size < limits.MAX_SPEC_BYTES
-    t0 = time.perf_counter()
+    t0 = time.process_time()  # CPU time: a loaded machine stretches the wall clock, not this
     with pytest.raises(SpecError, match=f"more than {limits.MAX_SPEC_VALUES:,} keys and values") as info:
         load_spec(str(spec))
-    elapsed = time.perf_counter() - t0
-    assert elapsed < 1.0, elapsed
+    elapsed = time.process_time() - t0
+    assert elapsed < 1.0, elapsed  # about 0.2 s; the pure Python composer took 75 s
     assert "alias" not in str(info.value) and info.value.line is not None
     code, _, err = call("analyze", str(spec))
     assert code == 2 and "keys and values (the limit)" in err
