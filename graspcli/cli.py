@@ -390,13 +390,13 @@ def _batch_report(env: Environment, report) -> None:
     computed = sum(o.status != "not run" and not o.resumed for o in report.outcomes)
     rate = f", {computed / report.elapsed_s:.1f} specs/s" if report.elapsed_s > 0 and computed else ""
     _plain(env.stdout, f"{len(report.specs)} specs: {counts}{resumed} in {report.elapsed_s:.1f} s{rate} "
-                     f"on {report.backend}; summary in {report.outdir / 'summary.csv'} and summary.h5")
+                       f"on {report.backend}; summary in {report.outdir / 'summary.csv'} and summary.h5")
     if report.signal is not None:
         import signal as _signal
 
         done = len(report.specs) - report.count("not run")
         _plain(env.stderr, f"interrupted by {_signal.Signals(report.signal).name}: {done} of {len(report.specs)} "
-                         f"specs done; run the same command with --resume to finish")
+                           f"specs done; run the same command with --resume to finish")
     elif report.stopped == "fail-fast":
         _plain(env.stderr, f"stopped at the first failure (--fail-fast): {report.count('not run')} specs not run")
 
