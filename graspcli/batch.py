@@ -50,7 +50,7 @@ import numpy as np
 
 from graspcli import FORMAT_VERSION, __version__, pipeline
 from graspcli.errors import ExitStatus, GraspcliError, NumericalError, SpecError
-from graspcli.io.atomic import describe_os_error, os_error, replacing_all, write_bytes
+from graspcli.io.atomic import describe_os_error, os_error, replacing_all, temporary_prefix, write_bytes
 from graspcli.io.hdf5 import write_result
 from graspcli.results import Array, Group, units_text
 from graspcli.spec import load_spec, read_source
@@ -654,7 +654,7 @@ def run_batch(specs: Sequence[SpecFile], outdir: Path, backend, *, resume: bool 
 def _check_writable_folder(outdir: Path) -> None:
     """Refuse an output folder no file can be created in, before any spec is analyzed."""
     try:
-        fd, probe = tempfile.mkstemp(dir=outdir, prefix=f".graspcli-probe.{os.getpid()}.")
+        fd, probe = tempfile.mkstemp(dir=outdir, prefix=temporary_prefix("graspcli-probe"))
     except OSError as exc:
         raise BatchSetupError(f"cannot write into the output folder {str(outdir)!r}: "
                               f"{describe_os_error(exc)}") from None

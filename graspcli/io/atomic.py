@@ -57,9 +57,7 @@ def replacing_all(paths: Sequence[str | Path], suffix: str = ".tmp") -> Iterator
     try:
         for path in paths:
             remove_stale_temporaries(path.parent)
-            # the name is cut so that the temporary's stays within the 255 bytes of a file name
-            fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name[:180]}.{os.getpid()}@{_HOST}.",
-                                        suffix=suffix)
+            fd, name = tempfile.mkstemp(dir=path.parent, prefix=temporary_prefix(path.name), suffix=suffix)
             os.close(fd)
             tmps.append(Path(name))
         yield tmps
@@ -79,6 +77,12 @@ def replacing_all(paths: Sequence[str | Path], suffix: str = ".tmp") -> Iterator
         raise
     for folder in {p.parent for p in paths}:
         _fsync_dir(folder)
+
+
+def temporary_prefix(name: str) -> str:
+    """The start of a temporary file's name for target ``name``: ``.NAME.PID@HOST.`` (the name
+    cut so that the whole stays within the 255 bytes of a file name)."""
+    return f".{name[:180]}.{os.getpid()}@{_HOST}."
 
 
 def write_bytes(path: str | Path, data: bytes) -> None:
