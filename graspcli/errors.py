@@ -7,6 +7,8 @@ CLI turns these into one-line messages in one place (``graspcli.cli``); nothing 
 
 from __future__ import annotations
 
+import errno as errno_codes
+import os
 from enum import IntEnum
 
 
@@ -80,3 +82,34 @@ class ResultFileError(GraspcliError):
     """A file that is not a readable graspcli result (or of another format version)."""
 
     exit_status = ExitStatus.INVALID_INPUT
+
+
+class WriteError(GraspcliError):
+    """An output that could not be written: names the file and the reason.
+
+    Exit status 2 when the path is at fault (no permission, a read-only file system, no such
+    folder: the user's to fix like any input), 1 when the machine is (no space left on device,
+    an I/O error).
+
+    >>> str(WriteError("out/r.h5", OSError(28, "No space left on device")))
+    'out/r.h5: cannot write: no space left on device'
+    >>> int(WriteError("out/r.h5", OSError(13, "Permission denied")).exit_status)
+    2
+    """
+
+    def __init__(self, file: str, exc: OSError, note: str = ""):
+        self.file = str(file)
+        self.reason = describe_os_error(exc)
+        self.exit_status = ExitStatus.INVALID_INPUT if exc.errno in PATH_ERRNOS else ExitStatus.ERROR
+        super().__init__(f"{self.file}: cannot write: {self.reason}" + (f"; {note}" if note else ""))
+
+
+def describe_os_error(exc: OSError) -> str:
+    """"no space left on device" — the errno's message, in lower case as in a sentence."""
+    text = os.strerror(exc.errno) if exc.errno else (exc.strerror or str(exc))
+    return text[:1].lower() + text[1:]
+
+
+#: Errors of the output path itself (the user's to fix, exit 2) rather than of the machine.
+PATH_ERRNOS = frozenset({errno_codes.EACCES, errno_codes.EPERM, errno_codes.EROFS, errno_codes.ENOENT,
+                         errno_codes.ENOTDIR, errno_codes.EISDIR, errno_codes.ENAMETOOLONG, errno_codes.ELOOP})
