@@ -3,9 +3,8 @@
 format_version: 1
 name: example-1
 description: >
-  Two fingers of four revolute joints (L = 0.02 m links, L_f = 0.005 m fingertips) hold an
-  object of half-width L_o = 0.02 m; kappa_o = 100 1/m, kappa_f = 200 1/m, 10 N grip,
-  joint springs 10 N·m/rad, no masses (horizontal plane).
+  Two 4-joint fingers (0.02 m links, 0.005 m tips) hold an object of half-width 0.02 m; kappa_o = 100 1/m, kappa_f = 200 1/m, 10 N grip, joints 10 N·m/rad.
+  As in the paper: unstable under sliding contact (expected), stable under rolling.
 gravity: [0, 0]
 object:
   mass: 0

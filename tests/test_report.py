@@ -120,7 +120,7 @@ def test_report_puts_units_in_the_header_row_column_or_each_entry():
     assert re.search(r"0 \[N\]\s+1 \[m\]", text)
     assert re.search(r"1\.000\s+1\.000\s+kg *\n", text) and re.search(r"1\.000\s+1\.000\s+s *\n", text)
     assert "1.000 N/rad" in text and "1.000 N·m/rad" in text
-    assert re.search(r"2\s+3\.000\s+rad", text)
+    assert "vector: 0=1.000 m, 1=2.000 m, 2=3.000 rad" in text  # a short vector on one line
 
 
 def test_report_summarises_arrays_larger_than_12_on_a_side():
