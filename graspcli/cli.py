@@ -62,6 +62,9 @@ def cli() -> None:
     """
 
 
+BRIEF_HELP = ("One tab-separated line per analyzer, for scripts: spec, analyzer, verdict, margin, "
+              "margin units, reason.")
+
 ANALYZER_HELP = "Run only this analyzer (repeatable): sliding, rolling, gravity-spring, contact-dynamics, modal. Default: those the spec names under analyses, or every one its model sections support."
 
 
@@ -74,7 +77,8 @@ ANALYZER_HELP = "Run only this analyzer (repeatable): sliding, rolling, gravity-
               help="text: a report for people; json: the whole result tree on stdout, full precision.")
 @click.option("--detail", is_flag=True, help="Report every matrix (per finger: J, E_q, C, D, Q, conditions, "
               "parameter effects), not just the verdicts and the grasp matrices.")
-def analyze(spec: str, output: Path | None, analyzers: tuple[str, ...], fmt: str, detail: bool) -> None:
+@click.option("--brief", is_flag=True, help=BRIEF_HELP)
+def analyze(spec: str, output: Path | None, analyzers: tuple[str, ...], fmt: str, detail: bool, brief: bool) -> None:
     """Analyze the grasp in SPEC (a YAML file, or - for stdin) and report the verdicts.
 
     \b
@@ -84,12 +88,13 @@ def analyze(spec: str, output: Path | None, analyzers: tuple[str, ...], fmt: str
     from graspcli.spec import load_spec
 
     env = _env()
+    style = _text_style(fmt, detail, brief)
     if output is not None:
         _check_writable(output, spec)
     model = load_spec(spec)
     root = pipeline.analyze(model, analyzers)
     root.children["provenance"] = pipeline.provenance(model)
-    _write_and_emit(root, output, fmt, env, detail)
+    _write_and_emit(root, output, fmt, env, style, source=spec if spec != "-" else "")
 
 
 @cli.command()
@@ -138,11 +143,13 @@ def schema() -> None:
 @click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True,
               help="text report or the JSON tree.")
 @click.option("--detail", is_flag=True, help="Report every matrix, not just the verdicts and grasp matrices.")
-def report(result: Path, fmt: str, detail: bool) -> None:
+@click.option("--brief", is_flag=True, help=BRIEF_HELP)
+def report(result: Path, fmt: str, detail: bool, brief: bool) -> None:
     """Re-render a result file: from `analyze -o`, `sweep -o`, or a batch's files and summary.h5."""
     from graspcli.io.hdf5 import read_result
 
-    _emit(read_result(result), fmt, _env(), detail)
+    style = _text_style(fmt, detail, brief)
+    _emit(read_result(result), fmt, _env(), style, source=str(result))
 
 
 @cli.command()
@@ -470,19 +477,32 @@ def _diff_table(env: Environment, result) -> None:
                      markup=False, highlight=False)
 
 
-def _emit(root, fmt: str, env: Environment, detail: bool = False) -> None:
+def _text_style(fmt: str, detail: bool, brief: bool) -> str:
+    """"summary", "detail" or "brief"; the flags exclude each other and JSON."""
+    if detail and brief:
+        raise click.UsageError("--detail and --brief exclude each other")
+    if fmt == "json" and (detail or brief):
+        raise click.UsageError("--detail and --brief shape the text report; --format json is always the whole tree")
+    return "detail" if detail else ("brief" if brief else "summary")
+
+
+def _emit(root, fmt: str, env: Environment, style: str = "summary", source: str = "") -> None:
     if fmt == "json":
         from graspcli.io.jsonio import result_to_json
 
         env.stdout.file.write(result_to_json(root) + "\n")
         env.stdout.file.flush()
     else:
-        from graspcli.report import render_report, render_summary
+        from graspcli.report import render_brief, render_report, render_summary
 
-        (render_report if detail else render_summary)(root, env.stdout)
+        if style == "brief":
+            render_brief(root, env.stdout, source)
+        else:
+            (render_report if style == "detail" else render_summary)(root, env.stdout)
 
 
-def _write_and_emit(root, output: Path | None, fmt: str, env: Environment, detail: bool = False) -> None:
+def _write_and_emit(root, output: Path | None, fmt: str, env: Environment, style: str = "summary",
+                    source: str = "") -> None:
     """Write the result file (if asked) and print the report or JSON. JSON is encoded first, so
     a tree that cannot be encoded fails before any file is written."""
     text = None
@@ -498,7 +518,7 @@ def _write_and_emit(root, output: Path | None, fmt: str, env: Environment, detai
         env.stdout.file.write(text)
         env.stdout.file.flush()
     else:
-        _emit(root, fmt, env, detail)
+        _emit(root, fmt, env, style, source)
         if output is not None:
             env.stderr.print(f"wrote {output}")
 

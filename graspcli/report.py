@@ -125,8 +125,9 @@ def render_brief(root: Group, console: Console, source: str = "") -> None:
         reason = _reason(child) or ""
         number = "nan" if margin is None else repr(float(margin))
         fields = [source, name, _fmt(child.attrs["verdict"]), number, units, reason]
-        console.print("\t".join(f.replace("\t", " ").replace("\n", " ") for f in fields),
-                      markup=False, highlight=False, soft_wrap=True)
+        # straight to the file: rich would expand the tabs to spaces
+        console.file.write("\t".join(f.replace("\t", " ").replace("\n", " ") for f in fields) + "\n")
+    console.file.flush()
 
 
 # --- the headline ------------------------------------------------------------------------
@@ -630,7 +631,8 @@ def _array(name: str, array: Array, width: int = 80, fit: bool = False) -> Rende
         corner = name if not (title_units or array.description) else ""
         table.add_column(Text(corner, style="bold"), style="dim", justify="left" if corner else "right")
         for j in range(cols):
-            header = f"{col_names[j]} [{units[j]}]" if layout == "col" and units[j] else col_names[j]
+            header = (f"{col_names[j]} [{units[j]}]" if layout == "col" and units[j] and units[j] != "bool"
+                      else col_names[j])
             table.add_column(Text(header), justify=justify)
         if layout == "row":
             table.add_column(Text("units"))

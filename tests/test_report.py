@@ -11,7 +11,7 @@ from rich.console import Console
 
 from graspcli import FORMAT_VERSION
 from graspcli.report import eng, render_report
-from graspcli.results import POSE_UNITS, Group, stiffness_units
+from graspcli.results import POSE_UNITS, Array, Group, stiffness_units
 
 SHA = "ab15e2d93f0fab80c287df536321de32409c844893d5bf6a6129c2f464fa8de6"
 
@@ -212,3 +212,168 @@ def test_summary_shows_a_group_whole_when_it_names_nothing_to_summarise():
     console = Console(file=io.StringIO(), width=100, color_system=None)
     render_summary(root, console)
     assert "rolling" in console.file.getvalue()
+
+
+# --- the answer first: headline, undecided verdicts, 80 columns --------------------------
+
+def _cli(*argv: str, width: int = 80) -> str:
+    from graspcli.cli import Environment, run
+
+    env = Environment(stdout=Console(file=io.StringIO(), width=width, color_system=None),
+                      stderr=Console(file=io.StringIO(), width=width, color_system=None))
+    assert run(list(argv), env) == 0
+    return env.stdout.file.getvalue()
+
+
+def _planar_group(verdict: str, eigenvalues, vectors, **attrs) -> Group:
+    from graspcli.results import POSE_LABELS
+
+    g = Group(attrs={"verdict": verdict, **attrs})
+    grasp = g.group("grasp")
+    grasp.add("stiffness", np.diag(eigenvalues), stiffness_units(), labels=(POSE_LABELS, POSE_LABELS))
+    grasp.add("eigenvalues", eigenvalues, "mixed (N/m, N/rad, N·m/rad)", labels=(("λ1", "λ2", "λ3"),))
+    grasp.add("eigenvectors", vectors, "1", labels=(POSE_LABELS, ("λ1", "λ2", "λ3")))
+    return g
+
+
+def test_example1_default_report_fits_80_by_50_and_opens_each_section_with_verdict_margin_and_reason():
+    from conftest import SPECS
+    from rich.cells import cell_len
+
+    lines = _cli("analyze", str(SPECS / "example1.yaml")).splitlines()
+    assert len(lines) <= 50
+    assert max(cell_len(line.rstrip()) for line in lines) <= 80
+    for name, first in (("sliding", "verdict: unstable — stiffness -1.414e3 N/m along y (translation)"),
+                        ("rolling", "verdict: stable — stiffness 3.349 N·m/rad along ζ (rotation)")):
+        title = next(i for i, line in enumerate(lines) if re.match(rf"─+ {name} — ", line))
+        assert lines[title + 1] == first
+
+
+def test_example1_detail_keeps_every_array_of_the_tree():
+    from conftest import SPECS
+    from graspcli import pipeline
+    from graspcli.spec import load_spec
+
+    text = _cli("analyze", str(SPECS / "example1.yaml"), "--detail", width=80)
+    root = pipeline.analyze(load_spec(str(SPECS / "example1.yaml")))
+    names = {path.rsplit("/", 1)[-1] for path, node in root.walk() if isinstance(node, Array)
+             and not path.startswith("/spec")}
+    assert {"jacobian", "E_q", "C", "D", "Q", "U_aa", "schur", "eigenvectors"} <= names
+    for name in names - {"eigenvectors"}:  # eigenvectors share the eigenvalues' table
+        assert re.search(rf"(^|\s){re.escape(name)}( \[|:| —|\s)", text, re.M), name
+    assert "eigenvector components by row" in text
+
+
+def test_every_example_spec_reports_within_80_columns_with_whole_section_titles():
+    from conftest import SPECS
+    from graspcli import pipeline
+    from graspcli.spec import load_spec
+    from rich.cells import cell_len
+
+    for spec in sorted(SPECS.glob("*.yaml")):
+        for flags in ((), ("--detail",)):
+            text = _cli("analyze", str(spec), *flags)
+            assert max(cell_len(line.rstrip()) for line in text.splitlines()) <= 80, (spec, flags)
+            flat = " ".join(text.split())
+            root = pipeline.analyze(load_spec(str(spec)))
+            for name, group in root.children.items():
+                if isinstance(group, Group) and name not in ("spec", "provenance"):
+                    assert " ".join(group.description.split()) in flat, (spec.name, name)
+                    assert "verdict: " + group.attrs["verdict"] in flat, (spec.name, name)
+
+
+def test_headline_takes_the_reason_attr_without_repeating_the_verdict_and_adds_the_margin():
+    from graspcli.report import headline
+
+    g = Group(attrs={"verdict": "unstable", "reason": "unstable: stiffness −1.41e3 N/m along y (translation)",
+                     "margin": -1414.2285, "margin_units": "N/m", "margin_name": "smallest eigenvalue of H"})
+    assert headline(g) == "verdict: unstable — stiffness −1.41e3 N/m along y (translation)"
+    g.attrs["reason"] = "every root has Re λ < 0"
+    assert headline(g) == ("verdict: unstable — every root has Re λ < 0; margin -1.414e3 N/m "
+                           "(smallest eigenvalue of H)")
+    del g.attrs["reason"]
+    g.attrs["verdict_reason"] = "Theorem 1 fails"
+    assert headline(g).startswith("verdict: unstable — Theorem 1 fails; margin -1.414e3 N/m")
+    assert headline(Group(attrs={"verdict": "stable"})) == "verdict: stable"
+    assert headline(Group(attrs={"verdict": "stable", "margin": 2.0, "margin_units": "1/s"})) == \
+        "verdict: stable — margin 2.000 1/s"
+
+
+def test_headline_without_a_reason_names_the_smallest_eigenvalue_and_its_direction():
+    from graspcli.report import headline
+
+    V = np.array([[0.0, 0.0, 1.0], [0.1, 1.0, 0.0], [0.995, -0.1, 0.0]])  # columns: ζ, y, x mostly
+    g = _planar_group("stable", [5.0, 20.0, 3000.0], V, margin=5.0,
+                      margin_units="mixed (N/m, N/rad, N·m/rad)")
+    assert headline(g) == "verdict: stable — stiffness 5.000 N·m/rad along ζ (rotation)"
+    g.attrs.update(margin=20.0, verdict="unstable")
+    assert headline(g) == "verdict: unstable — stiffness 20.00 N/m along y (translation)"
+
+
+def test_an_undecided_verdict_says_which_eigenvalue_lies_within_which_tolerance():
+    from graspcli.report import undecided_note
+
+    g = _planar_group("not guaranteed", [3.4e201, 1e-5, -2e-7], np.eye(3), eigen_tolerance=3.4e192,
+                      margin=-2e-7)
+    note = undecided_note(g)
+    assert "λ2 = 10.00e-6, λ3 = -200.0e-9" in note and "±3.400e192" in note and "eigen_tolerance" in note
+    assert "not guaranteed" in _plain(Group(children={"sliding": g}))
+    assert note in " ".join(_plain(Group(children={"sliding": g})).split())
+    assert undecided_note(_planar_group("stable", [3.0, 2.0, 1.0], np.eye(3), eigen_tolerance=1e-9)) == ""
+
+
+def test_huge_joint_stiffness_report_explains_not_guaranteed(tmp_path, example1_data):
+    import yaml
+
+    for finger in example1_data["planar"]["fingers"]:
+        finger["joint_defaults"]["stiffness"] = 1e200
+    spec = tmp_path / "stiff.yaml"
+    spec.write_text(yaml.safe_dump(example1_data, allow_unicode=True))
+    flat = " ".join(_cli("analyze", str(spec), "--analyzer", "sliding").split())
+    assert re.search(r"not guaranteed: λ2 = \S+, λ3 = \S+ \(grasp/eigenvalues\) lie within ±\S+ "
+                     r"\(eigen_tolerance = eigen_rtol · max \|λ\|\) of zero", flat)
+
+
+def test_mixed_unit_matrices_too_wide_for_their_cells_get_a_legend_of_unit_blocks():
+    from graspcli.results import POSE_UNITS
+
+    units = stiffness_units(np.r_[POSE_UNITS, POSE_UNITS], np.r_[POSE_UNITS, POSE_UNITS])
+    root = Group()
+    labels = ("x", "y", "ζ", "x2", "y2", "ζ2")
+    root.group("m").add("K", np.arange(36.0).reshape(6, 6) * 1e3 + 0.123, units, "six by six",
+                        labels=(labels, labels))
+    text = _plain(root, width=80)
+    assert "K [by block, below] — six by six" in text
+    assert re.search(r"units\s+x,y,x2,y2\s+ζ,ζ2", text) and re.search(r"x,y,x2,y2\s+N/m\s+N/rad", text)
+    assert "N/m" not in text.split("units")[0]  # cells hold numbers only
+    assert "…" not in text.replace("x,y,x2,y2", "")  # no digits lost to an ellipsis
+    wide = _plain(root, width=200)
+    assert "0.123e0" not in wide and "123.0e-3 N/m" in wide  # with room, units stay in the cells
+
+
+def test_flag_columns_with_units_bool_print_true_and_false():
+    root = Group()
+    root.group("g").add("t", np.array([[0.5, 1.0], [0.25, 0.0]]), np.array([["m", "bool"]] * 2),
+                        "flags", labels=(("a", "b"), ("len", "ok")))
+    text = _plain(root)
+    assert re.search(r"a\s+500\.0e-3\s+true", text) and re.search(r"b\s+250\.0e-3\s+false", text)
+    assert "ok [bool]" not in text and "len [m]" in text
+
+
+def test_a_section_title_too_long_for_the_rule_is_written_out_whole():
+    root = Group()
+    long = "a description that is far too long to fit beside the name on one rule of eighty columns"
+    root.group("gravity-spring", long, verdict="stable")
+    text = _plain(root, width=80)
+    assert long in " ".join(text.split()) and "…" not in text
+
+
+def test_brief_is_one_tab_separated_line_per_analyzer():
+    from conftest import SPECS
+
+    lines = _cli("analyze", str(SPECS / "example1.yaml"), "--brief").splitlines()
+    fields = [line.split("\t") for line in lines]
+    assert [f[1] for f in fields] == ["sliding", "rolling"] and all(len(f) == 6 for f in fields)
+    assert fields[0][2] == "unstable" and float(fields[0][3]) == pytest.approx(-1414.2285268544, rel=1e-12)
+    assert fields[0][4] == "N/m" and "along y" in fields[0][5]
+    assert fields[1][:3] == [str(SPECS / "example1.yaml"), "rolling", "stable"] and fields[1][4] == "N·m/rad"

@@ -395,7 +395,7 @@ def analyze(spec, options: dict) -> Group:
     root.attrs.update(
         verdict=verdict, stable=verdict == "stable", verdict_reason=reason, hessian_verdict=hverdict,
         region=region, stable_cone=_cone_text(region, ct, e2, beta_star, r_g),
-        stable_set=_set_text(region, e2), beta_g_star=beta_star, beta_g_star_deg=math.degrees(beta_star),
+        stable_set=_set_text(region, e2), stable_set_empty=region == "never", beta_g_star=beta_star, beta_g_star_deg=math.degrees(beta_star),
         cog_beta_g_deg=math.degrees(b_g), equilibrium=balanced, delta_z_solved=grasp.solve_delta_z,
         n_fingers=len(names), g=g, g_source=grasp.g_source, scaled_eigen_tolerance=eig_tol,
         units_displacement="u = (x, y, z m; roll, pitch, yaw rad), R_o = R_z(yaw) R_y(pitch) R_x(roll)",
@@ -481,13 +481,14 @@ def analyze(spec, options: dict) -> Group:
     rg.add("stable_beta_interval", np.array([beta_star, math.pi]) if math.isfinite(beta_star)
            else np.array([math.nan, math.nan]), "rad", "β_g ∈ (β_g*, π] (closed at 0 when always stable); nan when "
            "empty", labels=(("lo", "hi"),))
-    rg.attrs.update(region=region, beta_g_star=beta_star, beta_g_star_deg=math.degrees(beta_star))
+    rg.attrs.update(region=region, stable_set_empty=region == "never", beta_g_star=beta_star,
+                    beta_g_star_deg=math.degrees(beta_star))
 
     _sweep(root, grasp, opts, sums, M, tilde, r, alpha, k, delta)
 
     root.attrs.update(
         summary="schur/tilde, schur/roots, hessian/eigenvalues, equilibrium/residual, sweep/coarse",
-        summary_attrs="stable_cone, stable_set, region, cog_beta_g_deg, verdict_reason, hessian_verdict, "
+        summary_attrs="stable_cone, stable_set, stable_set_empty, region, cog_beta_g_deg, verdict_reason, hessian_verdict, "
                       "equilibrium, decoupled, sweep_boundary_deg",
     )
     # the figure batch summaries and sweeps report: > 0 where the Hessian is positive definite
@@ -577,8 +578,9 @@ def _sweep(root: Group, grasp, opts, sums, M, tilde, r, alpha, k, delta) -> None
     coarse_x = np.cos(coarse_beta)
     coarse = np.stack([coarse_beta, coarse_x, min_eigenvalue_over_x(sums, M, coarse_x),
                        theorem1_stable(ct, e2, coarse_x).astype(float)], axis=-1)
-    sw.add("coarse", coarse, np.array([["rad", "1", "mixed", "1"]] * len(coarse_beta)),
-           "every 20°: β_g, cos β_g, smallest eigenvalue, stable by Theorem 1 (1/0)",
+    # units "bool": the column is a flag stored as 1.0/0.0 in a float table; the report says true/false
+    sw.add("coarse", coarse, np.array([["rad", "1", "mixed", "bool"]] * len(coarse_beta)),
+           "every 20°: β_g, cos β_g, smallest eigenvalue, stable by Theorem 1 (bool: 1 true, 0 false)",
            labels=(tuple(f"{d:.0f}°" for d in np.degrees(coarse_beta)), ("beta_g", "cos_beta_g", "min_eig", "stable")))
     boundary = sign_change(beta, lam_min)
     sw.attrs.update(points=n, boundary_beta_g=boundary, boundary_beta_g_deg=math.degrees(boundary),

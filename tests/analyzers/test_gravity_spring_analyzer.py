@@ -161,6 +161,22 @@ def test_never_stable_when_the_radial_preload_beats_the_tangential_stiffness(con
     assert res.attrs["region"] == "never" and res.attrs["verdict"] == "unstable"
     assert res.attrs["stable_set"] == "empty" and math.isnan(res.attrs["beta_g_star"])
     assert not np.any(res["sweep/stable_hessian"].data)
+    assert res.attrs["stable_set_empty"] is True and res["region"].attrs["stable_set_empty"] is True
+
+
+def test_stable_set_empty_is_a_plain_false_where_some_cog_direction_is_stable(cone, always):
+    for res in (cone, always):
+        assert res.attrs["stable_set_empty"] is False and res["region"].attrs["stable_set_empty"] is False
+
+
+def test_coarse_table_marks_its_stable_column_bool_and_the_report_prints_true_false():
+    code, stdout, _ = call("analyze", str(CONE))
+    assert code == 0
+    rows = [line.split() for line in stdout.splitlines() if line.strip().startswith(("0°", "20°", "180°"))]
+    assert [r[-1] for r in rows] == ["false", "false", "true"]  # Theorem 1 at β_g = 0°, 20°, 180°
+    res = analyze(load_spec(str(CONE)))["gravity-spring"]
+    assert res["sweep/coarse"].units[0].tolist() == ["rad", "1", "mixed", "bool"]
+    assert set(np.unique(res["sweep/coarse"].data[:, 3])) <= {0.0, 1.0}
 
 
 def test_given_state_far_from_equilibrium_is_exit_2_unless_delta_z_is_solved(tmp_path, cone_data):

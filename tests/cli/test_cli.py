@@ -171,3 +171,13 @@ def test_unbalanced_forces_are_an_input_error_unless_allowed(tmp_path):
     spec.write_text(text.replace("  sliding: {}", "  sliding: {allow_unbalanced: true}"))
     code, stdout, _ = call("analyze", str(spec), "--analyzer", "sliding")
     assert code == 0 and "equilibrium" in stdout
+
+
+def test_brief_works_on_a_stored_result_and_excludes_detail_and_json(tmp_path):
+    out = tmp_path / "r.h5"
+    assert call("analyze", str(SPECS / "example1.yaml"), "-o", str(out))[0] == 0
+    code, stdout, _ = call("report", str(out), "--brief")
+    assert code == 0 and [line.split("\t")[1:3] for line in stdout.splitlines()] == [
+        ["sliding", "unstable"], ["rolling", "stable"]]
+    assert call("analyze", str(SPECS / "example1.yaml"), "--brief", "--detail")[0] == 2
+    assert call("report", str(out), "--brief", "--format", "json")[0] == 2
