@@ -17,14 +17,20 @@ Shape (strict JSON: no ``NaN``/``Infinity`` literals)::
 empty ``(0, 3)`` array keeps its shape, a string array holding ``"nan"`` stays strings);
 a hand-written file may leave them out. Numbers:
 
-* floats are written with ``repr`` precision (they read back bit for bit); NaN and ±∞ are
-  the strings ``"nan"``, ``"inf"``, ``"-inf"``;
+* floats are written with ``repr`` precision (they read back bit for bit);
+* NaN and ±∞ are ``null``, and beside them the object's ``"nonfinite"`` says which each
+  is: in an array ``"nonfinite": {"nan": [[i, j], ...], "inf": [...], "-inf": [...]}``
+  lists the indices of the entries (a complex entry's index ends in ``"re"`` or ``"im"``);
+  in a group ``"nonfinite": {"<attr>": "nan"}`` names the attrs. So a numeric field is
+  always a number or null for any JSON reader, and nothing is lost on reading back. NaN
+  means undefined there (e.g. the angle of an empty stable set, a boundary never crossed);
 * complex numbers are ``{"re": x, "im": y}`` (x, y as floats above);
 * attrs are JSON strings, numbers and booleans (non-finite floats and complex as above);
   a *string* attr that is literally ``"nan"``, ``"inf"`` or ``"-inf"`` is written
-  ``{"str": "nan"}`` so that it does not read back as a float.
+  ``{"str": "nan"}`` (files of earlier versions wrote non-finite numbers as those strings,
+  and they still read back as numbers).
 
-``attrs`` and ``description`` cannot be child names. A 0-d ``units`` array reads back as
+``attrs``, ``description`` and ``nonfinite`` cannot be child names. A 0-d ``units`` array reads back as
 a plain string. Unlike :func:`graspcli.io.hdf5.write_result`, nothing is added to the
 tree: the root has ``format_version`` only if the tree has it, and
 :func:`result_from_json` checks it only when present.
@@ -44,7 +50,7 @@ from graspcli.results import Array, Group
 
 __all__ = ["result_to_json", "result_from_json"]
 
-_RESERVED = ("attrs", "description")
+_RESERVED = ("attrs", "description", "nonfinite")
 _NONFINITE = {"nan": math.nan, "inf": math.inf, "-inf": -math.inf}
 _DATA_KINDS = "biufcU"
 
@@ -96,6 +102,9 @@ def _encode_group(group: Group, where: str) -> dict:
     out: dict[str, Any] = {"attrs": {k: _encode_attr(v, f"{where.rstrip('/')}/{k}") for k, v in group.attrs.items()}}
     if group.description:
         out["description"] = group.description
+    nonfinite = {k: kind for k, v in group.attrs.items() if (kind := _attr_nonfinite(v))}
+    if nonfinite:
+        out["nonfinite"] = nonfinite
     for name, child in group.children.items():
         child_where = f"{where.rstrip('/')}/{name}"
         if name in _RESERVED:
@@ -125,6 +134,10 @@ def _encode_array(array: Array, where: str) -> dict:
     else:
         leaf = int
     out: dict[str, Any] = {"data": _map_nested(data.tolist(), leaf)}
+    if kind in "fc":
+        nonfinite = _array_nonfinite(data)
+        if nonfinite:
+            out["nonfinite"] = nonfinite
     out["units"] = array.units if isinstance(array.units, str) else np.asarray(array.units, dtype=str).tolist()
     if array.description:
         out["description"] = array.description
@@ -149,11 +162,37 @@ def _encode_attr(value: object, where: str) -> object:
     raise TypeError(f"{where}: attr must be str, int, float or bool, got {type(value).__name__}")
 
 
-def _encode_float(x: float) -> Union[float, str]:
+def _encode_float(x: float) -> Union[float, None]:
+    """A finite float as itself, NaN and ±∞ as None (named in the object's ``nonfinite``)."""
     x = float(x)
-    if math.isfinite(x):
-        return x
+    return x if math.isfinite(x) else None
+
+
+def _kind(x: float) -> str:
     return "nan" if math.isnan(x) else ("inf" if x > 0 else "-inf")
+
+
+def _attr_nonfinite(value: object) -> Union[str, dict, None]:
+    """What a non-finite attr was ("nan", "inf", "-inf"; for complex {"re": ...}), else None."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return _kind(value)
+    if isinstance(value, complex):
+        parts = {p: _kind(x) for p, x in (("re", value.real), ("im", value.imag)) if not math.isfinite(x)}
+        return parts or None
+    return None
+
+
+def _array_nonfinite(data: np.ndarray) -> dict:
+    """``{"nan": [index, ...], "inf": [...], "-inf": [...]}`` of a float or complex array."""
+    parts = [(data.real, "re"), (data.imag, "im")] if data.dtype.kind == "c" else [(data, None)]
+    out: dict[str, list] = {}
+    for values, part in parts:
+        for kind, mask in (("nan", np.isnan(values)), ("inf", np.isposinf(values)), ("-inf", np.isneginf(values))):
+            for index in np.argwhere(mask):
+                out.setdefault(kind, []).append([int(i) for i in index] + ([part] if part else []))
+    return out
 
 
 def _encode_complex(z: complex) -> dict:
@@ -207,6 +246,13 @@ def _decode_group(obj: dict, where: str) -> Group:
     if not isinstance(raw_attrs, dict):
         raise _FormatError(f"{prefix}/attrs: expected an object")
     attrs = {k: _decode_attr(v, f"{prefix}/{k}") for k, v in raw_attrs.items()}
+    nonfinite = obj.get("nonfinite", {})
+    if not isinstance(nonfinite, dict):
+        raise _FormatError(f"{prefix}/nonfinite: expected an object")
+    for key, kind in nonfinite.items():
+        if key not in attrs:
+            raise _FormatError(f"{prefix}/nonfinite: names {key!r}, which is not an attr")
+        attrs[key] = _restore_attr(attrs[key], kind, f"{prefix}/nonfinite/{key}")
     description = obj.get("description", "")
     if not isinstance(description, str):
         raise _FormatError(f"{prefix}/description: expected a string")
@@ -223,6 +269,8 @@ def _decode_array(obj: dict, where: str) -> Array:
     try:
         if dtype_name is None:
             data = _infer_array(raw)
+            if "nonfinite" in obj:
+                data = _restore_array(data.astype(complex if data.dtype.kind == "c" else float), obj["nonfinite"], where)
         elif dtype_name == "str":
             data = np.array(raw, dtype=str)
         else:
@@ -234,6 +282,8 @@ def _decode_array(obj: dict, where: str) -> Array:
             elif dtype.kind == "f":
                 raw = _map_nested(raw, _decode_float)
             data = np.array(raw, dtype=dtype)
+        if "nonfinite" in obj:
+            data = _restore_array(data, obj["nonfinite"], where)
         shape = obj.get("shape")
         if shape is not None:
             shape = tuple(shape)
@@ -278,7 +328,43 @@ def _leaves(value: object):
         yield value
 
 
+def _restore_array(data: np.ndarray, nonfinite: object, where: str) -> np.ndarray:
+    """Put the entries ``nonfinite`` names back into ``data`` (whose nulls read as NaN)."""
+    if not isinstance(nonfinite, dict) or not set(nonfinite) <= set(_NONFINITE):
+        raise _FormatError(f"{where}/nonfinite: expected an object with keys among nan, inf, -inf")
+    data = np.array(data)
+    for kind, indices in nonfinite.items():
+        if not isinstance(indices, list):
+            raise _FormatError(f"{where}/nonfinite/{kind}: expected a list of indices")
+        for index in indices:
+            part = index[-1] if isinstance(index, list) and index and isinstance(index[-1], str) else None
+            idx = tuple(index[:-1] if part else index) if isinstance(index, list) else None
+            if idx is None or len(idx) != data.ndim or not all(isinstance(i, int) for i in idx):
+                raise _FormatError(f"{where}/nonfinite/{kind}: bad index {index!r}")
+            try:
+                if part == "im":
+                    data[idx] = complex(data[idx].real, _NONFINITE[kind])
+                elif part == "re":
+                    data[idx] = complex(_NONFINITE[kind], data[idx].imag)
+                else:
+                    data[idx] = _NONFINITE[kind]
+            except IndexError:
+                raise _FormatError(f"{where}/nonfinite/{kind}: index {index!r} outside the data") from None
+    return data
+
+
+def _restore_attr(value: object, kind: object, where: str) -> object:
+    if isinstance(kind, str) and kind in _NONFINITE and value is None:
+        return _NONFINITE[kind]
+    if isinstance(kind, dict) and isinstance(value, complex) and set(kind) <= {"re", "im"}:
+        re_, im_ = (_NONFINITE[kind[p]] if p in kind else getattr(value, a) for p, a in (("re", "real"), ("im", "imag")))
+        return complex(re_, im_)
+    raise _FormatError(f"{where}: {kind!r} does not fit the attr's value {value!r}")
+
+
 def _decode_float(value: object) -> float:
+    if value is None:
+        return math.nan  # a null is named in "nonfinite"; NaN until restored from there
     if isinstance(value, str):
         if value not in _NONFINITE:
             raise ValueError(f"{value!r} is not a number")
@@ -295,6 +381,8 @@ def _decode_complex(value: object) -> complex:
 
 
 def _decode_attr(value: object, where: str) -> object:
+    if value is None:
+        return None  # a non-finite number: the group's "nonfinite" says which
     if isinstance(value, str):
         return _NONFINITE.get(value, value)
     if isinstance(value, (bool, int, float)):
@@ -304,7 +392,7 @@ def _decode_attr(value: object, where: str) -> object:
             return value["str"]
         if set(value) == {"re", "im"}:
             try:
-                return _decode_complex(value)
+                return complex(*(math.nan if value[p] is None else _decode_float(value[p]) for p in ("re", "im")))
             except ValueError as exc:
                 raise _FormatError(f"{where}: {exc}") from exc
     raise _FormatError(f"{where}: unsupported attribute value {json.dumps(value)[:60]}")

@@ -17,6 +17,17 @@ from graspcli.results import Group, stiffness_units
 from result_trees import assert_same_tree, make_sample_tree
 
 
+def test_json_of_earlier_versions_with_nan_strings_still_reads_back():
+    text = '{"attrs": {"b": "nan"}, "x": {"data": [1.0, "inf"], "units": "m", "dtype": "float64", "shape": [2]}}'
+    back = result_from_json(text)
+    assert math.isnan(back.attrs["b"]) and back["x"].data[1] == math.inf
+
+
+def test_json_nonfinite_naming_a_missing_attr_is_a_format_error():
+    with pytest.raises(ResultFileError, match="nonfinite"):
+        result_from_json('{"attrs": {"a": 1.0}, "nonfinite": {"b": "nan"}}')
+
+
 def _strict_loads(text: str):
     """json.loads that refuses the non-standard NaN / Infinity literals."""
     def refuse(name):
@@ -55,20 +66,26 @@ def test_json_keeps_children_and_attrs_in_insertion_order():
     assert list(back.attrs) == ["z", "a"] and list(back.children) == ["zz", "aa"]
 
 
-def test_json_encodes_nan_and_infinities_as_strings_not_null_or_literals():
-    tree = Group(attrs={"margin": float("nan"), "cond": float("inf"), "low": float("-inf")})
+def test_json_writes_nan_and_infinities_as_null_with_what_they_were_beside_them():
+    tree = Group(attrs={"margin": float("nan"), "cond": float("inf"), "low": float("-inf"), "ok": 1.5})
     tree.add("x", [1.0, float("nan"), float("inf"), float("-inf")], "m")
     tree.add("z", [complex(float("nan"), float("-inf"))])
+    tree.add("m", [[1.0, float("nan")], [float("nan"), 2.0]])
     text = result_to_json(tree)
     obj = _strict_loads(text)  # strict JSON: no NaN / Infinity literals
-    assert "null" not in text
-    assert obj["attrs"] == {"margin": "nan", "cond": "inf", "low": "-inf"}
-    assert obj["x"]["data"] == [1.0, "nan", "inf", "-inf"]
-    assert obj["z"]["data"] == [{"re": "nan", "im": "-inf"}]
+    assert '"nan"' not in obj["x"]["data"] and "NaN" not in text and "Infinity" not in text
+    assert obj["attrs"] == {"margin": None, "cond": None, "low": None, "ok": 1.5}
+    assert obj["nonfinite"] == {"margin": "nan", "cond": "inf", "low": "-inf"}
+    assert obj["x"]["data"] == [1.0, None, None, None]
+    assert obj["x"]["nonfinite"] == {"nan": [[1]], "inf": [[2]], "-inf": [[3]]}
+    assert obj["z"]["data"] == [{"re": None, "im": None}]
+    assert obj["z"]["nonfinite"] == {"nan": [[0, "re"]], "-inf": [[0, "im"]]}
+    assert obj["m"]["nonfinite"] == {"nan": [[0, 1], [1, 0]]}
     back = result_from_json(text)
     assert math.isnan(back.attrs["margin"]) and back.attrs["cond"] == math.inf and back.attrs["low"] == -math.inf
     x = back["x"].data
     assert math.isnan(x[1]) and x[2] == math.inf and x[3] == -math.inf and x.dtype == np.float64
+    assert np.isnan(back["m"].data[[0, 1], [1, 0]]).all() and back["m"].data[1, 1] == 2.0
     assert math.isnan(back["z"].data[0].real) and back["z"].data[0].imag == -math.inf
 
 
