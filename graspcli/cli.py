@@ -140,8 +140,8 @@ def schema() -> None:
 
 @cli.command()
 @click.argument("result", type=click.Path(dir_okay=False, path_type=Path), metavar="RESULT.h5")
-@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True,
-              help="text report or the JSON tree.")
+@click.option("--format", "fmt", type=click.Choice(["text", "json", "csv"]), default="text", show_default=True,
+              help="text report, the JSON tree, or (for a sweep or a batch summary.h5) the CSV table.")
 @click.option("--detail", is_flag=True, help="Report every matrix, not just the verdicts and grasp matrices.")
 @click.option("--brief", is_flag=True, help=BRIEF_HELP)
 def report(result: Path, fmt: str, detail: bool, brief: bool) -> None:
@@ -158,10 +158,13 @@ def report(result: Path, fmt: str, detail: bool, brief: bool) -> None:
               help="Vary a spec field over a range; N points, or Nlog for log spacing (repeatable: a grid).")
 @click.option("--values", "lists", multiple=True, metavar="PATH=v1,v2,...", help="Vary a field over listed values.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path),
-              help="Write the grid, the figures at every point and the boundaries to this HDF5 file.")
+              help="Write the grid, the figures at every point and the boundaries to this HDF5 file "
+                   "(opens in xarray: group sweep/<analyzer>); a name ending in .csv writes the tidy CSV "
+                   "table instead (one row per point and analyzer).")
 @click.option("--analyzer", "analyzers", multiple=True, metavar="NAME", help=ANALYZER_HELP)
-@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True,
-              help="text: stable fraction and boundaries; json: the whole result tree.")
+@click.option("--format", "fmt", type=click.Choice(["text", "json", "csv"]), default="text", show_default=True,
+              help="text: stable fraction and boundaries; json: the whole result tree; csv: one row per point "
+                   "and analyzer on stdout.")
 @click.option("--jobs", type=click.IntRange(1), default=1, show_default=True,
               help="Worker processes for fields that cannot be evaluated as stacked arrays.")
 @click.option("--scheduler", metavar="ADDRESS",
@@ -208,7 +211,13 @@ def sweep(spec: str, ranges: tuple[str, ...], lists: tuple[str, ...], output: Pa
     else:
         root = sw.run_sweep(model, axes, analyzers, jobs=jobs, locate_boundary=not no_boundary)
     root.children["provenance"] = pipeline.provenance(model)
+    csv_output = output if output is not None and output.suffix.lower() == ".csv" else None
+    if csv_output is not None:
+        _write_csv(root, csv_output)
+        output = None
     _write_and_emit(root, output, fmt, env)
+    if csv_output is not None:
+        env.stderr.print(f"wrote {csv_output}")
 
 
 @cli.command()
@@ -481,12 +490,32 @@ def _text_style(fmt: str, detail: bool, brief: bool) -> str:
     """"summary", "detail" or "brief"; the flags exclude each other and JSON."""
     if detail and brief:
         raise click.UsageError("--detail and --brief exclude each other")
-    if fmt == "json" and (detail or brief):
-        raise click.UsageError("--detail and --brief shape the text report; --format json is always the whole tree")
+    if fmt != "text" and (detail or brief):
+        raise click.UsageError(f"--detail and --brief shape the text report, not --format {fmt}")
     return "detail" if detail else ("brief" if brief else "summary")
 
 
+def _csv_text(root) -> str:
+    from graspcli.io.csvio import NotATable, result_to_csv
+
+    try:
+        return result_to_csv(root)
+    except NotATable as exc:
+        raise click.UsageError(str(exc)) from None
+
+
+def _write_csv(root, output: Path) -> None:
+    from graspcli.io.atomic import write_bytes
+
+    text = _csv_text(root)
+    _writing(output, lambda: write_bytes(output, text.encode("utf-8")))
+
+
 def _emit(root, fmt: str, env: Environment, style: str = "summary", source: str = "") -> None:
+    if fmt == "csv":
+        env.stdout.file.write(_csv_text(root))
+        env.stdout.file.flush()
+        return
     if fmt == "json":
         from graspcli.io.jsonio import result_to_json
 
@@ -510,6 +539,8 @@ def _write_and_emit(root, output: Path | None, fmt: str, env: Environment, style
         from graspcli.io.jsonio import result_to_json
 
         text = result_to_json(root) + "\n"
+    elif fmt == "csv":
+        text = _csv_text(root)
     if output is not None:
         from graspcli.io.hdf5 import write_result
 

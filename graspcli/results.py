@@ -32,9 +32,18 @@ class Array:
     #: optional names of the entries along each axis, e.g. (("x", "y", "ζ"), ("x", "y", "ζ"));
     #: None, or one entry per axis that is None or a tuple of that axis's length
     labels: tuple | None = None
+    #: optional coordinates of each axis: per axis None or the name of a 1-D sibling array (in
+    #: the same group) of that axis's length; HDF5 stores them as dimension scales, so xarray
+    #: and netCDF tools see named dimensions with coordinates
+    dims: tuple | None = None
 
     def __post_init__(self) -> None:
         self.data = np.asarray(self.data)
+        if self.dims is not None:
+            dims = tuple(None if d is None else str(d) for d in self.dims)
+            if len(dims) != self.data.ndim:
+                raise ValueError(f"dims {dims} do not fit data of {self.data.ndim} dimension(s)")
+            self.dims = dims if any(d is not None for d in dims) else None
         if self.labels is not None:
             labels = tuple(None if a is None else tuple(str(x) for x in a) for a in self.labels)
             if len(labels) != self.data.ndim or any(
@@ -56,9 +65,9 @@ class Group:
     description: str = ""
 
     def add(self, name: str, data, units: Union[str, np.ndarray] = "", description: str = "",
-            labels: tuple | None = None) -> Array:
+            labels: tuple | None = None, dims: tuple | None = None) -> Array:
         """Add (or replace) an array child and return it."""
-        arr = Array(data, units, description, labels)
+        arr = Array(data, units, description, labels, dims)
         self.children[name] = arr
         return arr
 

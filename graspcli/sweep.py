@@ -496,4 +496,43 @@ def run_sweep(spec: GraspSpec, axes: list[Axis], analyzers: tuple[str, ...] = ()
                     shown = ", ".join(f"{v:.6g}" for v in vals[:6]) + (" …" if len(vals) > 6 else "")
                     texts.append(f"{axes[k].path} = {shown} {axes[k].units}".strip())
             g.attrs["boundary"] = "; ".join(texts) if texts else "none within the grid"
+    for name in names:
+        add_coordinates(sweep[name], axes)
     return root
+
+
+# --- files other tools open --------------------------------------------------------------------
+
+def dimension_names(axes: list[Axis]) -> list[str]:
+    """One name per axis for files: the varied field's own name (``kappa_object``), or the
+    whole path made a word (``fingers_0_contact_kappa_object``) when two axes share it."""
+    short = [re.sub(r"\[[^\]]*\]", "", a.path).rsplit(".", 1)[-1] for a in axes]
+    if len(set(short)) == len(short):
+        return short
+    return [re.sub(r"\W+", "_", a.path.replace("[*]", "")).strip("_") for a in axes]
+
+
+def add_coordinates(group: Group, axes: list[Axis]) -> None:
+    """Give one analyzer's per-point arrays coordinates: the axis values (with units) as
+    1-D arrays named by :func:`dimension_names`, first in the group, and ``eigenvalue``
+    (1..k) for the last axis of ``eigenvalues``. In HDF5 they become dimension scales, so
+    ``xarray.open_dataset(file, engine="h5netcdf", group="sweep/<analyzer>")`` has the
+    varied fields as named dimensions."""
+    from graspcli.results import Array
+
+    grid_shape = tuple(len(a.values) for a in axes)
+    names = [n if n not in group.children else f"{n}_field" for n in dimension_names(axes)]
+    coords: dict = {n: Array(a.values, a.units, f"{a.path} ({', '.join(a.targets)})")
+                    for n, a in zip(names, axes)}
+    eig = group.children.get("eigenvalues")
+    if isinstance(eig, Array) and eig.data.shape[:-1] == grid_shape:
+        coords["eigenvalue"] = Array(np.arange(1, eig.data.shape[-1] + 1), "", "eigenvalue number (last axis)")
+    for child in group.children.values():
+        if isinstance(child, Array) and child.data.shape[:len(grid_shape)] == grid_shape:
+            extra = child.data.ndim - len(grid_shape)
+            if extra == 0:
+                child.dims = tuple(names)
+            elif child is eig and extra == 1:
+                child.dims = tuple(names) + ("eigenvalue",)
+    group.children = {**coords, **group.children}
+

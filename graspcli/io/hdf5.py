@@ -10,6 +10,10 @@ Layout (format version :data:`graspcli.FORMAT_VERSION`):
   or a string array of the data's shape) and ``description`` when non-empty; string data is
   a variable-length UTF-8 dataset, complex data h5py's ``(r, i)`` compound; arrays of more
   than :data:`COMPRESS_ABOVE` elements are gzip-compressed;
+* an array's ``dims`` (coordinates per axis: names of 1-D sibling arrays) are HDF5
+  dimension scales: each named sibling is made a scale (``NAME`` its name) and attached to
+  the axis, so netCDF readers (xarray with ``engine="h5netcdf"``) see named dimensions
+  with coordinates; reading takes the attached scales' names back;
 * the root carries the attribute ``format_version``; :func:`write_result` adds it when the
   tree lacks it, so a tree read back has it even if the written one did not.
 
@@ -126,6 +130,29 @@ def _write_group_contents(h5group: h5py.Group, group: Group, attrs: dict, where:
             _write_array(h5group, name, child, child_where)
         else:
             raise TypeError(f"{child_where}: expected a Group or an Array, got {type(child).__name__}")
+    _attach_scales(h5group, group, prefix)
+
+
+def _attach_scales(h5group: h5py.Group, group: Group, prefix: str) -> None:
+    """Make the coordinates the arrays of ``group`` name in ``dims`` dimension scales and
+    attach them (after all children exist, so order in the group does not matter)."""
+    for name, child in group.children.items():
+        if not isinstance(child, Array) or child.dims is None:
+            continue
+        ds = h5group[name]
+        for axis, coord in enumerate(child.dims):
+            if coord is None:
+                continue
+            target = group.children.get(coord)
+            if not isinstance(target, Array) or target.data.ndim != 1 \
+                    or target.data.shape[0] != child.data.shape[axis]:
+                raise ValueError(f"{prefix}/{name}: dims[{axis}] names {coord!r}, which is not a 1-D sibling "
+                                 f"array of length {child.data.shape[axis]}")
+            scale = h5group[coord]
+            if not scale.is_scale:
+                scale.make_scale(coord)
+            if coord != name:
+                ds.dims[axis].attach_scale(scale)
 
 
 def _write_array(parent: h5py.Group, name: str, array: Array, where: str) -> None:
@@ -216,8 +243,17 @@ def _read_array(ds: h5py.Dataset, where: str) -> Array:
     if any(f"labels_{k}" in ds.attrs for k in range(data.ndim)):
         labels = tuple(tuple(_as_str(x) for x in ds.attrs[f"labels_{k}"]) if f"labels_{k}" in ds.attrs else None
                        for k in range(data.ndim))
+    dims = None
+    if "DIMENSION_LIST" in ds.attrs:
+        parent = ds.parent.name.rstrip("/")
+        found = []
+        for axis in range(data.ndim):
+            scales = [s.name for s in ds.dims[axis].values()] if axis < len(ds.dims) else []
+            own = [n.rsplit("/", 1)[-1] for n in scales if n.rsplit("/", 1)[0] == parent]
+            found.append(own[0] if own else None)
+        dims = tuple(found)
     try:
-        return Array(data, units, description, labels)
+        return Array(data, units, description, labels, dims)
     except ValueError as exc:
         raise ResultFileError(f"{where}: {exc}") from None
 

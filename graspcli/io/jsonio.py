@@ -10,6 +10,7 @@ Shape (strict JSON: no ``NaN``/``Infinity`` literals)::
             "units": "N/m" | <nested lists of str, the data's shape>,
             "description": "...",                  only when non-empty
             "labels": [["x", "y", "ζ"], null],     only when set: entry names per axis
+            "dims": ["kappa_object", null],         only when set: coordinate arrays per axis
             "dtype": "float64" | "int64" | "bool" | "complex128" | ... | "str",
             "shape": [3, 3]}
 
@@ -143,6 +144,8 @@ def _encode_array(array: Array, where: str) -> dict:
         out["description"] = array.description
     if array.labels is not None:
         out["labels"] = [None if a is None else list(a) for a in array.labels]
+    if array.dims is not None:
+        out["dims"] = list(array.dims)
     out["dtype"] = "str" if kind == "U" else data.dtype.name
     out["shape"] = list(data.shape)
     return out
@@ -299,8 +302,9 @@ def _decode_array(obj: dict, where: str) -> Array:
         description = obj.get("description", "")
         if not isinstance(description, str):
             raise _FormatError(f"{where}: description must be a string")
-        labels = obj.get("labels")
-        return Array(data, units, description, None if labels is None else tuple(labels))
+        labels, dims = obj.get("labels"), obj.get("dims")
+        return Array(data, units, description, None if labels is None else tuple(labels),
+                     None if dims is None else tuple(dims))
     except _FormatError:
         raise
     except (ValueError, TypeError) as exc:

@@ -313,3 +313,51 @@ def test_axis_labels_round_trip_through_hdf5_and_json(tmp_path):
     write_result(root, path)
     assert read_result(path)["H"].labels == (("x", "y", "ζ"), None)
     assert result_from_json(result_to_json(root))["H"].labels == (("x", "y", "ζ"), None)
+
+
+def test_dims_become_dimension_scales_and_read_back(tmp_path):
+    root = Group()
+    g = root.group("grid")
+    g.add("kappa", np.array([1.0, 2.0, 3.0]), "1/m", "curvature")
+    g.add("force", np.array([10.0, 20.0]), "N")
+    g.add("margin", np.arange(6.0).reshape(3, 2), "N/m", dims=("kappa", "force"))
+    g.add("eig", np.zeros((3, 2, 4)), "N/m", dims=("kappa", "force", None))
+    path = tmp_path / "grid.h5"
+    write_result(root, path)
+    with h5py.File(path) as f:
+        assert f["grid/kappa"].is_scale and f["grid/force"].is_scale
+        assert [d.label for d in f["grid/margin"].dims] == ["", ""]
+        assert f["grid/margin"].dims[0][0].name == "/grid/kappa" and f["grid/margin"].dims[1][0].name == "/grid/force"
+        assert len(f["grid/eig"].dims[2]) == 0
+    back = read_result(path)
+    assert back["grid/margin"].dims == ("kappa", "force") and back["grid/eig"].dims == ("kappa", "force", None)
+    assert back["grid/kappa"].dims is None and back["grid/kappa"].units == "1/m"
+
+
+def test_dims_naming_no_fitting_sibling_is_refused(tmp_path):
+    root = Group()
+    root.add("x", np.arange(3.0))
+    root.add("y", np.zeros(4), dims=("x",))
+    with pytest.raises(ValueError, match="dims\\[0\\] names 'x'"):
+        write_result(root, tmp_path / "bad.h5")
+    assert not (tmp_path / "bad.h5").exists()
+
+
+def test_every_string_in_a_result_file_is_stored_as_utf8(tmp_path):
+    """h5py's UTF-8 string type: HDF5 tools are told the text is UTF-8 (ζ, λ, N·m)."""
+    path = tmp_path / "run.h5"
+    write_result(make_sample_tree(), path)
+    found = []
+
+    def check(obj) -> None:
+        for key in obj.attrs:
+            t = obj.attrs.get_id(key).get_type()
+            if t.get_class() == h5py.h5t.STRING:
+                found.append(t.get_cset())
+        if isinstance(obj, h5py.Dataset) and obj.id.get_type().get_class() == h5py.h5t.STRING:
+            found.append(obj.id.get_type().get_cset())
+
+    with h5py.File(path) as f:
+        check(f)
+        f.visititems(lambda name, obj: check(obj))
+    assert found and set(found) == {h5py.h5t.CSET_UTF8}

@@ -108,6 +108,62 @@ def test_sweep_command_writes_grid_with_units_and_reports_the_stable_fraction(tm
         assert f["sweep/rolling/eigenvalues"].shape == (5, 2, 3)
 
 
+def _sweep_cli(*argv: str):
+    import io
+
+    from rich.console import Console
+
+    from graspcli.cli import Environment, run
+
+    env = Environment(stdout=Console(file=io.StringIO(), width=120, color_system=None),
+                      stderr=Console(file=io.StringIO(), width=120, color_system=None))
+    code = run(["sweep", str(SPECS / "example1.yaml"), *argv], env)
+    return code, env.stdout.file.getvalue(), env.stderr.file.getvalue()
+
+
+def test_a_sweep_file_opens_in_xarray_with_the_varied_fields_as_named_dimensions(tmp_path):
+    xr = pytest.importorskip("xarray")
+    pytest.importorskip("h5netcdf")
+    out = tmp_path / "map.h5"
+    code, _, err = _sweep_cli("--vary", "fingers[*].contact.kappa_object=-100:100:5",
+                              "--values", "fingers[*].contact.normal_force=5,10", "-o", str(out))
+    assert code == 0, err
+    with xr.open_dataset(out, engine="h5netcdf", group="sweep/rolling") as ds:
+        assert dict(ds.sizes) == {"kappa_object": 5, "normal_force": 2, "eigenvalue": 3}
+        assert ds.margin.dims == ("kappa_object", "normal_force")
+        assert ds.eigenvalues.dims == ("kappa_object", "normal_force", "eigenvalue")
+        assert ds.kappa_object.attrs["units"] == "1/m" and ds.normal_force.attrs["units"] == "N"
+        np.testing.assert_array_equal(ds.kappa_object.values, np.linspace(-100, 100, 5))
+        np.testing.assert_array_equal(ds.normal_force.values, [5.0, 10.0])
+        # selection by field value is the point: the margin at κ_o = 50 1/m, 10 N is the spec's own
+        at = float(ds.margin.sel(kappa_object=50.0, normal_force=10.0))
+        assert ds.stable.dtype == bool and ds.verdict.dtype.kind in "UO"
+    text = (SPECS / "example1.yaml").read_text().replace("kappa_object: 100", "kappa_object: 50")
+    single = analyze(load_spec("variant.yaml", text=text), ("rolling",))["rolling"].attrs["margin"]
+    assert at == pytest.approx(single, rel=1e-12)
+
+
+def test_two_axes_on_fields_of_the_same_name_get_their_paths_as_dimension_names():
+    from graspcli.sweep import Axis, dimension_names
+
+    axes = [Axis("fingers[0].contact.kappa_object", [], np.zeros(2), "1/m"),
+            Axis("fingers[1].contact.kappa_object", [], np.zeros(2), "1/m")]
+    assert dimension_names(axes) == ["fingers_0_contact_kappa_object", "fingers_1_contact_kappa_object"]
+    assert dimension_names(axes[:1]) == ["kappa_object"]
+
+
+def test_sweep_writes_csv_for_an_output_ending_in_csv_and_prints_it_with_format_csv(tmp_path):
+    pd = pytest.importorskip("pandas")
+    out = tmp_path / "map.csv"
+    code, _, err = _sweep_cli("--vary", "fingers[*].contact.kappa_object=-100:100:3", "--no-boundary", "-o", str(out))
+    assert code == 0 and f"wrote {out}" in err
+    df = pd.read_csv(out)
+    assert len(df) == 6 and set(df.analyzer) == {"sliding", "rolling"}
+    code, stdout, _ = _sweep_cli("--vary", "fingers[*].contact.kappa_object=-100:100:3", "--no-boundary",
+                                 "--format", "csv")
+    assert code == 0 and stdout == out.read_text()
+
+
 def test_sweep_command_rejects_an_unknown_field_with_exit_2(tmp_path):
     import io
 
