@@ -108,13 +108,25 @@ class Builder:
         """A list of rows of quantities as a 2-D float array (SI)."""
         return np.array([self.vector(r, join_path(path, i), kind) for i, r in enumerate(rows)])
 
+    def square_or_diagonal(self, value: list, path: str, kind: str | None = None) -> np.ndarray:
+        """A square matrix written as rows, or as its diagonal (a list of quantities)."""
+        rows = [isinstance(v, list) for v in value]
+        if not any(rows):
+            return np.diag(self.vector(value, path, kind))
+        if not all(rows):
+            at = rows.index(False) if rows[0] else rows.index(True)
+            raise self.error(f"write the {len(value)}×{len(value)} matrix as {len(value)} rows "
+                             f"[[...], [...], ...] or as its diagonal [d1, d2, ...], not a mix of both",
+                             join_path(path, at))
+        return self.matrix(value, path, kind)
+
     def spec(self, text: str) -> GraspSpec:
         d = self.doc.data
         gravity = self.vector(d["gravity"], "gravity") if "gravity" in d else np.zeros(2)
         obj = d.get("object", {})
         inertia = obj.get("inertia")
         if isinstance(inertia, list):
-            inertia = self.matrix(inertia, "object.inertia")
+            inertia = self.square_or_diagonal(inertia, "object.inertia")
         elif inertia is not None:
             inertia = np.asarray(self.number(inertia, "object.inertia", ge=0.0))
         body = ObjectBody(

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from graspcli.spec.fields import ANGLE, LENGTH, matrix, obj, quantity, vector
+from graspcli.spec.fields import ANGLE, LENGTH, matrix, obj, quantity, square_or_diagonal, vector
 from graspcli.spec.load import join_path
 
 KEY = "contact_dynamics"
@@ -69,7 +69,7 @@ INERTIA = {
                    "(which must then be 3×3).",
     "type": ["array", "object"],
     "if": {"type": "array"},
-    "then": matrix(3, 3, "3×3 inertia matrix, kg·m²."),
+    "then": square_or_diagonal(3, "3×3 inertia matrix, kg·m²."),
     "else": obj({
         "principal": vector(3, "Diagonal [Ixx, Iyy, Izz] of the inertia on the object frame's axes, kg·m²."),
         "ellipsoid": vector(3, "Solid ellipsoid with semi-axes [a, b, c] along the object frame's axes, m: "
@@ -244,7 +244,7 @@ class _Section:
         if "inertia" in data:
             spec = data["inertia"]
             if isinstance(spec, list):
-                M = self.b.matrix(spec, ipath)
+                M = self.b.square_or_diagonal(spec, ipath)
             else:
                 M = self.solid_inertia(spec, ipath)
             return self.check_spd(M, ipath), ipath

@@ -8,7 +8,8 @@ bound only the number form, so expression values are bounded again when the mode
 from __future__ import annotations
 
 EXPR = {"type": "string", "minLength": 1,
-         "description": "an expression of numbers, + - * / ( ), pi, sqrt(), optionally with a unit"}
+        "description": ("an expression of numbers, + - * / ( ), pi, sqrt sin cos tan asin acos atan "
+                        "atan2(y, x) exp log (radians), optionally ending in a unit")}
 
 
 def quantity(description: str, unit_hint: str | None = None, **bounds) -> dict:
@@ -55,7 +56,17 @@ def matrix(n: int, m: int, description: str) -> dict:
     return {"type": "array", "items": vector(m, "a row"), "minItems": n, "maxItems": n, "description": description}
 
 
+def square_or_diagonal(n: int, description: str) -> dict:
+    """An ``n`` × ``n`` matrix as ``n`` rows, or as its diagonal: ``n`` quantities (all rows or
+    all numbers; :meth:`graspcli.spec.build.Builder.square_or_diagonal` checks the mix)."""
+    row = {"type": ["array", "number", "string"], "items": {"type": ["number", "string"]},
+           "minItems": n, "maxItems": n, "description": "a row, or a diagonal entry"}
+    return {"type": "array", "items": row, "minItems": n, "maxItems": n,
+            "description": description + f" As {n} rows, or as the diagonal [d1, …, d{n}]."}
+
+
 #: A name that becomes a group name in the result files: not empty, no "/", not "." or "..",
 #: and not a word the JSON layout reserves.
-NAME = {"type": "string", "pattern": r"^(?!\.{1,2}$)(?!(attrs|description)$)[^/]+$",
-        "description": "A name (it names a group in the result file): no '/', not '.', 'attrs' or 'description'."}
+NAME = {"type": "string", "pattern": r"^(?!\.{1,2}$)(?!(attrs|description|nonfinite)$)[^/]+$",
+        "description": "A name (it names a group in the result file): no '/', not '.', 'attrs', "
+                       "'description' or 'nonfinite'."}

@@ -40,9 +40,11 @@ def spec_schema() -> dict:
                         "description": "Gravitational acceleration in the base frame, m/s², e.g. [0, -9.81]. Default 0."},
             "object": obj({
                 "mass": quantity("kg; >= 0.", minimum=0),
-                "inertia": {"description": "kg·m²: a number (planar, about z) or a 3×3 matrix (rows).",
+                "inertia": {"description": "kg·m²: a number (planar, about z), or a 3×3 matrix as three "
+                                           "rows or as its diagonal [I1, I2, I3] (principal axes on the "
+                                           "object frame's).",
                             "type": ["number", "string", "array"], "minimum": 0,
-                            "items": {"type": "array", "items": {"type": ["number", "string"]},
+                            "items": {"type": ["array", "number", "string"], "items": {"type": ["number", "string"]},
                                       "minItems": 3, "maxItems": 3},
                             "minItems": 3, "maxItems": 3},
                 "com": {"type": "array", "items": LENGTH, "minItems": 2, "maxItems": 3,

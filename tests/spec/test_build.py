@@ -112,3 +112,26 @@ def test_a_tangential_force_leaves_sliding_out_of_the_default_analyzers(example1
 def test_missing_file_or_directory_is_a_spec_error(source, fragment):
     with pytest.raises(SpecError, match=fragment):
         load_spec(source)
+
+
+def _with_object_inertia(value):
+    data = yaml.safe_load((SPECS / "modal_three_finger_cylinder.yaml").read_text())
+    data["object"]["inertia"] = value
+    return load_spec("variant.yaml", text=yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
+
+
+def test_object_inertia_may_be_written_as_its_diagonal():
+    from graspcli.pipeline import analyze
+
+    full = load_spec(str(SPECS / "modal_three_finger_cylinder.yaml"))
+    diagonal = _with_object_inertia([2.11667e-4, "9.0e-5", "2.11667e-4"])
+    np.testing.assert_array_equal(diagonal.object.inertia, full.object.inertia)
+    a, b = analyze(full)["modal"], analyze(diagonal)["modal"]
+    assert a.attrs["margin"] == b.attrs["margin"]
+    np.testing.assert_array_equal(a["roots/eigenvalues"].data, b["roots/eigenvalues"].data)
+
+
+def test_object_inertia_mixing_rows_and_diagonal_entries_names_the_entry():
+    with pytest.raises(SpecError, match=r"object\.inertia\[1\].*3 rows .* or as its diagonal") as exc:
+        _with_object_inertia([[1e-4, 0, 0], 2e-4, [0, 0, 3e-4]])
+    assert "variant.yaml" in str(exc.value)

@@ -268,3 +268,18 @@ def test_unbalanced_grasp_runs_when_allowed(tmp_path):
                       stderr=Console(file=io.StringIO(), width=200, color_system=None))
     assert run(["analyze", str(spec)], env) == 0
     assert "equilibrium" in env.stdout.file.getvalue()
+
+
+def test_inertia_may_be_written_as_its_diagonal():
+    import numpy as np
+
+    from graspcli.spec import load_spec
+
+    path = SPECS / "contact_dynamics_example5_ellipsoid.yaml"
+    data = yaml.safe_load(path.read_text())
+    m, (a, b, c) = 0.2, (0.03, 0.04, 0.05)
+    data["contact_dynamics"]["inertia"] = [m / 5 * (b**2 + c**2), m / 5 * (a**2 + c**2), m / 5 * (a**2 + b**2)]
+    diagonal = load_spec("variant.yaml", text=yaml.safe_dump(data, sort_keys=False)).sections["contact_dynamics"]
+    solid = load_spec(str(path)).sections["contact_dynamics"]
+    np.testing.assert_allclose(diagonal.inertia, solid.inertia, rtol=1e-15)
+    assert diagonal.inertia_source == "contact_dynamics.inertia"

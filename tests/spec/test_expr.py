@@ -1,4 +1,5 @@
 import math
+import re
 
 import pytest
 
@@ -45,3 +46,44 @@ def test_parse_quantity_never_evaluates_python(monkeypatch):
 
     monkeypatch.setattr(builtins, "eval", forbidden)
     assert parse_quantity("2*pi", None) == pytest.approx(2 * math.pi)
+
+
+@pytest.mark.parametrize("text, kind, expected", [
+    ("sin(pi/6)", None, 0.5),
+    ("cos(pi/3)", None, 0.5),
+    ("tan(pi/4)", None, 1.0),
+    ("asin(0.5)", "angle", math.pi / 6),
+    ("acos(-1)", "angle", math.pi),
+    ("atan(1)", "angle", math.pi / 4),
+    ("atan2(1, -1)", "angle", 3 * math.pi / 4),
+    ("atan2(-(2), 0)", "angle", -math.pi / 2),
+    ("exp(1)", None, math.e),
+    ("log(exp(2.5))", None, 2.5),
+    ("0.02*cos(30 * pi/180) + sqrt(2)", "length", 0.02 * math.cos(math.pi / 6) + math.sqrt(2)),
+    ("2*asin(0.5) deg", "angle", 2 * (math.pi / 6) * math.pi / 180),
+])
+def test_parse_quantity_knows_the_elementary_functions_in_radians(text, kind, expected):
+    assert parse_quantity(text, kind) == pytest.approx(expected, rel=1e-14, abs=1e-15)
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("asin(2)", "asin of a number outside [-1, 1]"),
+    ("acos(-1.5)", "acos of a number outside [-1, 1]"),
+    ("log(0)", "log of a number <= 0"),
+    ("log(-1)", "log of a number <= 0"),
+    ("exp(1000)", "number too large"),
+    ("atan2(1)", "expected ','"),
+    ("sin 1", "expected '('"),
+    ("cosh(1)", "unexpected 'cosh'"),
+])
+def test_function_domain_and_call_errors_name_the_function(text, fragment):
+    with pytest.raises(ExpressionError, match=re.escape(fragment)):
+        parse_quantity(text)
+
+
+@pytest.mark.parametrize("text, kind", [("1/(30 mm)", None), ("1/(30 mm)", "length"), ("30 mm * 2", "length"),
+                                        ("2*sin(30 deg)", "angle")])
+def test_a_unit_inside_an_expression_is_an_error_about_the_unit(text, kind):
+    unit = "mm" if "mm" in text else "deg"
+    with pytest.raises(ExpressionError, match=rf"unit '{unit}' inside the expression .*may only end the whole"):
+        parse_quantity(text, kind)
