@@ -777,8 +777,8 @@ class _SweptSection:
         from graspcli.spec import contact_dynamics as sec
 
         key = ("contacts", i, which)
-        spec = self.raw["contacts"][i][which]
-        if not self.touched(key) or isinstance(spec, str):
+        spec = self.raw["contacts"][i].get(which)  # absent: the object's from the section's shape
+        if not self.touched(key) or spec is None or isinstance(spec, str):
             return np.broadcast_to(model, (self.n, 2, 2))
         form = next(f for f in sec.CURVATURE_FORMS if f in spec)
         v = lambda *p, kind=None, default=None: self.value(key + p, kind, default)  # noqa: E731
@@ -867,7 +867,11 @@ class _SweptSection:
         spec = self.raw["inertia"]
         key = ("inertia",)
         where = _field_path(key)
-        if isinstance(spec, list):
+        if isinstance(spec, list) and not any(isinstance(r, list) for r in spec):  # the diagonal
+            M = np.zeros((self.n, 3, 3))
+            for j in range(3):
+                M[:, j, j] = self.value(key + (j,))
+        elif isinstance(spec, list):
             M = np.stack([np.stack([self.value(key + (a, b)) for b in range(3)], -1) for a in range(3)], -2)
         else:
             form = next(f for f in ("principal", "ellipsoid", "box") if f in spec)

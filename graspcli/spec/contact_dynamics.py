@@ -65,8 +65,8 @@ INERTIA = {
     "description": "Rotational inertia of the object about its centre of mass, axes of the object frame, "
                    "kg·m²: a 3×3 symmetric positive definite matrix, or a mapping with principal "
                    "([Ixx, Iyy, Izz]), ellipsoid ([a, b, c] semi-axes, m) or box ([lx, ly, lz] side "
-                   "lengths, m) with mass (kg; default object.mass). Omit it to use object.inertia "
-                   "(which must then be 3×3).",
+                   "lengths, m) with mass (kg; default object.mass). Omit it to use the solid of "
+                   "'shape', else object.inertia (which must then be 3×3).",
     "type": ["array", "object"],
     "if": {"type": "array"},
     "then": square_or_diagonal(3, "3×3 inertia matrix, kg·m²."),
@@ -80,6 +80,17 @@ INERTIA = {
     }),
 }
 
+SHAPE = obj({
+    "ellipsoid": vector(3, "Solid ellipsoid x²/a² + y²/b² + z²/c² = 1 with semi-axes [a, b, c] along the "
+                        "object frame's axes, m.", LENGTH),
+    "box": vector(3, "Solid box with side lengths [lx, ly, lz] along the object frame's axes, m (its faces "
+                  "are flat).", LENGTH),
+    "center": vector(3, "Centre of the solid in the object frame, m; default the origin.", LENGTH),
+    "mass": quantity("Mass of the solid, kg (> 0); default object.mass.", exclusiveMinimum=0),
+}, (), "The object's shape, given once: a contact without object_curvature takes the surface's "
+       "curvature at its position (the position must lie on it, with 'normal' its outward normal), "
+       "and without 'inertia' the inertia is that of the solid (uniform density) about its centre.")
+
 CONTACT = obj({
     "name": {"type": "string", "minLength": 1, "description": "Name of the contact (default '1', '2')."},
     "position": vector(3, "Point of contact on the object, object frame, m.", LENGTH),
@@ -90,17 +101,21 @@ CONTACT = obj({
     "object_curvature": CURVATURE,
     "finger_curvature": CURVATURE,
     "force": vector(3, "Force F = [F_x, F_y, F_z] of the finger on the object in the contact frame C_i, N; "
-                    "F_z < 0 (the finger pushes). Give this or normal_force."),
+                    "F_z < 0 (the finger pushes). Give this, force_object or normal_force."),
+    "force_object": vector(3, "The same force in object-frame components, N (turned into C_i: F = Rᵀ F_o "
+                           "with R = [x_i y_i z_i]); its component along the outward normal must be < 0."),
     "normal_force": quantity("F_n = −F_z > 0, N: the push of the finger (with tangential_force for F_x, "
                              "F_y; default 0). Give this or force.", exclusiveMinimum=0),
     "tangential_force": vector(2, "[F_x, F_y] in C_i, N (with normal_force)."),
     "rolling_resistance": quantity("Coefficient of rolling resistance κ_f of this fingertip, m·s (>= 0): "
                                    "the dissipative torque is −κ_f F_n Δθ̇. Default: the section's.",
                                    minimum=0),
-}, ("position", "normal", "tangent", "object_curvature", "finger_curvature"),
-    "One contact: its frame on the object, both curvatures, the force and the rolling resistance.")
+}, ("position", "normal", "tangent", "finger_curvature"),
+    "One contact: its frame on the object, both curvatures (the object's from 'shape' when omitted), "
+    "the force and the rolling resistance.")
 
 SCHEMA = obj({
+    "shape": SHAPE,
     "inertia": INERTIA,
     "center_of_mass": vector(3, "Centre of mass in the object frame, m; default object.com when it has "
                              "3 components, else the origin.", LENGTH),
@@ -248,6 +263,9 @@ class _Section:
             else:
                 M = self.solid_inertia(spec, ipath)
             return self.check_spd(M, ipath), ipath
+        if "shape" in data:
+            spath = join_path(path, "shape")
+            return self.check_spd(self.solid_inertia(data["shape"], spath, ("ellipsoid", "box")), spath), spath
         common = self.body.inertia
         if common is None:
             raise self.error("missing the object's inertia: give contact_dynamics.inertia or object.inertia "
@@ -258,10 +276,10 @@ class _Section:
                              "number (planar); give contact_dynamics.inertia", "object.inertia")
         return self.check_spd(common, "object.inertia"), "object.inertia"
 
-    def solid_inertia(self, spec: dict, path: str) -> np.ndarray:
-        forms = [k for k in ("principal", "ellipsoid", "box") if k in spec]
+    def solid_inertia(self, spec: dict, path: str, forms_allowed=("principal", "ellipsoid", "box")) -> np.ndarray:
+        forms = [k for k in forms_allowed if k in spec]
         if len(forms) != 1:
-            raise self.error("give exactly one of principal, ellipsoid, box" + (
+            raise self.error(f"give exactly one of {', '.join(forms_allowed)}" + (
                 f" (got {', '.join(forms)})" if forms else ""), path)
         form = forms[0]
         if form == "principal":
@@ -304,7 +322,13 @@ class _Section:
     def contact(self, c: dict, path: str, section: dict, spath: str, default_name: str) -> DynamicsContact:
         position = self.b.vector(c["position"], join_path(path, "position"), "length")
         frame = self.frame(c, path)
-        K_o = self.curvature(c["object_curvature"], join_path(path, "object_curvature"), position, frame, True)
+        if "object_curvature" in c:
+            K_o = self.curvature(c["object_curvature"], join_path(path, "object_curvature"), position, frame, True)
+        elif "shape" in section:
+            K_o = self.shape_curvature(section["shape"], join_path(spath, "shape"), position, frame, path)
+        else:
+            raise self.error("missing 'object_curvature' (the object's surface at the contact): give it here, or "
+                             "the object's shape once as contact_dynamics.shape", path)
         K_f = self.curvature(c["finger_curvature"], join_path(path, "finger_curvature"), position, frame, False)
         K_r = K_o + K_f
         lam = np.linalg.eigvalsh(K_r)
@@ -340,7 +364,8 @@ class _Section:
         x /= np.linalg.norm(x)
         return np.column_stack([x, np.cross(z, x), z])
 
-    def curvature(self, spec, path: str, position: np.ndarray, frame: np.ndarray, is_object: bool) -> np.ndarray:
+    def curvature(self, spec, path: str, position: np.ndarray, frame: np.ndarray, is_object: bool,
+                  contact_path: str | None = None) -> np.ndarray:
         if isinstance(spec, str):  # the schema allows only "flat"
             return np.zeros((2, 2))
         forms = [k for k in CURVATURE_FORMS if k in spec]
@@ -385,24 +410,58 @@ class _Section:
         level = np.sqrt(np.sum((q / axes) ** 2))
         if abs(level - 1.0) > GEOMETRY_TOL:
             raise self.error(f"the contact position is not on the ellipsoid: Σ (x_i/a_i)² = {level ** 2:.9g}, "
-                             "expected 1", fpath)
+                             "expected 1", fpath if contact_path is None else join_path(contact_path, "position"))
         g = q / axes ** 2
         n = g / np.linalg.norm(g)
         if np.linalg.norm(n - frame[:, 2]) > GEOMETRY_TOL:
             raise self.error("the contact's normal is not the ellipsoid's outward normal at the position: "
-                             f"expected [{', '.join(f'{v:.9g}' for v in n)}]", join_path(path.rsplit(".", 1)[0], "normal"))
+                             f"expected [{', '.join(f'{v:.9g}' for v in n)}]",
+                             join_path(contact_path or path.rsplit(".", 1)[0], "normal"))
         return ellipsoid_curvature(axes, center, position, frame)
 
+    def shape_curvature(self, shape: dict, spath: str, position: np.ndarray, frame: np.ndarray,
+                        cpath: str) -> np.ndarray:
+        """The object's curvature at a contact from the section's ``shape``."""
+        if "ellipsoid" in shape and "box" not in shape:
+            spec = {"ellipsoid": shape["ellipsoid"], **({"center": shape["center"]} if "center" in shape else {})}
+            # the checks (position on the surface, normal its normal) name the contact's fields
+            return self.curvature(spec, spath, position, frame, True, contact_path=cpath)
+        if "box" in shape and "ellipsoid" not in shape:
+            sides = np.array([self.number(v, join_path(join_path(spath, "box"), i), "length", gt=0.0)
+                              for i, v in enumerate(shape["box"])])
+            center = (self.b.vector(shape["center"], join_path(spath, "center"), "length") if "center" in shape
+                      else np.zeros(3))
+            q = (position - center) / (sides / 2)
+            face = int(np.argmax(np.abs(q)))
+            normal = np.zeros(3)
+            normal[face] = np.sign(q[face])
+            if abs(abs(q[face]) - 1.0) > GEOMETRY_TOL or np.any(np.abs(np.delete(q, face)) > 1 + GEOMETRY_TOL):
+                raise self.error("the contact position is not on the box's surface (shape.box)",
+                                 join_path(cpath, "position"))
+            if np.linalg.norm(normal - frame[:, 2]) > GEOMETRY_TOL:
+                raise self.error("the contact's normal is not the box face's outward normal at the position: "
+                                 f"expected [{', '.join(f'{v:g}' for v in normal)}]", join_path(cpath, "normal"))
+            return np.zeros((2, 2))  # a face is flat
+        raise self.error("give exactly one of ellipsoid, box", spath)
+
     def force(self, c: dict, path: str) -> np.ndarray:
-        has_f, has_n = "force" in c, "normal_force" in c
-        if has_f == has_n:
-            raise self.error("give exactly one of 'force' ([F_x, F_y, F_z] in the contact frame, N) or "
-                             "'normal_force' (F_n > 0, N)" + (", not both" if has_f else ""), path)
-        if has_f:
+        given = [k for k in ("force", "force_object", "normal_force") if k in c]
+        if len(given) != 1:
+            raise self.error("give exactly one of 'force' ([F_x, F_y, F_z] in the contact frame, N), "
+                             "'force_object' (the same in the object frame) or 'normal_force' (F_n > 0, N)"
+                             + (f", not {' and '.join(given)}" if given else ""), path)
+        if given[0] in ("force", "force_object"):
+            key = given[0]
             if "tangential_force" in c:
-                raise self.error("'tangential_force' goes with normal_force; with 'force' give all three "
+                raise self.error(f"'tangential_force' goes with normal_force; with '{key}' give all three "
                                  "components", join_path(path, "tangential_force"))
-            F = self.b.vector(c["force"], join_path(path, "force"))
+            F = self.b.vector(c[key], join_path(path, key))
+            if key == "force_object":
+                F = self.frame(c, path).T @ F  # object-frame components onto (x_i, y_i, z_i)
+                if not F[2] < 0:
+                    raise self.error(f"the force must push: its component along the outward normal must be < 0 "
+                                     f"(got {F[2]:g} N; >= 0 would pull)", join_path(path, key))
+                return F
             if not F[2] < 0:
                 raise self.error(f"F_z must be < 0: the finger pushes on the object along the inward normal "
                                  f"(got F_z = {F[2]:g} N; F_z >= 0 would pull)", join_path(join_path(path, "force"), 2))

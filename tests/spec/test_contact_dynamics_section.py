@@ -13,6 +13,7 @@ import yaml
 from rich.console import Console
 
 from graspcli.cli import Environment, run
+from graspcli.errors import SpecError
 from graspcli.spec import load_spec
 from graspcli.spec.contact_dynamics import ellipsoid_curvature
 from conftest import SPECS
@@ -283,3 +284,84 @@ def test_inertia_may_be_written_as_its_diagonal():
     solid = load_spec(str(path)).sections["contact_dynamics"]
     np.testing.assert_allclose(diagonal.inertia, solid.inertia, rtol=1e-15)
     assert diagonal.inertia_source == "contact_dynamics.inertia"
+
+
+# --- the object's shape given once, forces in object-frame components ---------------------
+
+def _shape_variant(name: str, shape: dict) -> dict:
+    data = yaml.safe_load((SPECS / name).read_text())
+    section = data["contact_dynamics"]
+    del section["inertia"]
+    section["shape"] = shape
+    for c in section["contacts"]:
+        del c["object_curvature"]
+    return data
+
+
+def _load(data: dict):
+    return load_spec("variant.yaml", text=yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
+
+
+@pytest.mark.parametrize("name, shape", [
+    ("contact_dynamics_example5_ellipsoid.yaml", {"ellipsoid": ["30 mm", "40 mm", "50 mm"], "mass": 0.2}),
+    ("contact_dynamics_example6_cube.yaml", {"box": ["50 mm", "50 mm", "50 mm"], "mass": 0.1}),
+])
+def test_a_shape_given_once_gives_the_contacts_curvature_and_the_inertia(name, shape):
+    import numpy as np
+
+    from graspcli.pipeline import analyze
+
+    given = load_spec(str(SPECS / name))
+    once = _load(_shape_variant(name, shape))
+    a, b = given.sections["contact_dynamics"], once.sections["contact_dynamics"]
+    np.testing.assert_allclose(b.inertia, a.inertia, rtol=1e-15)
+    for ca, cb in zip(a.contacts, b.contacts):
+        np.testing.assert_allclose(cb.K_object, ca.K_object, rtol=1e-15, atol=1e-15)
+    assert b.inertia_source == "contact_dynamics.shape"
+    ra, rb = analyze(given)["contact-dynamics"], analyze(once)["contact-dynamics"]
+    assert rb.attrs["margin"] == pytest.approx(ra.attrs["margin"], rel=1e-12)
+    assert rb.attrs["verdict"] == ra.attrs["verdict"]
+
+
+def test_a_contact_off_the_shape_is_an_error_naming_its_position():
+    data = _shape_variant("contact_dynamics_example5_ellipsoid.yaml", {"ellipsoid": ["30 mm", "40 mm", "50 mm"]})
+    data["object"] = {"mass": 0.2}
+    data["contact_dynamics"]["contacts"][0]["position"] = ["31 mm", 0, 0]
+    with pytest.raises(SpecError, match="not on the ellipsoid") as exc:
+        _load(data)
+    assert exc.value.path == "contact_dynamics.contacts[0].position"
+
+
+def test_without_shape_or_object_curvature_the_error_says_to_give_either():
+    data = yaml.safe_load((SPECS / "contact_dynamics_example5_ellipsoid.yaml").read_text())
+    del data["contact_dynamics"]["contacts"][1]["object_curvature"]
+    with pytest.raises(SpecError, match="missing 'object_curvature'.*contact_dynamics.shape") as exc:
+        _load(data)
+    assert exc.value.path == "contact_dynamics.contacts[1]"
+
+
+def test_force_in_object_frame_components_is_turned_into_the_contact_frame():
+    import numpy as np
+
+    data = yaml.safe_load((SPECS / "contact_dynamics_example5_ellipsoid.yaml").read_text())
+    right, left = data["contact_dynamics"]["contacts"]
+    del right["normal_force"], left["normal_force"]
+    right["force_object"] = [-5, "0.5", "0.25"]   # pushes along −x, with a tangential part
+    left["force_object"] = [5, "-0.5", "-0.25"]
+    model = _load(data).sections["contact_dynamics"]
+    for c, Fo in zip(model.contacts, ([-5, 0.5, 0.25], [5, -0.5, -0.25])):
+        np.testing.assert_allclose(c.frame @ c.force, Fo, rtol=1e-15)  # back in object components
+        assert c.force[2] == pytest.approx(-5.0)
+    np.testing.assert_allclose(model.contacts[0].force, [0.5, 0.25, -5.0])  # C_1: x = +y, y = +z, z = +x
+
+
+def test_force_object_that_pulls_or_comes_with_normal_force_is_an_error():
+    data = yaml.safe_load((SPECS / "contact_dynamics_example5_ellipsoid.yaml").read_text())
+    right = data["contact_dynamics"]["contacts"][0]
+    right["force_object"] = [5, 0, 0]
+    with pytest.raises(SpecError, match="not normal_force and force_object|not force_object and normal_force"):
+        _load(data)
+    del right["normal_force"]
+    with pytest.raises(SpecError, match="must push") as exc:
+        _load(data)
+    assert exc.value.path == "contact_dynamics.contacts[0].force_object"

@@ -109,7 +109,29 @@ def both_ways(monkeypatch, text, assignments):
     return fast, slow, len(points) / (t1 - t0), len(points) / (t2 - t1)
 
 
+def diagonal_inertia(text: str) -> str:
+    """Example 6 with the box inertia written as its diagonal [I1, I2, I3]."""
+    data = yaml.safe_load(text)
+    moment = 0.1 * (2 * 0.05 ** 2) / 12
+    data["contact_dynamics"]["inertia"] = [moment, moment, moment]
+    return yaml.safe_dump(data, sort_keys=False)
+
+
+def shape_once(text: str) -> str:
+    """Example 5 with the ellipsoid given once (contact_dynamics.shape) instead of per contact and
+    in the inertia."""
+    data = yaml.safe_load(text)
+    section = data["contact_dynamics"]
+    section["shape"] = {"ellipsoid": section.pop("inertia")["ellipsoid"], "mass": 0.2}
+    for contact in section["contacts"]:
+        del contact["object_curvature"]
+    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+
+
 CASES = {
+    "diagonal inertia": (diagonal_inertia(EXAMPLE6), [("range", "inertia[1]=-1e-5:1e-4:6")], {"stable", "invalid"}),
+    "shape given once, pushes": (shape_once(EXAMPLE5), [("range", "contacts[*].normal_force=-1:8:4")],
+                                 {"stable", "invalid"}),
     # Example 6: R across d/2 and through a concave fingertip (K_r not positive definite: invalid)
     "sphere radius": (EXAMPLE6, [("range", "contacts[*].finger_curvature.sphere=-0.02:0.05:36")],
                       {"stable", "unstable", "invalid"}),
@@ -314,3 +336,18 @@ def test_sweep_command_maps_example5_over_b_and_c_with_the_hook(tmp_path):
         np.testing.assert_allclose(g["boundary/axis_0"][()][:, 0], A_SEMI, rtol=1e-8)
         np.testing.assert_allclose(g["boundary/axis_1"][()][:, 1], A_SEMI, rtol=1e-8)
     assert "stable fraction: 36.4 %" in env.stdout.file.getvalue()
+
+
+def test_a_swept_shape_falls_back_and_moves_curvature_and_inertia_together():
+    text = shape_once(EXAMPLE5)
+    spec, doc, axes, points = grid(text, [("values", "shape.ellipsoid[1]=0.035,0.045")])
+    figs, vectorized = evaluate(spec, doc, NAME, axes, points)
+    assert not vectorized
+    for b, margin in zip((0.035, 0.045), figs.margin):
+        data = yaml.safe_load(EXAMPLE5)
+        section = data["contact_dynamics"]
+        section["inertia"]["ellipsoid"][1] = b
+        for contact in section["contacts"]:
+            contact["object_curvature"]["ellipsoid"][1] = b
+        one = cd.analyze(load_spec("e5.yaml", text=yaml.safe_dump(data, allow_unicode=True)), {})
+        assert margin == pytest.approx(one.attrs["margin"], rel=1e-12)
