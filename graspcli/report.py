@@ -132,10 +132,6 @@ def render_brief(root: Group, console: Console, source: str = "") -> None:
 
 # --- the headline ------------------------------------------------------------------------
 
-#: Attrs that hold the tolerance an undecided verdict was judged against, and their meaning.
-_TOLERANCES = (("eigen_tolerance", "eigen_rtol · max |λ|"),
-               ("scaled_eigen_tolerance", "eigen_rtol · scale"),
-               ("stability_tolerance", "stability_rtol · max |λ|"))
 #: Coordinate labels that name rotations (the rest are translations).
 _ROTATIONS = ("ζ", "roll", "pitch", "yaw", "φ", "θ", "phi", "theta")
 
@@ -168,29 +164,36 @@ def headline(group: Group) -> str:
 def undecided_note(group: Group) -> str:
     """Why an undecided verdict is undecided: which eigenvalues lie within which tolerance
     of zero, e.g. ``λ2 = 0, λ3 = 1.2e-10 lie within ±3.1e-6 (eigen_rtol · max |λ|) of zero``;
-    empty when the verdict is decided or nothing says so."""
-    verdict = str(group.attrs.get("verdict", "")).strip().lower()
+    empty when the verdict is decided or the group stores no such tolerance.
+
+    Two records are read: ``eigen_tolerance`` with the ``eigenvalues`` it was applied to (the
+    planar definiteness test), and ``stability_tolerance`` with ``max_real_part`` (the
+    contact-dynamics spectrum). Other analyzers say why in their ``reason``.
+    """
+    attrs = group.attrs
+    verdict = str(attrs.get("verdict", "")).strip().lower()
     if not verdict or verdict.startswith(("stable", "unstable", "asymptotically stable")):
         return ""
-    tol_key, tol_meaning = next(((k, m) for k, m in _TOLERANCES if k in group.attrs), (None, ""))
-    if tol_key is None:
+    if "stability_tolerance" in attrs and "max_real_part" in attrs:
+        return (f"{verdict}: the largest real part of the remaining eigenvalues, max Re λ = "
+                f"{eng(float(attrs['max_real_part']))} 1/s, lies within ±{eng(float(attrs['stability_tolerance']))} "
+                "1/s (stability_tolerance = stability_rtol · max |λ|) of zero")
+    if "eigen_tolerance" not in attrs:
         return ""
-    tol = float(group.attrs[tol_key])
-    found = _eigenvalue_arrays(group)
-    for path, array, _ in found:
+    tol = float(attrs["eigen_tolerance"])
+    for path, array, _ in _eigenvalue_arrays(group):
         lam = np.asarray(array.data)
-        if lam.ndim != 1 or lam.dtype.kind not in "fc":
+        if lam.ndim != 1 or lam.dtype.kind != "f":
             continue
-        values = lam.real if lam.dtype.kind == "c" else lam
-        near = np.flatnonzero(np.abs(values) <= tol)
+        near = np.flatnonzero(np.abs(lam) <= tol)
         if near.size == 0:
             continue
         labels = _axis_labels(array, 0, lam.size)
-        which = ", ".join(f"{labels[k]} = {eng(values[k])}" for k in near)
+        which = ", ".join(f"{labels[k]} = {eng(lam[k])}" for k in near)
         verb = "lies" if near.size == 1 else "lie"
-        return (f"{verdict}: {which} ({path}) {verb} within ±{eng(tol)} ({tol_key} = {tol_meaning}) of zero, "
-                "too close to decide definiteness at this precision")
-    return f"{verdict}: a margin lies within ±{eng(tol)} ({tol_key} = {tol_meaning}) of zero"
+        return (f"{verdict}: {which} ({path}) {verb} within ±{eng(tol)} (eigen_tolerance = eigen_rtol · max |λ|) "
+                "of zero, too close to decide definiteness at this precision")
+    return ""
 
 
 def _reason(group: Group) -> str:

@@ -377,3 +377,13 @@ def test_brief_is_one_tab_separated_line_per_analyzer():
     assert fields[0][2] == "unstable" and float(fields[0][3]) == pytest.approx(-1414.2285268544, rel=1e-12)
     assert fields[0][4] == "N/m" and "along y" in fields[0][5]
     assert fields[1][:3] == [str(SPECS / "example1.yaml"), "rolling", "stable"] and fields[1][4] == "N·m/rad"
+
+
+def test_a_borderline_spectrum_says_which_real_part_lies_within_which_tolerance():
+    from graspcli.report import undecided_note
+
+    g = Group(attrs={"verdict": "borderline", "max_real_part": -2e-10, "stability_tolerance": 6.3e-8})
+    assert undecided_note(g) == ("borderline: the largest real part of the remaining eigenvalues, max Re λ = "
+                                 "-200.0e-12 1/s, lies within ±63.00e-9 1/s (stability_tolerance = stability_rtol "
+                                 "· max |λ|) of zero")
+    assert undecided_note(Group(attrs={"verdict": "marginal", "scaled_eigen_tolerance": 1e-9})) == ""
