@@ -525,6 +525,9 @@ def _emit(root, fmt: str, env: Environment, style: str = "summary", source: str 
         from graspcli.report import render_brief, render_report, render_summary
 
         if style == "brief":
+            if root.attrs.get("kind") in ("sweep", "batch-summary"):
+                raise click.UsageError("--brief gives a line per analyzer of an analysis; a sweep or a batch "
+                                       "summary is a table: use --format csv")
             render_brief(root, env.stdout, source)
         else:
             (render_report if style == "detail" else render_summary)(root, env.stdout)

@@ -181,3 +181,5 @@ def test_brief_works_on_a_stored_result_and_excludes_detail_and_json(tmp_path):
         ["sliding", "unstable"], ["rolling", "stable"]]
     assert call("analyze", str(SPECS / "example1.yaml"), "--brief", "--detail")[0] == 2
     assert call("report", str(out), "--brief", "--format", "json")[0] == 2
+    code, _, stderr = call("report", str(SPECS.parent / "sample_runs" / "summary.h5"), "--brief")
+    assert code == 2 and "--format csv" in stderr
