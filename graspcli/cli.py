@@ -62,6 +62,9 @@ def cli() -> None:
     """
 
 
+BRIEF_HELP = ("One tab-separated line per analyzer, for scripts: spec, analyzer, verdict, margin, "
+              "margin units, reason.")
+
 ANALYZER_HELP = (f"Run only this analyzer (repeatable): {', '.join(ANALYZER_NAMES)}. Default: those the spec "
                  "names under analyses, or every one its model sections support.")
 
@@ -75,7 +78,8 @@ ANALYZER_HELP = (f"Run only this analyzer (repeatable): {', '.join(ANALYZER_NAME
               help="text: a report for people; json: the whole result tree on stdout, full precision.")
 @click.option("--detail", is_flag=True, help="Report every matrix (per finger: J, E_q, C, D, Q, conditions, "
               "parameter effects), not just the verdicts and the grasp matrices.")
-def analyze(spec: str, output: Path | None, analyzers: tuple[str, ...], fmt: str, detail: bool) -> None:
+@click.option("--brief", is_flag=True, help=BRIEF_HELP)
+def analyze(spec: str, output: Path | None, analyzers: tuple[str, ...], fmt: str, detail: bool, brief: bool) -> None:
     """Analyze the grasp in SPEC (a YAML file, or - for stdin) and report the verdicts.
 
     \b
@@ -85,12 +89,13 @@ def analyze(spec: str, output: Path | None, analyzers: tuple[str, ...], fmt: str
     from graspcli.spec import load_spec
 
     env = _env()
+    style = _text_style(fmt, detail, brief)
     if output is not None:
         _check_writable(output, spec)
     model = load_spec(spec)
     root = pipeline.analyze(model, analyzers)
     root.children["provenance"] = pipeline.provenance(model)
-    _write_and_emit(root, output, fmt, env, detail)
+    _write_and_emit(root, output, fmt, env, style, source=spec if spec != "-" else "")
 
 
 @cli.command()
@@ -136,14 +141,16 @@ def schema() -> None:
 
 @cli.command()
 @click.argument("result", type=click.Path(dir_okay=False, path_type=Path), metavar="RESULT.h5")
-@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True,
-              help="text report or the JSON tree.")
+@click.option("--format", "fmt", type=click.Choice(["text", "json", "csv"]), default="text", show_default=True,
+              help="text report, the JSON tree, or (for a sweep or a batch summary.h5) the CSV table.")
 @click.option("--detail", is_flag=True, help="Report every matrix, not just the verdicts and grasp matrices.")
-def report(result: Path, fmt: str, detail: bool) -> None:
+@click.option("--brief", is_flag=True, help=BRIEF_HELP)
+def report(result: Path, fmt: str, detail: bool, brief: bool) -> None:
     """Re-render a result file: from `analyze -o`, `sweep -o`, or a batch's files and summary.h5."""
     from graspcli.io.hdf5 import read_result
 
-    _emit(read_result(result), fmt, _env(), detail)
+    style = _text_style(fmt, detail, brief)
+    _emit(read_result(result), fmt, _env(), style, source=str(result))
 
 
 @cli.command()
@@ -152,10 +159,13 @@ def report(result: Path, fmt: str, detail: bool) -> None:
               help="Vary a spec field over a range; N points, or Nlog for log spacing (repeatable: a grid).")
 @click.option("--values", "lists", multiple=True, metavar="PATH=v1,v2,...", help="Vary a field over listed values.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path),
-              help="Write the grid, the figures at every point and the boundaries to this HDF5 file.")
+              help="Write the grid, the figures at every point and the boundaries to this HDF5 file "
+                   "(opens in xarray: group sweep/<analyzer>); a name ending in .csv writes the tidy CSV "
+                   "table instead (one row per point and analyzer).")
 @click.option("--analyzer", "analyzers", multiple=True, metavar="NAME", help=ANALYZER_HELP)
-@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True,
-              help="text: stable fraction and boundaries; json: the whole result tree.")
+@click.option("--format", "fmt", type=click.Choice(["text", "json", "csv"]), default="text", show_default=True,
+              help="text: stable fraction and boundaries; json: the whole result tree; csv: one row per point "
+                   "and analyzer on stdout.")
 @click.option("--jobs", type=click.IntRange(1), default=1, show_default=True,
               help="Worker processes for fields that cannot be evaluated as stacked arrays.")
 @click.option("--scheduler", metavar="ADDRESS",
@@ -215,7 +225,13 @@ def sweep(spec: str, ranges: tuple[str, ...], lists: tuple[str, ...], output: Pa
     else:
         root = sw.run_sweep(model, axes, analyzers, jobs=jobs, locate_boundary=not no_boundary)
     root.children["provenance"] = pipeline.provenance(model)
+    csv_output = output if output is not None and output.suffix.lower() == ".csv" else None
+    if csv_output is not None:
+        _write_csv(root, csv_output)
+        output = None
     _write_and_emit(root, output, fmt, env)
+    if csv_output is not None:
+        env.stderr.print(f"wrote {csv_output}")
 
 
 def _sampled_sweep(spec, samples, n, seed, analyzers, jobs, output, fmt, env) -> None:
@@ -500,19 +516,55 @@ def _diff_table(env: Environment, result) -> None:
     _plain(env.stdout, f"{len(result.differences)} difference(s) in {files} of {total} file(s) ({tol})")
 
 
-def _emit(root, fmt: str, env: Environment, detail: bool = False) -> None:
+def _text_style(fmt: str, detail: bool, brief: bool) -> str:
+    """"summary", "detail" or "brief"; the flags exclude each other and JSON."""
+    if detail and brief:
+        raise click.UsageError("--detail and --brief exclude each other")
+    if fmt != "text" and (detail or brief):
+        raise click.UsageError(f"--detail and --brief shape the text report, not --format {fmt}")
+    return "detail" if detail else ("brief" if brief else "summary")
+
+
+def _csv_text(root) -> str:
+    from graspcli.io.csvio import NotATable, result_to_csv
+
+    try:
+        return result_to_csv(root)
+    except NotATable as exc:
+        raise click.UsageError(str(exc)) from None
+
+
+def _write_csv(root, output: Path) -> None:
+    from graspcli.io.atomic import write_bytes
+
+    text = _csv_text(root)
+    _writing(output, lambda: write_bytes(output, text.encode("utf-8")))
+
+
+def _emit(root, fmt: str, env: Environment, style: str = "summary", source: str = "") -> None:
+    if fmt == "csv":
+        env.stdout.file.write(_csv_text(root))
+        env.stdout.file.flush()
+        return
     if fmt == "json":
         from graspcli.io.jsonio import result_to_json
 
         env.stdout.file.write(result_to_json(root) + "\n")
         env.stdout.file.flush()
     else:
-        from graspcli.report import render_report, render_summary
+        from graspcli.report import render_brief, render_report, render_summary
 
-        (render_report if detail else render_summary)(root, env.stdout)
+        if style == "brief":
+            if root.attrs.get("kind") in ("sweep", "batch-summary"):
+                raise click.UsageError("--brief gives a line per analyzer of an analysis; a sweep or a batch "
+                                       "summary is a table: use --format csv")
+            render_brief(root, env.stdout, source)
+        else:
+            (render_report if style == "detail" else render_summary)(root, env.stdout)
 
 
-def _write_and_emit(root, output: Path | None, fmt: str, env: Environment, detail: bool = False) -> None:
+def _write_and_emit(root, output: Path | None, fmt: str, env: Environment, style: str = "summary",
+                    source: str = "") -> None:
     """Write the result file (if asked) and print the report or JSON. JSON is encoded first, so
     a tree that cannot be encoded fails before any file is written."""
     text = None
@@ -520,6 +572,8 @@ def _write_and_emit(root, output: Path | None, fmt: str, env: Environment, detai
         from graspcli.io.jsonio import result_to_json
 
         text = result_to_json(root) + "\n"
+    elif fmt == "csv":
+        text = _csv_text(root)
     if output is not None:
         from graspcli.io.hdf5 import write_result
 
@@ -528,7 +582,7 @@ def _write_and_emit(root, output: Path | None, fmt: str, env: Environment, detai
         env.stdout.file.write(text)
         env.stdout.file.flush()
     else:
-        _emit(root, fmt, env, detail)
+        _emit(root, fmt, env, style, source)
         if output is not None:
             _plain(env.stderr, f"wrote {output}")
 

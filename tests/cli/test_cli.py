@@ -188,3 +188,15 @@ def test_analyze_says_unstable_and_names_the_finger_whose_schur_complement_fails
     code, stdout, _ = call("analyze", str(spec), "--analyzer", "rolling")
     assert code == 0
     assert "verdict: unstable: finger right, redundant-joint Schur complement -0.924 N·m/rad" in " ".join(stdout.split())
+
+
+def test_brief_works_on_a_stored_result_and_excludes_detail_and_json(tmp_path):
+    out = tmp_path / "r.h5"
+    assert call("analyze", str(SPECS / "example1.yaml"), "-o", str(out))[0] == 0
+    code, stdout, _ = call("report", str(out), "--brief")
+    assert code == 0 and [line.split("\t")[1:3] for line in stdout.splitlines()] == [
+        ["sliding", "unstable"], ["rolling", "stable"]]
+    assert call("analyze", str(SPECS / "example1.yaml"), "--brief", "--detail")[0] == 2
+    assert call("report", str(out), "--brief", "--format", "json")[0] == 2
+    code, _, stderr = call("report", str(SPECS.parent / "sample_runs" / "summary.h5"), "--brief")
+    assert code == 2 and "--format csv" in stderr
