@@ -216,7 +216,7 @@ def grasp_result(spec, options: dict, contact: str, setup: PlanarSetup) -> Group
     root.attrs.update(
         summary="grasp/wrench, grasp/stiffness, grasp/eigenvalues, grasp/eigenvectors"
                 + (", grasp/weighted/eigenvalues" if "weights" in options else ""),
-        summary_attrs="equilibrium, stiffness_verdict, fingers_conditions_verdict, eigen_tolerance",
+        summary_attrs="equilibrium, stiffness_verdict, eigen_tolerance",  # fingers: their table
         summary_tables="fingers")
     fingers = root.group("fingers", "per finger")
     for finger, fi, red in zip(spec.planar.fingers, setup.inputs, setup.reds):

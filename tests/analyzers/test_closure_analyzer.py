@@ -182,3 +182,21 @@ def test_the_result_goes_to_hdf5_and_json_with_units(tmp_path):
         assert g.attrs["stable"] and g.attrs["margin"] > 0
         assert g["forces/friction_margin"].attrs["units"] == "N"
         np.testing.assert_allclose(g["forces/ratio"][()], [0.5, 0.0, 0.5], atol=1e-12)
+
+
+@pytest.mark.parametrize("path", sorted(SPECS.glob("*.yaml")), ids=lambda p: p.stem)
+def test_closure_runs_on_every_example_spec_that_has_contacts(path):
+    """Planar fingers, contact-dynamics contacts or a contacts section: closure analyzes them
+    (as `--analyzer closure`), with the whole verdict record; the others have no contacts."""
+    from graspcli import pipeline
+    from graspcli.spec import load_spec
+
+    spec = load_spec(str(path))
+    has_contacts = bool({"planar", "contact_dynamics", "contacts"} & set(spec.sections))
+    if not has_contacts:
+        with pytest.raises(SpecError):
+            pipeline.analyze(spec, ("closure",))
+        return
+    g = pipeline.analyze(spec, ("closure",))["closure"]
+    assert {"verdict", "stable", "margin", "reason"} <= set(g.attrs)
+    assert (g.attrs["margin"] > 0) == bool(g.attrs["stable"])
