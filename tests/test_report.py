@@ -243,8 +243,8 @@ def test_example1_default_report_fits_80_by_50_and_opens_each_section_with_verdi
     lines = _cli("analyze", str(SPECS / "example1.yaml")).splitlines()
     assert len(lines) <= 50
     assert max(cell_len(line.rstrip()) for line in lines) <= 80
-    for name, first in (("sliding", "verdict: unstable — stiffness -1.414e3 N/m along y (translation)"),
-                        ("rolling", "verdict: stable — stiffness 3.349 N·m/rad along ζ (rotation)")):
+    for name, first in (("sliding", "verdict: unstable — stiffness -1.41e3 N/m along y (translation)"),
+                        ("rolling", "verdict: stable — smallest eigenvalue 3.35 N·m/rad, rotation ζ; fingers hold")):
         title = next(i for i, line in enumerate(lines) if re.match(rf"─+ {name} — ", line))
         assert lines[title + 1] == first
 

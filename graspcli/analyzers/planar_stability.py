@@ -124,8 +124,11 @@ def reason(gs: GraspStability, eigenvectors: np.ndarray, contact: str, rtol: flo
     verdict = str(gs.verdict[()])
     if verdict == "stable":
         lam = float(gs.parts[0].eigenvalues[-1])
-        return (f"stable: H positive definite, smallest eigenvalue {fmt(lam)} {_direction(eigenvectors[:, -1])}, "
-                f"and every finger's conditions (eqs. {'34' if contact == 'sliding' else '46'}) hold")
+        units, _, axis = _direction(eigenvectors[:, -1]).partition(" along ")
+        if not axis:
+            units, _, axis = _direction(eigenvectors[:, -1]).partition(" about ")
+        coordinate, _, kind = axis.partition(" (")
+        return f"stable: smallest eigenvalue {fmt(lam)} {units}, {kind.rstrip(')')} {coordinate}; fingers hold"
     failing = [p for p in gs.parts if str(p.verdict[()]) != "stable"]
     deciding = str(gs.deciding[()])
     failing.sort(key=lambda p: p.label != deciding)

@@ -187,7 +187,7 @@ def test_analyze_says_unstable_and_names_the_finger_whose_schur_complement_fails
     assert attrs["stable"] is False and attrs["verdict"] == "unstable" and attrs["margin"] < 0
     code, stdout, _ = call("analyze", str(spec), "--analyzer", "rolling")
     assert code == 0
-    assert "verdict: unstable: finger right, redundant-joint Schur complement -0.924 N·m/rad" in " ".join(stdout.split())
+    assert "verdict: unstable — finger right, redundant-joint Schur complement -0.924 N·m/rad" in " ".join(stdout.split())
 
 
 def test_brief_works_on_a_stored_result_and_excludes_detail_and_json(tmp_path):
