@@ -140,7 +140,7 @@ def _message(err: jsonschema.ValidationError) -> tuple[str, list]:
         return f"expected {err.validator_value!r}, got {err.instance!r}", path
     if v in ("exclusiveMinimum", "minimum"):  # worded as the builder and the sweeps word a bound
         op = ">" if v == "exclusiveMinimum" else ">="
-        got = f"{err.instance:g}" if isinstance(err.instance, (int, float)) else repr(err.instance)
+        got = _number_text(err.instance)
         return f"must be {op} {err.validator_value:g}, got {got}", path
     if v in ("minItems", "maxItems"):
         n = len(err.instance)
@@ -162,6 +162,21 @@ def _path_str(parts: list) -> str:
     for p in parts:
         out = join_path(out, p)
     return out
+
+
+def _number_text(value) -> str:
+    """A value as a bound's message shows it: ``-1`` for -1.0, shortened past float range.
+
+    >>> _number_text(-1.0), _number_text(-10 ** 400)[:12]
+    ('-1', '-10000000000')
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return repr(value)
+    try:
+        return f"{value:g}"
+    except OverflowError:  # an integer beyond float range
+        text = str(value)
+        return text if len(text) <= 24 else f"{text[:12]}… ({len(text.lstrip('-'))} digits)"
 
 
 def _first_of(errors: list):
