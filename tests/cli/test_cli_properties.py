@@ -24,7 +24,11 @@ from graspcli.spec.schema import spec_schema
 from spec_strategies import EXAMPLES, from_schema, mutated_specs, mutated_texts
 
 EXAMPLE_COUNT = int(os.environ.get("GRASPCLI_HYPOTHESIS_EXAMPLES", "15"))
+# CI runs the same examples every time (a red build names a change, not a lucky draw); setting
+# GRASPCLI_HYPOTHESIS_EXAMPLES explores new random ones
+EXPLORE = "GRASPCLI_HYPOTHESIS_EXAMPLES" in os.environ
 SETTINGS = settings(max_examples=EXAMPLE_COUNT, deadline=None, database=None, print_blob=True,
+                    derandomize=not EXPLORE,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                            HealthCheck.filter_too_much])
 
