@@ -326,13 +326,28 @@ def stability_conditions(red: FingerReduction) -> dict[str, np.ndarray]:
         return {"U_tt": Utt}
     na = red.n_alpha
     Uaa, Uab, Ubb = Utt[..., :na, :na], Utt[..., :na, na:], Utt[..., na:, na:]
-    with np.errstate(over="ignore", invalid="ignore"):  # absurd magnitudes: judged singular, not warned
-        det = np.linalg.det(Uaa)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # judged singular below, not warned
+        inv, det = _small_inverse(Uaa)
         scale = np.max(np.abs(Uaa), axis=(-1, -2)) ** na
         singular = ~np.isfinite(det) | (np.abs(det) <= 1e-14 * scale)
-    Uaa_safe = np.where(singular[..., None, None], np.eye(na), Uaa)
-    schur = Ubb - np.swapaxes(Uab, -1, -2) @ np.linalg.solve(Uaa_safe, Uab)
+        inv = np.where(singular[..., None, None], 0.0, inv)
+    schur = Ubb - np.swapaxes(Uab, -1, -2) @ inv @ Uab
     return {"U_aa": Uaa, "schur": np.where(singular[..., None, None], np.nan, schur)}
+
+
+def _small_inverse(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverse and determinant of (..., n, n) with n = 1 or 2 in closed form (the contact block
+    U_αα: LAPACK's per-matrix cost would dominate a sweep); NaN/inf where singular."""
+    n = M.shape[-1]
+    if n == 1:
+        det = M[..., 0, 0]
+        return 1.0 / det[..., None, None], det
+    if n == 2:
+        a, b, c, d = M[..., 0, 0], M[..., 0, 1], M[..., 1, 0], M[..., 1, 1]
+        det = a * d - b * c
+        adj = np.stack([np.stack([d, -b], -1), np.stack([-c, a], -1)], -2)
+        return adj / det[..., None, None], det
+    return np.linalg.inv(M), np.linalg.det(M)
 
 
 # --------------------------------------------------------------------------------------------

@@ -66,9 +66,11 @@ def condition_units(finger) -> dict[str, str]:
     return {"U_aa": "N/m", "schur": joint, "U_tt": "mixed (N/m, N·m/rad)"}
 
 
-def parts_of(H: np.ndarray, fingers, reds: list[pl.FingerReduction], rtol: float) -> list[Part]:
-    """H and every finger's conditions, each with its eigenvalues (descending) and verdict."""
-    parts = [_part("H", MARGIN_UNITS, H, rtol)]
+def parts_of(H: np.ndarray, fingers, reds: list[pl.FingerReduction], rtol: float,
+             lam_H: np.ndarray | None = None) -> list[Part]:
+    """H and every finger's conditions, each with its eigenvalues (descending) and verdict;
+    ``lam_H``: H's eigenvalues (descending) when already at hand."""
+    parts = [_part("H", MARGIN_UNITS, H, rtol, lam_H)]
     for finger, red in zip(fingers, reds):
         units = condition_units(finger)
         for name, M in pl.stability_conditions(red).items():
@@ -77,20 +79,40 @@ def parts_of(H: np.ndarray, fingers, reds: list[pl.FingerReduction], rtol: float
     return parts
 
 
-def _part(label: str, units: str, M: np.ndarray, rtol: float) -> Part:
+def _part(label: str, units: str, M: np.ndarray, rtol: float, lam: np.ndarray | None = None) -> Part:
     finite = np.all(np.isfinite(M), axis=(-1, -2))
-    lam = np.full(M.shape[:-1], np.nan)
-    if np.any(finite):
-        lam[finite] = np.linalg.eigvalsh(M[finite])[..., ::-1]
+    if lam is None:
+        lam = np.full(M.shape[:-1], np.nan)
+        if np.any(finite):
+            lam[finite] = symmetric_eigenvalues(M[finite])
     verdict = np.where(finite, eigen.definiteness_verdicts(np.where(finite[..., None], lam, 0.0), rtol),
                        "not guaranteed")
     tol = np.maximum(rtol * np.max(np.abs(np.where(finite[..., None], lam, 0.0)), axis=-1), np.finfo(float).tiny)
     return Part(label=label, units=units, eigenvalues=lam, verdict=np.asarray(verdict, dtype="U14"), tolerance=tol)
 
 
-def grasp_stability(H: np.ndarray, fingers, reds: list[pl.FingerReduction], rtol: float) -> GraspStability:
-    """Stable iff H ≻ 0 and every finger's conditions hold (eqs. 34/46), batched over (...)."""
-    parts = parts_of(H, fingers, reds, rtol)
+def symmetric_eigenvalues(M: np.ndarray) -> np.ndarray:
+    """Descending eigenvalues of symmetric (..., n, n); closed form for n ≤ 2 (the contact blocks
+    U_αα and most Schur complements are 1×1 or 2×2, where LAPACK's per-matrix cost dominates).
+
+    >>> symmetric_eigenvalues(np.array([[[2.0, 1.0], [1.0, 2.0]]])).tolist()
+    [[3.0, 1.0]]
+    """
+    n = M.shape[-1]
+    if n == 1:
+        return M[..., 0, :].copy()
+    if n == 2:
+        mean = 0.5 * (M[..., 0, 0] + M[..., 1, 1])
+        radius = np.hypot(0.5 * (M[..., 0, 0] - M[..., 1, 1]), M[..., 0, 1])
+        return np.stack([mean + radius, mean - radius], axis=-1)
+    return np.linalg.eigvalsh(M)[..., ::-1]
+
+
+def grasp_stability(H: np.ndarray, fingers, reds: list[pl.FingerReduction], rtol: float,
+                    lam_H: np.ndarray | None = None) -> GraspStability:
+    """Stable iff H ≻ 0 and every finger's conditions hold (eqs. 34/46), batched over (...);
+    ``lam_H``: H's eigenvalues (descending) when already at hand."""
+    parts = parts_of(H, fingers, reds, rtol, lam_H)
     rank = np.stack([(p.verdict == "not guaranteed") + 2 * (p.verdict == "unstable") for p in parts])
     worst = np.max(rank, axis=0)
     lam_min = np.stack([p.eigenvalues[..., -1] for p in parts])

@@ -97,7 +97,9 @@ def sweep_figures(spec, options: dict, contact: str, overrides: dict[str, np.nda
     verdict = np.where(valid, "failed", "invalid").astype("U14")
     if np.any(ok):
         lam[ok] = eigen.sorted_eigh(H[ok])[0]
-        gs = ps.grasp_stability(H[ok], grasp.fingers, [_take(r, ok) for r in reds], options.get("eigen_rtol", 1e-9))
+        every = bool(ok.all())  # then the reductions are used as they are, not copied
+        gs = ps.grasp_stability(H[ok], grasp.fingers, [r if every else _take(r, ok) for r in reds],
+                                options.get("eigen_rtol", 1e-9), lam_H=lam[ok])
         verdict[ok], margin[ok], deciding[ok] = gs.verdict, gs.margin, gs.deciding
     return SweepFigures(verdict=verdict, stable=verdict == "stable", margin=margin,
                         eigenvalues=lam, margin_name=ps.MARGIN_NAME, margin_units=ps.MARGIN_UNITS,
