@@ -56,3 +56,18 @@ planar:
 analyses:
   sliding: {allow_unbalanced: true}
 """
+
+
+def validate_text(tmp_path, text: str) -> tuple[int, str]:
+    """``graspcli validate`` on ``text`` written to a file: (exit code, stdout + stderr)."""
+    import io
+
+    from rich.console import Console
+
+    from graspcli.cli import Environment, run
+
+    spec = tmp_path / "s.yaml"
+    spec.write_text(text)
+    env = Environment(stdout=Console(file=io.StringIO(), width=300), stderr=Console(file=io.StringIO(), width=300))
+    code = run(["validate", str(spec)], env)
+    return code, env.stdout.file.getvalue() + env.stderr.file.getvalue()

@@ -3,26 +3,15 @@ enforced with exit 2 and a message naming it."""
 
 from __future__ import annotations
 
-import io
 import re
 
-import pytest
 import yaml
-from rich.console import Console
 
 from conftest import ROOT, SPECS
+from conftest import validate_text as validate
 from graspcli import limits
-from graspcli.cli import Environment, run
 
 EX1 = (SPECS / "example1.yaml").read_text()
-
-
-def validate(tmp_path, text: str) -> tuple[int, str]:
-    spec = tmp_path / "s.yaml"
-    spec.write_text(text)
-    env = Environment(stdout=Console(file=io.StringIO(), width=300), stderr=Console(file=io.StringIO(), width=300))
-    code = run(["validate", str(spec)], env)
-    return code, env.stdout.file.getvalue() + env.stderr.file.getvalue()
 
 
 def test_the_readme_limits_table_is_the_one_of_the_limits_module():

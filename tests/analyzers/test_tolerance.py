@@ -4,27 +4,17 @@ analyzer that checks equilibrium."""
 
 from __future__ import annotations
 
-import io
 
 import numpy as np
 import pytest
-from rich.console import Console
 
 from conftest import SPECS
+from conftest import validate_text as validate
 from graspcli.analyzers import gravity_spring, tolerance as tol
-from graspcli.cli import Environment, run
 
 EX1 = (SPECS / "example1.yaml").read_text()
 CD5 = (SPECS / "contact_dynamics_example5_ellipsoid.yaml").read_text()
 EXPONENTS = [-300, -250, -150, -50, -10, 0, 10, 50, 150, 250, 300]
-
-
-def validate(tmp_path, text: str) -> tuple[int, str]:
-    spec = tmp_path / "s.yaml"
-    spec.write_text(text)
-    env = Environment(stdout=Console(file=io.StringIO(), width=300), stderr=Console(file=io.StringIO(), width=300))
-    code = run(["validate", str(spec)], env)
-    return code, env.stdout.file.getvalue() + env.stderr.file.getvalue()
 
 
 def test_norm_neither_underflows_nor_overflows_where_numpy_linalg_norm_does():
