@@ -23,6 +23,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+import numpy as np
+
 FIELDS = ("verdict", "stable", "margin", "margin_name", "margin_units", "reason")
 
 
@@ -49,8 +51,6 @@ def signed_margin(value, stable):
     >>> signed_margin([3.0, 1e-14, -2.0], [True, False, False]).tolist()
     [3.0, 0.0, -2.0]
     """
-    import numpy as np
-
     value = np.asarray(value, float)
     return np.where(np.asarray(stable, bool), value, np.minimum(value, 0.0))
 

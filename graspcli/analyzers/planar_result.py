@@ -80,7 +80,6 @@ def finger_group(parent: Group, finger, fi: pl.FingerInputs, red: pl.FingerReduc
         g.add("D", red.info["D"], "1", "D = E_qᵀ(E_q E_qᵀ)⁻¹ (eq. 27)")
     cond = g.group("conditions", "stability of the contact position and the redundant joints "
                    + ("(eq. 34)" if contact == "sliding" else "(eq. 46)"))
-    matrices = pl.stability_conditions(red)
     verdicts = []
     for part in parts:
         name = part.label.rsplit(".", 1)[1]
@@ -89,7 +88,7 @@ def finger_group(parent: Group, finger, fi: pl.FingerInputs, red: pl.FingerReduc
         desc = {"U_aa": "U_αα: must be positive definite (eq. 34a / 46a)",
                 "schur": "U_ββ − U_βα U_αα⁻¹ U_αβ: must be positive definite (eq. 34b / 46b); depends on E_q",
                 "U_tt": "internal stiffness over the freedom left to a finger with < 3 joints"}[name]
-        cond.add(name, matrices[name], part.units, desc)
+        cond.add(name, part.matrix, part.units, desc)
         cond.add(f"{name}_eigenvalues", part.eigenvalues, part.units, "descending")
         cond.attrs[f"{name}_verdict"] = verdict
         g.attrs[f"min_eig_{name}"] = float(part.eigenvalues[..., -1])

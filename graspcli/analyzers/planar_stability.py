@@ -42,6 +42,7 @@ class Part:
     """One condition of the definition, over the stack."""
 
     label: str  # "H", or "<finger>.<condition>" (condition: U_aa, schur, U_tt)
+    matrix: np.ndarray  # (..., k, k) the matrix judged
     units: str
     eigenvalues: np.ndarray  # (..., k) descending
     verdict: np.ndarray  # (...) str
@@ -88,7 +89,8 @@ def _part(label: str, units: str, M: np.ndarray, rtol: float, lam: np.ndarray | 
     verdict = np.where(finite, eigen.definiteness_verdicts(np.where(finite[..., None], lam, 0.0), rtol),
                        "not guaranteed")
     tol = np.maximum(rtol * np.max(np.abs(np.where(finite[..., None], lam, 0.0)), axis=-1), np.finfo(float).tiny)
-    return Part(label=label, units=units, eigenvalues=lam, verdict=np.asarray(verdict, dtype="U14"), tolerance=tol)
+    return Part(label=label, matrix=M, units=units, eigenvalues=lam, verdict=np.asarray(verdict, dtype="U14"),
+                tolerance=tol)
 
 
 def symmetric_eigenvalues(M: np.ndarray) -> np.ndarray:
@@ -146,11 +148,8 @@ def reason(gs: GraspStability, eigenvectors: np.ndarray, contact: str, rtol: flo
     verdict = str(gs.verdict[()])
     if verdict == "stable":
         lam = float(gs.parts[0].eigenvalues[-1])
-        units, _, axis = _direction(eigenvectors[:, -1]).partition(" along ")
-        if not axis:
-            units, _, axis = _direction(eigenvectors[:, -1]).partition(" about ")
-        coordinate, _, kind = axis.partition(" (")
-        return f"stable: smallest eigenvalue {fmt(lam)} {units}, {kind.rstrip(')')} {coordinate}; fingers hold"
+        units, kind, axis = _direction(eigenvectors[:, -1])
+        return f"stable: smallest eigenvalue {fmt(lam)} {units}, {kind} {axis}; fingers hold"
     failing = [p for p in gs.parts if str(p.verdict[()]) != "stable"]
     deciding = str(gs.deciding[()])
     failing.sort(key=lambda p: p.label != deciding)
@@ -161,7 +160,8 @@ def reason(gs: GraspStability, eigenvectors: np.ndarray, contact: str, rtol: flo
 def _part_text(p: Part, eigenvectors: np.ndarray, contact: str, rtol: float) -> str:
     lam = float(p.eigenvalues[-1])
     if p.label == "H":
-        what = f"stiffness {fmt(lam)} {_direction(eigenvectors[:, -1])}"
+        units, kind, axis = _direction(eigenvectors[:, -1])
+        what = f"stiffness {fmt(lam)} {units} {'along' if kind == 'translation' else 'about'} {axis} ({kind})"
     else:
         finger, cond = p.label.rsplit(".", 1)
         name, eq = _CONDITION_TEXT[cond]
@@ -174,12 +174,11 @@ def _part_text(p: Part, eigenvectors: np.ndarray, contact: str, rtol: float) -> 
     return what
 
 
-def _direction(v: np.ndarray) -> str:
-    """Units and the dominant coordinate of an eigenvector of H over (x, y, ζ)."""
+def _direction(v: np.ndarray) -> tuple[str, str, str]:
+    """(units, "translation" | "rotation", coordinate) of an eigenvector of H over (x, y, ζ):
+    its dominant coordinate."""
     k = int(np.argmax(np.abs(v)))
-    if k < 2:
-        return f"N/m along {POSE_LABELS[k]} (translation)"
-    return f"N·m/rad about {POSE_LABELS[2]} (rotation)"
+    return ("N/m", "translation", POSE_LABELS[k]) if k < 2 else ("N·m/rad", "rotation", POSE_LABELS[2])
 
 
 def fmt(x: float) -> str:
