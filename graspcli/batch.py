@@ -1,25 +1,29 @@
-"""Batch analysis: every spec under some paths → one result file each, a summary, nothing lost.
+"""Batch analysis: every spec under some paths → one batch result file, a summary, nothing lost.
 
 Roles:
 
-* **workers** run :func:`analyze_task`: spec text → :func:`graspcli.spec.load_spec` →
-  :func:`graspcli.pipeline.analyze` + provenance → the bytes of the HDF5 result file (written
-  with :func:`graspcli.io.hdf5.write_result` into a private scratch folder). Workers need no
+* **workers** run :func:`analyze_chunk` on a few specs at a time: spec text →
+  :func:`graspcli.spec.load_spec` → :func:`graspcli.pipeline.analyze` + provenance → the
+  result trees stacked by structure (:class:`graspcli.io.batchfile.Stack`), or with
+  ``per_spec`` the bytes of one HDF5 result file per spec (written with
+  :func:`graspcli.io.hdf5.write_result` into a private scratch folder). Workers need no
   access to the spec folder or OUTDIR, so a Dask cluster needs no shared file system;
 * the **coordinator** (:func:`run_batch`, the ``graspcli batch`` process) discovers the specs,
   hashes them, skips the ones already done (``resume``), hands the rest to a
   :class:`concurrent.futures.Executor` — a local :class:`~concurrent.futures.ProcessPoolExecutor`
   (:class:`LocalBackend`) or ``dask.distributed``'s ``Client(ADDRESS).get_executor()``
   (:class:`DaskBackend`), one code path — and is the only process that writes into OUTDIR:
-  each result atomically (temporary file, fsync, rename), then ``summary.csv`` and
-  ``summary.h5``.
+  ``results.h5`` (every spec's results, :mod:`graspcli.io.batchfile`), ``summary.csv`` and
+  ``summary.h5``, together and atomically (temporary files, fsync, renames) at the end; with
+  ``per_spec`` each spec's file as it arrives, then the two summaries.
 
 Interruption: SIGINT and SIGTERM only set a flag (the workers ignore SIGINT, so a terminal's
 Ctrl-C reaches the coordinator alone); the coordinator stops submitting, cancels what has not
 started, waits for the specs in progress and writes their results, then the summary, and
 exits with 128 + the signal number. A second signal stops the waiting. Since no file is ever
 written in place, every result under OUTDIR is complete, and ``resume`` skips each spec whose
-result exists with the same spec sha256, graspcli version and format version.
+result exists (in results.h5, or its own file with ``per_spec``) with the same spec sha256,
+graspcli version and format version.
 
 A worker that dies (a killed Dask worker, a crashed local process) loses no spec: Dask
 reschedules its tasks itself; a broken local pool is replaced and the specs it held are
@@ -49,15 +53,16 @@ import h5py
 import numpy as np
 
 from graspcli import FORMAT_VERSION, __version__, pipeline
-from graspcli.errors import ExitStatus, GraspcliError, NumericalError, SpecError
+from graspcli.errors import ExitStatus, GraspcliError, NumericalError, ResultFileError, SpecError
 from graspcli.errors import describe_os_error
+from graspcli.io import batchfile
 from graspcli.io.atomic import os_error, replacing_all, temporary_prefix, write_bytes
 from graspcli.io.hdf5 import write_result
 from graspcli.results import Array, Group, units_text
 from graspcli.spec import load_spec, read_source
 
 __all__ = ["SpecFile", "SpecTask", "Row", "Outcome", "BatchReport", "BatchSetupError", "LocalBackend",
-           "DaskBackend", "discover", "analyze_task", "run_batch", "summary_rows", "file_rows",
+           "DaskBackend", "discover", "analyze_task", "analyze_chunk", "run_batch", "summary_rows", "file_rows",
            "key_figure", "SUMMARY_COLUMNS", "SPEC_SUFFIXES"]
 
 SPEC_SUFFIXES = (".yaml", ".yml")
@@ -193,6 +198,8 @@ class SpecTask:
     source: str
     text: str
     command: str  # the batch command line, for the result's provenance
+    result: str = ""  # the result's name in results.h5 (relative path without suffix)
+    per_spec: bool = False  # return the result file's bytes instead of the stacked tree
 
 
 @dataclass
@@ -217,7 +224,7 @@ class Outcome:
     wall_time_s: float = math.nan  # loading and analyzing the spec (not writing the file)
     sha256: str = ""
     version: str = ""  # graspcli version that computed it
-    data: bytes | None = None  # the result file (status ok, until written)
+    data: bytes | None = None  # the result file (status ok, per-spec results, until written)
     resumed: bool = False
 
     @property
@@ -225,11 +232,43 @@ class Outcome:
         return self.status in ("invalid", "numerical", "error")
 
 
-def analyze_task(task: SpecTask) -> Outcome:
-    """Analyze one spec; never raises (every failure is the outcome's status and error).
+@dataclass
+class ChunkResult:
+    """What a worker returns for a chunk of specs: an outcome each, the results stacked."""
 
-    Runs in a worker process; returns the HDF5 result file as bytes with the summary rows.
+    outcomes: list[Outcome]
+    stacks: list[batchfile.Stack]
+
+
+def analyze_chunk(tasks: Sequence[SpecTask]) -> ChunkResult:
+    """Analyze a few specs; never raises for a spec's failure (it is that spec's outcome).
+
+    Runs in a worker process. The results of the successful specs come back stacked by
+    structure (array operations, and far less to pickle than a tree per spec); with
+    ``per_spec`` each outcome carries its HDF5 file's bytes instead.
     """
+    outcomes, named = [], []
+    for task in tasks:
+        outcome, root = _analyze(task)
+        if root is not None:
+            if task.per_spec:
+                outcome.data = _result_bytes(root)
+            else:
+                named.append((task.result, root))
+        outcomes.append(outcome)
+    return ChunkResult(outcomes, batchfile.stacks_of(named))
+
+
+def analyze_task(task: SpecTask) -> Outcome:
+    """Analyze one spec into its HDF5 result file's bytes (the outcome's ``data``)."""
+    outcome, root = _analyze(task)
+    if root is not None:
+        outcome.data = _result_bytes(root)
+    return outcome
+
+
+def _analyze(task: SpecTask) -> tuple[Outcome, Group | None]:
+    """The outcome of one spec and its result tree (None when it failed); never raises."""
     start = time.perf_counter()
     try:
         spec = load_spec(task.source, text=task.text)
@@ -240,15 +279,14 @@ def analyze_task(task: SpecTask) -> Outcome:
         prov.attrs["pid"] = os.getpid()
         root.children["provenance"] = prov
         rows = summary_rows(root)
-        data = _result_bytes(root)
     except SpecError as exc:
-        return _failed(task, "invalid", str(exc), start)
+        return _failed(task, "invalid", str(exc), start), None
     except NumericalError as exc:
-        return _failed(task, "numerical", str(exc), start)
+        return _failed(task, "numerical", str(exc), start), None
     except Exception as exc:  # a bug: the batch goes on, the summary says what it was
-        return _failed(task, "error", f"internal error: {type(exc).__name__}: {exc}", start)
+        return _failed(task, "error", f"internal error: {type(exc).__name__}: {exc}", start), None
     return Outcome(task.index, "ok", rows, wall_time_s=elapsed, sha256=spec.sha256,
-                   version=str(root.attrs.get("graspcli_version", "")), data=data)
+                   version=str(root.attrs.get("graspcli_version", ""))), root
 
 
 def _failed(task: SpecTask, status: str, message: str, start: float) -> Outcome:
@@ -601,7 +639,7 @@ class _Stop:
 
 
 def run_batch(specs: Sequence[SpecFile], outdir: Path, backend, *, resume: bool = False,
-              fail_fast: bool = False, command: str = "graspcli batch",
+              fail_fast: bool = False, command: str = "graspcli batch", per_spec: bool = False,
               on_start: Callable[[int], None] | None = None,
               on_outcome: Callable[[SpecFile, Outcome, int], None] | None = None,
               on_notice: Callable[[str], None] | None = None) -> BatchReport:
@@ -609,7 +647,8 @@ def run_batch(specs: Sequence[SpecFile], outdir: Path, backend, *, resume: bool 
 
     ``on_start(total)`` is called once the workers are up, ``on_outcome(spec, outcome, done)``
     for every spec as it completes (in completion order), ``on_notice(text)`` for retries and
-    waits. Returns the report after writing summary.csv and summary.h5 (also when stopped).
+    waits. Returns the report after writing results.h5 (unless ``per_spec``: a result file per
+    spec as each completes), summary.csv and summary.h5 — also when stopped.
     """
     outdir = Path(outdir)
     try:
@@ -620,7 +659,7 @@ def run_batch(specs: Sequence[SpecFile], outdir: Path, backend, *, resume: bool 
         raise BatchSetupError(f"the output folder {str(outdir)!r} is not a folder")
     _check_writable_folder(outdir)
     coordinator = _Coordinator(list(specs), outdir, backend, resume, fail_fast, command,
-                               on_outcome or (lambda *a: None), on_notice or (lambda *a: None))
+                               on_outcome or (lambda *a: None), on_notice or (lambda *a: None), per_spec)
     stop = _Stop()
     start = time.perf_counter()
     fatal: GraspcliError | None = None
@@ -646,7 +685,7 @@ def run_batch(specs: Sequence[SpecFile], outdir: Path, backend, *, resume: bool 
         report = BatchReport(list(specs), outcomes, outdir, backend.describe(), time.perf_counter() - start,
                              stop.signum, stopped)
         # inside the handlers: a signal now cannot leave a temporary file behind
-        write_summary(report, command)
+        write_summary(report, command, None if per_spec else coordinator.result_stacks())
     if fatal is not None:
         raise fatal
     return report
@@ -663,24 +702,34 @@ def _check_writable_folder(outdir: Path) -> None:
     os.unlink(probe)
 
 
+#: Most specs handed to a worker in one task: enough to pay for the round trip and let the
+#: worker stack them, few enough that a lost worker costs little and progress stays smooth.
+MAX_CHUNK = 32
+
+
 class _Coordinator:
-    def __init__(self, specs, outdir, backend, resume, fail_fast, command, on_outcome, on_notice):
+    def __init__(self, specs, outdir, backend, resume, fail_fast, command, on_outcome, on_notice,
+                 per_spec=False):
         self.specs, self.outdir, self.backend = specs, outdir, backend
         self.resume, self.fail_fast, self.command = resume, fail_fast, command
         self.on_outcome, self.on_notice = on_outcome, on_notice
+        self.per_spec = per_spec
         self.executor: Executor | None = None
         self.generation = 0
         self.restarts = 0
         self.outcomes: dict[int, Outcome] = {}
         self.attempts: dict[int, int] = {}
         self.tasks: dict[int, SpecTask] = {}
+        self.stacks: list[batchfile.Stack] = []  # results of this run (and the resumed ones)
         self.stopped = ""
         self.stop = _Stop()
+        self.previous = _previous_batch(outdir) if resume and not per_spec else None
+        self.carried: dict[int, list[int]] = {}  # rows kept from the previous results.h5, by structure
 
     def run(self, stop: _Stop) -> None:
         self.stop = stop
         queue = deque(range(len(self.specs)))
-        inflight: dict[Future, tuple[int, int]] = {}
+        inflight: dict[Future, tuple[list[int], int]] = {}
         idle_since = time.monotonic()
         try:
             while (queue or inflight) and stop.signum is None and not self.stopped:
@@ -706,19 +755,26 @@ class _Coordinator:
                     self._collect(fut, inflight.pop(fut), queue, stopping=True)
 
     def _top_up(self, queue: deque, inflight: dict) -> None:
-        window = max(4 * self.backend.capacity(), 8)
+        capacity = max(self.backend.capacity(), 1)
+        window = max(4 * capacity, 8)
         while queue and len(inflight) < window and not self.stopped and self.stop.signum is None:
-            i = queue.popleft()
-            task = self.tasks.get(i) or self._prepare(i)
-            if task is None:
+            # chunks shrink towards the end so every worker stays busy until the last spec
+            size = max(1, min(MAX_CHUNK, len(queue) // (4 * capacity)))
+            chunk = []
+            while queue and len(chunk) < size:
+                i = queue.popleft()
+                task = self.tasks.get(i) or self._prepare(i)
+                if task is not None:
+                    chunk.append(task)
+            if not chunk:
                 continue
             try:
-                fut = self.executor.submit(analyze_task, task)
+                fut = self.executor.submit(analyze_chunk, chunk)
             except (BrokenProcessPool, RuntimeError) as exc:
-                queue.appendleft(i)
+                queue.extendleft(reversed([t.index for t in chunk]))
                 self._restart(exc)
                 return
-            inflight[fut] = (i, self.generation)
+            inflight[fut] = ([t.index for t in chunk], self.generation)
 
     def _prepare(self, i: int) -> SpecTask | None:
         """Read the spec and decide: submit (the task), or done already (resume) / unreadable."""
@@ -732,44 +788,67 @@ class _Coordinator:
             self._record(Outcome(i, "invalid", error=str(exc)))
             return None
         if self.resume:
-            done = _up_to_date(self.outdir / spec.output, _sha256(text), i)
+            done = (_up_to_date(self.outdir / spec.output, _sha256(text), i) if self.per_spec
+                    else self._carry(spec, _sha256(text), i))
             if done is not None:
                 self._record(done)
                 return None
-        task = SpecTask(i, spec.source, text, self.command)
+        task = SpecTask(i, spec.source, text, self.command, result_name(spec), self.per_spec)
         self.tasks[i] = task
         return task
 
-    def _collect(self, fut: Future, info: tuple[int, int], queue: deque, stopping: bool) -> None:
-        i, generation = info
+    def _carry(self, spec: SpecFile, sha256: str, index: int) -> Outcome | None:
+        """The outcome of a spec whose result the previous results.h5 holds, if up to date."""
+        if self.previous is None:
+            return None
+        entry = self.previous.by_name.get(result_name(spec))
+        if entry is None or entry.status != "ok" or entry.spec_sha256 != sha256 or entry.structure < 0:
+            return None
+        root = self.previous.tree(entry)
+        wall = root.children["provenance"].attrs.get("wall_time_s", math.nan) \
+            if isinstance(root.children.get("provenance"), Group) else math.nan
+        self.carried.setdefault(entry.structure, []).append(entry.row)
+        return Outcome(index, "ok", summary_rows(root), wall_time_s=float(wall), sha256=sha256,
+                       version=__version__, resumed=True)
+
+    def _collect(self, fut: Future, info: tuple[list[int], int], queue: deque, stopping: bool) -> None:
+        indices, generation = info
         try:
-            outcome = fut.result()
-        except (Exception, CancelledError) as exc:  # the worker, not the spec, failed
+            result = fut.result()
+        except (Exception, CancelledError) as exc:  # the worker, not the specs, failed
             if stopping:
                 return  # cancelled by the stop, or lost with it: "not run"
             if isinstance(exc, BrokenProcessPool) and generation == self.generation:
                 self._restart(exc)
-            self.attempts[i] = self.attempts.get(i, 0) + 1
             reason = f"{type(exc).__name__}: {' '.join(str(exc).split())}".rstrip(": ")
-            if self.attempts[i] < MAX_ATTEMPTS and not self.stopped:
-                self.on_notice(f"{self.specs[i].source}: worker failed ({reason}); submitting it again")
-                queue.appendleft(i)
-            else:
-                self._record(Outcome(i, "error", error=f"worker failed {self.attempts[i]} times: {reason}"))
+            for i in reversed(indices):
+                self.attempts[i] = self.attempts.get(i, 0) + 1
+                if self.attempts[i] < MAX_ATTEMPTS and not self.stopped:
+                    self.on_notice(f"{self.specs[i].source}: worker failed ({reason}); submitting it again")
+                    queue.appendleft(i)
+                else:
+                    self._record(Outcome(i, "error", error=f"worker failed {self.attempts[i]} times: {reason}"))
             return
-        if outcome.status == "ok":
-            if outcome.version != __version__:
-                outcome = Outcome(i, "error", error=f"computed by graspcli {outcome.version} on the worker; "
-                                                    f"this is {__version__}: install the same version there")
-            else:
-                target = self.outdir / self.specs[i].output
+        wrong = {o.version for o in result.outcomes if o.status == "ok" and o.version != __version__}
+        if not wrong:
+            self.stacks += result.stacks
+        for outcome in result.outcomes:
+            if outcome.status == "ok" and outcome.version != __version__:
+                outcome = Outcome(outcome.index, "error",
+                                  error=f"computed by graspcli {outcome.version} on the worker; "
+                                        f"this is {__version__}: install the same version there")
+            elif outcome.status == "ok" and wrong:
+                outcome = Outcome(outcome.index, "error", error="computed in a task with results of another "
+                                                                "graspcli version: run the batch again")
+            elif outcome.status == "ok" and self.per_spec:
+                target = self.outdir / self.specs[outcome.index].output
                 try:
                     target.parent.mkdir(parents=True, exist_ok=True)
                     write_bytes(target, outcome.data)
                 except OSError as exc:
-                    outcome = Outcome(i, "error", error=f"cannot write {target}: {describe_os_error(exc)}")
+                    outcome = Outcome(outcome.index, "error", error=f"cannot write {target}: {describe_os_error(exc)}")
                 outcome.data = None
-        self._record(outcome)
+            self._record(outcome)
 
     def _record(self, outcome: Outcome) -> None:
         self.outcomes[outcome.index] = outcome
@@ -785,6 +864,30 @@ class _Coordinator:
         self.on_notice(f"worker pool broke ({type(exc).__name__}); starting a new one")
         self.executor = self.backend.restart()
         self.generation += 1
+
+    def result_stacks(self) -> list[batchfile.Stack]:
+        """Every result of the batch stacked by structure, rows in discovery order."""
+        kept = [self.previous.stacks[k].take(rows) for k, rows in self.carried.items()] if self.previous else []
+        order = {result_name(s): i for i, s in enumerate(self.specs)}
+        merged = batchfile.merge_stacks(kept + self.stacks)
+        return [m.take(np.argsort([order[str(n)] for n in m.names], kind="stable")) for m in merged]
+
+
+def result_name(spec: SpecFile) -> str:
+    """A spec's result name in results.h5: its output path without the ``.h5`` suffix."""
+    return spec.output.removesuffix(".h5")
+
+
+def _previous_batch(outdir: Path) -> "batchfile.BatchFile | None":
+    """The batch file a previous run left in ``outdir``, if it is readable and of this version."""
+    path = outdir / batchfile.BATCH_FILE
+    if not path.is_file():
+        return None
+    try:
+        previous = batchfile.BatchFile(path)
+    except ResultFileError:
+        return None  # unreadable or of another format: everything is analyzed again
+    return previous if previous.attrs.get("graspcli_version") == __version__ else None
 
 
 def _up_to_date(path: Path, sha256: str, index: int) -> Outcome | None:
@@ -835,11 +938,16 @@ class _signals_to:
 # --- writing ---------------------------------------------------------------------------
 
 
-def summary_table(report: BatchReport) -> list[dict]:
-    """The summary rows (dicts keyed by :data:`SUMMARY_COLUMNS`), one per analyzer of each spec."""
+def summary_table(report: BatchReport, per_spec: bool = True) -> list[dict]:
+    """The summary rows (dicts keyed by :data:`SUMMARY_COLUMNS`), one per analyzer of each spec.
+
+    ``output`` is where the spec's result is: its own file, or ``results.h5#NAME`` (the entry
+    NAME of the batch file, ``graspcli report OUTDIR/results.h5 --spec NAME``).
+    """
     table = []
     for spec, o in zip(report.specs, report.outcomes):
-        base = {"spec": spec.source, "output": spec.output if o.status == "ok" else "",
+        where = spec.output if per_spec else f"{batchfile.BATCH_FILE}#{result_name(spec)}"
+        base = {"spec": spec.source, "output": where if o.status == "ok" else "",
                 "spec_sha256": o.sha256 or _known_sha(spec), "status": o.status,
                 "wall_time_s": o.wall_time_s, "resumed": o.resumed, "error": o.error}
         for row in (o.rows or [Row()]):
@@ -856,17 +964,18 @@ def _known_sha(spec: SpecFile) -> str:
         return ""
 
 
-def write_summary(report: BatchReport, command: str) -> None:
-    """summary.csv and summary.h5 in OUTDIR, together: both are written under temporary names
-    and only then renamed, so they always describe the same run. When either cannot be
-    written (a full disk), neither changes and the old pair is removed — it would describe
-    results that are no longer the ones on disk — and a WriteError names the file and why.
+def write_summary(report: BatchReport, command: str, stacks: list | None = None) -> None:
+    """summary.csv and summary.h5 in OUTDIR — and results.h5 when ``stacks`` are given — together:
+    all are written under temporary names and only then renamed, so they always describe the
+    same run. When one cannot be written (a full disk), none changes and the old summaries are
+    removed — they would describe results that are no longer the ones on disk — and a
+    WriteError names the file and why.
 
     summary.h5 is a graspcli result: the columns are datasets of /summary, except the ones
     that change from run to run (wall_time_s, resumed, and the spec path as written on the
     command line), which are in /provenance with the time, host and command — so ``graspcli diff`` of two batch folders ignores them.
     """
-    table = summary_table(report)
+    table = summary_table(report, per_spec=stacks is None)
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(SUMMARY_COLUMNS)
@@ -874,12 +983,20 @@ def write_summary(report: BatchReport, command: str) -> None:
         writer.writerow([_csv_value(row[c]) for c in SUMMARY_COLUMNS])
     root = _summary_tree(report, table, command)
     targets = [report.outdir / SUMMARY_CSV, report.outdir / SUMMARY_H5]
+    if stacks is not None:
+        targets.append(report.outdir / batchfile.BATCH_FILE)
+        image = batchfile.batch_image(batch_entries(report), stacks, {
+            "graspcli_version": __version__, "specs": len(report.specs),
+            **{s.replace(" ", "_"): report.count(s) for s in STATUSES}})
     writing = targets[0]
     try:
-        with replacing_all(targets) as (csv_tmp, h5_tmp):
-            csv_tmp.write_bytes(buf.getvalue().encode("utf-8"))
+        with replacing_all(targets) as tmps:
+            tmps[0].write_bytes(buf.getvalue().encode("utf-8"))
             writing = targets[1]
-            write_result(root, h5_tmp)
+            write_result(root, tmps[1])
+            if stacks is not None:
+                writing = targets[2]
+                tmps[2].write_bytes(image)
             writing = targets[0]  # the renames: the folder's fault, named by the first file
     except (OSError, RuntimeError) as exc:
         failed = os_error(exc, writing)
@@ -888,7 +1005,7 @@ def write_summary(report: BatchReport, command: str) -> None:
         from graspcli.errors import WriteError
 
         removed = []
-        for old in targets:
+        for old in targets[:2]:
             try:
                 old.unlink()
                 removed.append(old.name)
@@ -897,6 +1014,12 @@ def write_summary(report: BatchReport, command: str) -> None:
         note = (f"removed the old {' and '.join(removed)} (they described other results); "
                 "run the batch again with --resume to write the summary") if removed else ""
         raise WriteError(str(writing), failed, note) from None
+
+
+def batch_entries(report: BatchReport) -> list[batchfile.Entry]:
+    """The index of results.h5: every spec in discovery order with its status."""
+    return [batchfile.Entry(result_name(spec), spec.output, o.sha256 or _known_sha(spec), o.status, o.error)
+            for spec, o in zip(report.specs, report.outcomes)]
 
 
 def _summary_tree(report: BatchReport, table: list[dict], command: str) -> Group:
@@ -940,3 +1063,42 @@ def _csv_value(v) -> str:
     if isinstance(v, float):
         return "" if math.isnan(v) else repr(v)
     return str(v)
+
+
+# --- reading a batch file back ---------------------------------------------------------
+
+
+def overview(bf: "batchfile.BatchFile") -> Group:
+    """The index of a batch file as a result tree: per spec its status and each analyzer's
+    verdict and margin (what ``graspcli report results.h5`` shows without ``--spec``)."""
+    n = len(bf.entries)
+    columns: dict[str, list] = {}
+    for i, entry in enumerate(bf.entries):
+        if entry.structure < 0:
+            continue
+        stack = bf.stacks[entry.structure]
+        for name, child in stack.template["children"]:
+            if name in ("spec", "provenance") or "dtype" in child:
+                continue
+            keys = {k for k, _ in child["attrs"]}
+            verdicts = columns.setdefault(f"{name}_verdict", [""] * n)
+            margins = columns.setdefault(f"{name}_margin", [math.nan] * n)
+            if "verdict" in keys:
+                verdicts[i] = str(stack.attrs[(f"/{name}", "verdict")][entry.row])
+            if "margin" in keys:
+                margins[i] = float(stack.attrs[(f"/{name}", "margin")][entry.row])
+    root = Group(attrs={k: v for k, v in bf.attrs.items() if k != "format_version"},
+                 description=f"graspcli batch: {n} specs; graspcli report {bf.path.name} --spec NAME for one")
+    index = root.group("index", "one row per spec: status, and each analyzer's verdict and margin (> 0 where stable)")
+    names = [e.result for e in bf.entries]
+    index.add("result", np.array(names, dtype=str).reshape(n), "", "result name (--spec NAME)")
+    index.add("status", np.array([e.status for e in bf.entries], dtype=str).reshape(n), "", "ok, invalid, numerical, error or not run")
+    for key, values in columns.items():
+        if key.endswith("_verdict"):
+            index.add(key, np.array(values, dtype=str).reshape(n), "", "the analyzer's verdict")
+        else:
+            index.add(key, np.array(values, dtype=float).reshape(n), "", "the analyzer's margin (units in its group)")
+    failed = [e for e in bf.entries if e.message]
+    if failed:
+        index.add("message", np.array([e.message for e in bf.entries], dtype=str).reshape(n), "", "why a spec failed")
+    return root

@@ -145,11 +145,33 @@ def schema() -> None:
               help="text report, the JSON tree, or (for a sweep or a batch summary.h5) the CSV table.")
 @click.option("--detail", is_flag=True, help="Report every matrix, not just the verdicts and grasp matrices.")
 @click.option("--brief", is_flag=True, help=BRIEF_HELP)
-def report(result: Path, fmt: str, detail: bool, brief: bool) -> None:
-    """Re-render a result file: from `analyze -o`, `sweep -o`, or a batch's files and summary.h5."""
+@click.option("--spec", "spec_name", metavar="NAME",
+              help="In a batch's results.h5: the spec to report, by result name (its path relative to the "
+                   "batch's PATH, without suffix: a/b for specs/a/b.yaml). Without it: one row per spec.")
+def report(result: Path, fmt: str, detail: bool, brief: bool, spec_name: str | None) -> None:
+    """Re-render a result file: from `analyze -o`, `sweep -o`, or a batch's results.h5 and summary.h5.
+
+    \b
+      graspcli report ex1.h5
+      graspcli report runs/results.h5                  the batch's index: status, verdicts, margins
+      graspcli report runs/results.h5 --spec example1  one spec of the batch, as `analyze` shows it
+    """
+    from graspcli.io import batchfile
     from graspcli.io.hdf5 import read_result
 
     style = _text_style(fmt, detail, brief)
+    if batchfile.is_batch_file(result):
+        from graspcli import batch as batching
+
+        bf = batchfile.BatchFile(result)
+        root = bf.tree(bf.find(spec_name)) if spec_name else batching.overview(bf)
+        source = f"{result} --spec {spec_name}" if spec_name else str(result)
+        if not spec_name and style == "brief":
+            raise click.UsageError("--brief gives a line per analyzer of one spec: add --spec NAME")
+        _emit(root, fmt, _env(), style, source=source)
+        return
+    if spec_name:
+        raise click.UsageError(f"--spec chooses a spec of a batch's results.h5; {result} is not one")
     _emit(read_result(result), fmt, _env(), style, source=str(result))
 
 
@@ -293,14 +315,21 @@ def plot(result: Path, output: Path | None, which: str | None, list_only: bool) 
 @click.option("--resume", is_flag=True,
               help="Skip each spec whose result in OUTDIR has the same spec sha256 and graspcli version.")
 @click.option("--fail-fast", is_flag=True, help="Stop at the first failing spec (the specs in progress finish).")
+@click.option("--per-spec", is_flag=True,
+              help="Write one HDF5 result file per spec (specs/a/b.yaml -> OUTDIR/a/b.h5) instead of "
+                   "OUTDIR/results.h5; slower: a file costs ~100 HDF5 objects.")
 def batch(paths: tuple[str, ...], outdir: Path, jobs: int | None, scheduler: str | None, resume: bool,
-          fail_fast: bool) -> None:
+          fail_fast: bool, per_spec: bool) -> None:
     """Analyze every spec under PATH... (folders recursively, files, globs) into OUTDIR.
 
     \b
-    One HDF5 result per spec, mirroring the relative paths (specs/a/b.yaml -> OUTDIR/a/b.h5),
-    each written atomically, plus summary.csv and summary.h5: spec, sha256, analyzer, verdict,
-    key figure (the stability margin, > 0 where stable), wall time, error. A failing spec does not stop the others.
+    OUTDIR/results.h5 holds every spec's results, the arrays of specs alike stacked along a
+    'result' axis (named by relative path: specs/a/b.yaml -> a/b), with an index of status,
+    sha256 and error per spec; plus summary.csv and summary.h5: spec, sha256, analyzer, verdict,
+    key figure (the stability margin, > 0 where stable), wall time, error. All are written
+    together and atomically. A failing spec does not stop the others.
+      graspcli report OUTDIR/results.h5 --spec a/b     one spec's report
+      graspcli diff OUTDIR baseline/                   compare with an earlier batch
     Ctrl-C or SIGTERM stops cleanly: finished results are kept, no partial file is left, and
     the same command with --resume finishes the batch. See docs/batch.md.
       graspcli batch specs -o runs
@@ -320,7 +349,7 @@ def batch(paths: tuple[str, ...], outdir: Path, jobs: int | None, scheduler: str
     display = _BatchDisplay(env)
     try:
         report = batching.run_batch(specs, outdir, backend, resume=resume, fail_fast=fail_fast,
-                                    command=" ".join(sys.argv), on_start=display.start,
+                                    command=" ".join(sys.argv), per_spec=per_spec, on_start=display.start,
                                     on_outcome=display.outcome, on_notice=display.notice)
     finally:
         display.stop()

@@ -20,7 +20,10 @@ Rules (B is the reference, as ``b`` in ``numpy.isclose``):
   compared: B's columns are replaced by the projection of A's columns onto B's subspace, so the
   entries differ by the sine of the angle between the subspaces;
 * with folders, files are paired by relative path; only ``*.h5`` files take part (hidden ones
-  and other files such as ``summary.csv`` are ignored); a file on one side only is a difference.
+  and other files such as ``summary.csv`` are ignored); a file on one side only is a difference;
+* a batch file (``results.h5``) stands for the per-spec files it holds: each spec's tree is
+  paired by the per-spec path it stands for (``a/b.h5``), so a batch folder compares with
+  another or with a ``--per-spec`` one; a spec that failed compares by status and message.
 
 An unreadable file, a file that is not a graspcli result or one of another format version
 raises :class:`~graspcli.errors.ResultFileError` (exit status 2).
@@ -117,8 +120,6 @@ def diff_paths(a: Union[str, Path], b: Union[str, Path], *, rtol: float = DEFAUL
     Raises ResultFileError for a missing path, a file against a folder, folders without any
     result file, or any file :func:`graspcli.io.hdf5.read_result` cannot read.
     """
-    from graspcli.io.hdf5 import read_result
-
     _check_tolerances(rtol, atol)
     pa, pb = Path(a), Path(b)
     for p in (pa, pb):
@@ -129,22 +130,53 @@ def diff_paths(a: Union[str, Path], b: Union[str, Path], *, rtol: float = DEFAUL
         folder, file = (pa, pb) if pa.is_dir() else (pb, pa)
         raise ResultFileError(f"cannot compare the folder {str(folder)!r} with the file {str(file)!r}")
     if not pa.is_dir():
-        result.files.append("")
-        result.differences += diff_trees(read_result(pa), read_result(pb), rtol=rtol, atol=atol)
-        return result
-    files_a, files_b = set(result_files(pa)), set(result_files(pb))
-    if not files_a and not files_b:
-        raise ResultFileError(f"no result files (*.h5) under {str(pa)!r} or {str(pb)!r}")
-    for rel in sorted(files_a | files_b):
-        if rel not in files_b:
+        sources_a, sources_b = _sources(pa, ""), _sources(pb, "")
+        if (list(sources_a) == [""]) != (list(sources_b) == [""]):
+            batch, single = (pa, pb) if list(sources_b) == [""] else (pb, pa)
+            raise ResultFileError(f"cannot compare the batch file {str(batch)!r} with the single result "
+                                  f"{str(single)!r}: use graspcli report {batch} --spec NAME")
+    else:
+        sources_a, sources_b = {}, {}
+        for rel in result_files(pa):
+            sources_a.update(_sources(pa / rel, rel))
+        for rel in result_files(pb):
+            sources_b.update(_sources(pb / rel, rel))
+        if not sources_a and not sources_b:
+            raise ResultFileError(f"no result files (*.h5) under {str(pa)!r} or {str(pb)!r}")
+    for rel in sorted(set(sources_a) | set(sources_b)):
+        if rel not in sources_b:
             result.differences.append(Difference(rel, "", "only in A", "present", "missing"))
-        elif rel not in files_a:
+        elif rel not in sources_a:
             result.differences.append(Difference(rel, "", "only in B", "missing", "present"))
         else:
             result.files.append(rel)
-            result.differences += diff_trees(read_result(pa / rel), read_result(pb / rel),
-                                             rtol=rtol, atol=atol, file=rel)
+            ta, tb = sources_a[rel](), sources_b[rel]()
+            if isinstance(ta, Group) and isinstance(tb, Group):
+                result.differences += diff_trees(ta, tb, rtol=rtol, atol=atol, file=rel)
+            elif ta != tb:
+                result.differences.append(Difference(rel, "", "status", _status_text(ta), _status_text(tb)))
     return result
+
+
+def _sources(path: Path, rel: str) -> dict:
+    """What a result file stands for: {its relative path: loader of its tree}; for a batch file
+    {each spec's per-spec path: loader of its tree, or of (status, message) when it failed}."""
+    from graspcli.io import batchfile
+    from graspcli.io.hdf5 import read_result
+
+    if not batchfile.is_batch_file(path):
+        return {rel: lambda: read_result(path)}
+    bf = batchfile.BatchFile(path)
+    base = rel.rsplit("/", 1)[0] + "/" if "/" in rel else ""
+    return {base + e.output: (lambda e=e: bf.tree(e) if e.status == "ok" else (e.status, e.message))
+            for e in bf.entries}
+
+
+def _status_text(outcome) -> str:
+    if isinstance(outcome, Group):
+        return "ok"
+    status, message = outcome
+    return f"{status}: {message}" if message else status
 
 
 def result_files(folder: Union[str, Path]) -> list[str]:
