@@ -759,7 +759,7 @@ class _Coordinator:
         window = max(4 * capacity, 8)
         while queue and len(inflight) < window and not self.stopped and self.stop.signum is None:
             # chunks shrink towards the end so every worker stays busy until the last spec
-            size = max(1, min(MAX_CHUNK, len(queue) // (4 * capacity)))
+            size = max(1, min(MAX_CHUNK, len(queue) // (8 * capacity)))
             chunk = []
             while queue and len(chunk) < size:
                 i = queue.popleft()

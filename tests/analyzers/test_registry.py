@@ -49,10 +49,13 @@ def test_each_analyzer_has_a_readme_row_an_example_spec_and_a_sample_run(name):
     assert f"| `{name}` |" in readme
     covering = [p for p in EXAMPLES if name in load_spec(str(p)).analyses]
     assert covering, f"no example spec in specs/ runs {name}"
+    from graspcli.io.batchfile import BatchFile
+
+    samples = BatchFile(ROOT / "sample_runs" / "results.h5")
     for p in covering:
-        sample = ROOT / "sample_runs" / f"{p.stem}.h5"
-        assert sample.exists(), f"{sample} missing: regenerate with graspcli batch specs -o sample_runs"
-        assert name in read_result(sample).children
+        entry = samples.by_name.get(p.stem)
+        assert entry is not None, f"{p.stem} missing in sample_runs/results.h5: regenerate with graspcli batch specs -o sample_runs"
+        assert name in samples.tree(entry).children
 
 
 def test_the_light_list_of_names_is_the_registry():

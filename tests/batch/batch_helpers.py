@@ -95,3 +95,11 @@ class Lines:
 
 def ok_lines(lines: list[str]) -> int:
     return sum("] ok " in line for line in lines)
+
+
+def batch_results(outdir: Path) -> dict:
+    """The result trees in OUTDIR/results.h5 by the per-spec file each stands for ("v000.h5")."""
+    from graspcli.io.batchfile import BatchFile
+
+    bf = BatchFile(Path(outdir) / "results.h5")
+    return {e.output: bf.tree(e) for e in bf.entries if e.status == "ok"}

@@ -17,7 +17,7 @@ import h5py
 import pytest
 from rich.console import Console
 
-from batch_helpers import EXAMPLE1, INVALID, Lines, graspcli_process, ok_lines, write_variants
+from batch_helpers import EXAMPLE1, INVALID, Lines, batch_results, graspcli_process, ok_lines, write_variants
 from fs_helpers import as_unprivileged, fill, small_tmpfs
 from graspcli import batch as batching
 from graspcli.cli import Environment, run
@@ -97,7 +97,7 @@ def test_a_symbolic_link_loop_is_one_invalid_entry_and_the_others_are_analyzed(t
     assert code == 2, out + err
     assert "internal error" not in out + err
     assert "self.yaml" in out and "symbolic links" in out
-    assert sorted(p.name for p in (tmp_path / "out").glob("v*.h5")) == ["v000.h5", "v001.h5"]
+    assert sorted(batch_results(tmp_path / "out")) == ["v000.h5", "v001.h5"]
     with open(tmp_path / "out" / "summary.csv", newline="") as fh:
         status = {Path(r["spec"]).name: r["status"] for r in csv.DictReader(fh)}
     assert status == {"self.yaml": "invalid", "v000.yaml": "ok", "v001.yaml": "ok"}
@@ -120,7 +120,7 @@ def test_an_unreadable_subfolder_is_reported_with_its_reason_and_exit_2(tmp_path
     line = next(x for x in result.stderr.splitlines() if " invalid " in x)
     assert line.startswith("[1/2] invalid") and f"{hidden}: cannot read the folder: Permission denied" in line
     assert "internal error" not in result.stdout + result.stderr
-    assert (out / "v000.h5").is_file()
+    assert list(batch_results(out)) == ["v000.h5"]
     with open(out / "summary.csv", newline="") as fh:
         rows = {r["spec"]: (r["status"], r["error"]) for r in csv.DictReader(fh)}
     assert rows[str(hidden)][0] == "invalid" and "Permission denied" in rows[str(hidden)][1]
@@ -157,7 +157,7 @@ def test_a_full_disk_under_the_summary_never_leaves_summary_csv_and_h5_disagreei
     (specs / "b.yaml").write_text(INVALID)
     with small_tmpfs(tmp_path / "disk", "1m") as disk:
         out = disk / "out"
-        code, stdout, err = call("batch", str(specs), "-o", str(out), "--jobs", "1")
+        code, stdout, err = call("batch", str(specs), "-o", str(out), "--jobs", "1", "--per-spec")
         assert code == 2, stdout + err
         first_csv, first_h5 = _summary_specs(out)
         assert first_csv == first_h5
@@ -165,13 +165,13 @@ def test_a_full_disk_under_the_summary_never_leaves_summary_csv_and_h5_disagreei
         (specs / "b.yaml").write_text(EXAMPLE1.replace("normal_force: 10", "normal_force: 11"))
         real = batching.write_summary
 
-        def fill_then_write(report, command):
+        def fill_then_write(report, command, *rest):
             fill(disk, leave=8192)  # room for summary.csv, not for summary.h5
-            real(report, command)
+            real(report, command, *rest)
 
         batching.write_summary = fill_then_write
         try:
-            code, stdout, err = call("batch", str(specs), "-o", str(out), "--jobs", "1")
+            code, stdout, err = call("batch", str(specs), "-o", str(out), "--jobs", "1", "--per-spec")
         finally:
             batching.write_summary = real
         assert code == 1, stdout + err
@@ -181,7 +181,7 @@ def test_a_full_disk_under_the_summary_never_leaves_summary_csv_and_h5_disagreei
         assert not (out / "summary.csv").exists() and not (out / "summary.h5").exists()
         assert sorted(p.name for p in out.iterdir()) == ["a.h5", "b.h5"]
         (disk / "filler").unlink()
-        code, stdout, err = call("batch", str(specs), "-o", str(out), "--jobs", "1", "--resume")
+        code, stdout, err = call("batch", str(specs), "-o", str(out), "--jobs", "1", "--resume", "--per-spec")
         assert code == 0, stdout + err
         from_csv, from_h5 = _summary_specs(out)
         assert from_csv == from_h5 != first_csv

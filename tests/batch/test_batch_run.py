@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from rich.console import Console
 
-from batch_helpers import EXAMPLE1, INVALID, SINGULAR, example1_variant, write_variants
+from batch_helpers import EXAMPLE1, INVALID, SINGULAR, batch_results, example1_variant, write_variants
 from graspcli import batch as batching
 from graspcli.cli import Environment, run
 from graspcli.diff import diff_paths
@@ -49,6 +49,12 @@ def test_results_mirror_the_relative_paths_of_folders_files_and_globs(tmp_path):
     code, _, stderr = call(str(specs), "-o", str(tmp_path / "out"), "--jobs", "2")
     assert code == 0, stderr
     found = sorted(p.relative_to(tmp_path / "out").as_posix() for p in (tmp_path / "out").rglob("*") if p.is_file())
+    assert found == ["results.h5", "summary.csv", "summary.h5"]
+    assert sorted(batch_results(tmp_path / "out")) == ["a/b/y.h5", "a/x.h5", "z.h5"]
+    code, _, stderr = call(str(specs), "-o", str(tmp_path / "per-spec"), "--jobs", "2", "--per-spec")
+    assert code == 0, stderr
+    found = sorted(p.relative_to(tmp_path / "per-spec").as_posix()
+                   for p in (tmp_path / "per-spec").rglob("*") if p.is_file())
     assert found == ["a/b/y.h5", "a/x.h5", "summary.csv", "summary.h5", "z.h5"]
 
     other = tmp_path / "more"
@@ -58,7 +64,9 @@ def test_results_mirror_the_relative_paths_of_folders_files_and_globs(tmp_path):
     assert code == 0, stderr
     rows = read_summary(tmp_path / "out2")
     assert sorted({(r["spec"], r["output"]) for r in rows}) == sorted({
-        (f"{specs}/a/x.yaml", "x.h5"), (f"{specs}/a/b/y.yml", "b/y.h5"), (str(other / "w.yaml"), "w.h5")})
+        (f"{specs}/a/x.yaml", "results.h5#x"), (f"{specs}/a/b/y.yml", "results.h5#b/y"),
+        (str(other / "w.yaml"), "results.h5#w")})
+    assert sorted(batch_results(tmp_path / "out")) == ["b/y.h5", "w.h5", "x.h5"]
 
 
 def test_summary_has_a_row_per_analyzer_with_the_smallest_eigenvalue_read_back_from_the_result(tmp_path):
@@ -68,9 +76,10 @@ def test_summary_has_a_row_per_analyzer_with_the_smallest_eigenvalue_read_back_f
     rows = read_summary(tmp_path / "out")
     assert list(rows[0]) == list(batching.SUMMARY_COLUMNS)
     assert [(r["output"], r["analyzer"]) for r in rows] == [
-        (f"v00{k}.h5", a) for k in range(3) for a in ("sliding", "rolling")]
+        (f"results.h5#v00{k}", a) for k in range(3) for a in ("sliding", "rolling")]
+    results = batch_results(tmp_path / "out")
     for r in rows:
-        root = read_result(tmp_path / "out" / r["output"])
+        root = results[r["output"].split("#")[1] + ".h5"]
         group = root[r["analyzer"]]
         assert r["status"] == "ok" and r["error"] == "" and r["resumed"] == "no"
         assert r["verdict"] == group.attrs["verdict"]
@@ -97,7 +106,15 @@ def test_a_batch_result_equals_the_result_of_analyze(tmp_path):
     spec.write_text(EXAMPLE1)
     assert call(str(spec.parent), "-o", str(tmp_path / "out"))[0] == 0
     assert run(["analyze", str(spec), "-o", str(tmp_path / "single.h5")], make_env()) == 0
-    result = diff_paths(tmp_path / "out" / "ex1.h5", tmp_path / "single.h5", rtol=0, atol=0)
+    result = diff_paths(tmp_path / "out" / "ex1.h5", tmp_path / "single.h5", rtol=0, atol=0) \
+        if (tmp_path / "out" / "ex1.h5").exists() else None
+    from graspcli.diff import diff_trees
+
+    assert result is None  # the default layout: no per-spec file, the tree is in results.h5
+    assert diff_trees(batch_results(tmp_path / "out")["ex1.h5"], read_result(tmp_path / "single.h5"),
+                      rtol=0, atol=0) == []
+    assert call(str(spec.parent), "-o", str(tmp_path / "per-spec"), "--per-spec")[0] == 0
+    result = diff_paths(tmp_path / "per-spec" / "ex1.h5", tmp_path / "single.h5", rtol=0, atol=0)
     assert result.same, result.differences
 
 
@@ -109,8 +126,8 @@ def test_bad_and_numerically_failing_specs_are_recorded_and_the_rest_completes_w
     (specs / "binary.yaml").write_bytes(b"\xff\xfe not text")
     code, stdout, stderr = call(str(specs), "-o", str(tmp_path / "out"), "--jobs", "2")
     assert code == 2
-    assert sorted(p.name for p in (tmp_path / "out").glob("*.h5")) == [
-        "summary.h5", "v000.h5", "v001.h5", "v002.h5", "v003.h5"]
+    assert sorted(p.name for p in (tmp_path / "out").glob("*.h5")) == ["results.h5", "summary.h5"]
+    assert sorted(batch_results(tmp_path / "out")) == ["v000.h5", "v001.h5", "v002.h5", "v003.h5"]
     by_spec = {os.path.basename(r["spec"]): r for r in read_summary(tmp_path / "out")}
     assert by_spec["bad.yaml"]["status"] == "invalid"
     assert "planar.fingers[0].contact.normal_force" in by_spec["bad.yaml"]["error"]
@@ -139,20 +156,20 @@ def test_fail_fast_stops_at_the_first_failure_and_records_the_rest_as_not_run(tm
     statuses = [r["status"] for r in read_summary(tmp_path / "out") if r["analyzer"] in ("", "sliding")]
     assert len(statuses) == 13 and statuses[0] == "invalid"
     assert statuses.count("not run") >= 8  # at most the specs already handed to the worker ran
-    assert len(list((tmp_path / "out").glob("v*.h5"))) == statuses.count("ok") < 12
+    assert len(batch_results(tmp_path / "out")) == statuses.count("ok") < 12
     assert "--fail-fast" in stderr
 
 
 def test_resume_skips_up_to_date_results_and_redoes_changed_missing_or_other_version_ones(tmp_path):
     specs, out = tmp_path / "specs", tmp_path / "out"
     write_variants(specs, 5)
-    assert call(str(specs), "-o", str(out))[0] == 0
+    assert call(str(specs), "-o", str(out), "--per-spec")[0] == 0
     stamps = {p.name: p.stat().st_mtime_ns for p in out.glob("v*.h5")}
     (specs / "v001.yaml").write_text(example1_variant(101))  # changed spec
     (out / "v002.h5").unlink()  # missing result
     with h5py.File(out / "v003.h5", "r+") as f:  # written by another graspcli version
         f.attrs["graspcli_version"] = "0.0.1"
-    code, stdout, stderr = call(str(specs), "-o", str(out), "--resume")
+    code, stdout, stderr = call(str(specs), "-o", str(out), "--resume", "--per-spec")
     assert code == 0, stderr
     skipped = sorted(line.split()[2] for line in stderr.splitlines() if "skipped" in line)
     assert skipped == [str(specs / "v000.yaml"), str(specs / "v004.yaml")]
@@ -165,8 +182,38 @@ def test_resume_skips_up_to_date_results_and_redoes_changed_missing_or_other_ver
     assert [r["resumed"] for r in rows if r["analyzer"] == "sliding"] == ["yes", "no", "no", "no", "yes"]
     # the rows of a skipped spec are those of its result file
     fresh = tmp_path / "fresh"
-    assert call(str(specs), "-o", str(fresh))[0] == 0
+    assert call(str(specs), "-o", str(fresh), "--per-spec")[0] == 0
     assert diff_paths(out, fresh).same
+
+
+def test_resume_of_a_batch_file_keeps_up_to_date_specs_and_redoes_changed_new_or_failed_ones(tmp_path):
+    specs, out = tmp_path / "specs", tmp_path / "out"
+    write_variants(specs, 4)
+    (specs / "v004.yaml").write_text(INVALID)
+    assert call(str(specs), "-o", str(out))[0] == 2
+    before = batch_results(out)
+    (specs / "v001.yaml").write_text(example1_variant(101))  # changed spec
+    (specs / "v004.yaml").write_text(example1_variant(4))  # fixed spec
+    write_variants(tmp_path / "more", 6)
+    (specs / "v005.yaml").write_text((tmp_path / "more" / "v005.yaml").read_text())  # new spec
+    code, stdout, stderr = call(str(specs), "-o", str(out), "--resume")
+    assert code == 0, stderr
+    skipped = sorted(line.split()[2] for line in stderr.splitlines() if "skipped" in line)
+    assert skipped == [str(specs / f"v00{k}.yaml") for k in (0, 2, 3)]
+    after = batch_results(out)
+    assert sorted(after) == [f"v00{k}.h5" for k in range(6)]
+    assert after["v001.h5"].attrs["name"] == "example-1-variant-101"
+    from graspcli.diff import diff_trees
+
+    for kept in ("v000.h5", "v002.h5", "v003.h5"):  # carried over whole, provenance included
+        assert diff_trees(after[kept], before[kept], rtol=0, atol=0) == []
+        assert after[kept]["provenance"].attrs == before[kept]["provenance"].attrs
+    rows = read_summary(out)
+    assert [r["resumed"] for r in rows if r["analyzer"] == "sliding"] == ["yes", "no", "yes", "yes", "no", "no"]
+    fresh = tmp_path / "fresh"
+    assert call(str(specs), "-o", str(fresh))[0] == 0
+    result = diff_paths(out, fresh)
+    assert result.same, result.differences[:3]
 
 
 def test_plain_log_lines_when_not_a_terminal(tmp_path):
@@ -224,7 +271,7 @@ def test_a_killed_local_worker_loses_no_spec(tmp_path):
                                 on_outcome=kill_one_worker, on_notice=notices.append)
     assert killed and any("broke" in n for n in notices)
     assert report.exit_status == 0 and report.count("ok") == len(specs)
-    assert len(list((tmp_path / "out").glob("v*.h5"))) == len(specs)
+    assert len(batch_results(tmp_path / "out")) == len(specs)
     assert not [p for p in (tmp_path / "out").iterdir() if p.name.startswith(".")]
 
 
@@ -276,5 +323,5 @@ def test_a_finger_condition_that_fails_makes_the_batch_row_unstable_with_a_negat
     assert code == 0, err
     rolling = next(r for r in read_summary(tmp_path / "out") if r["analyzer"] == "rolling")
     assert rolling["verdict"] == "unstable" and float(rolling["key_figure"]) == pytest.approx(-0.924, rel=1e-3)
-    group = read_result(tmp_path / "out" / "repro.h5")["rolling"]
+    group = batch_results(tmp_path / "out")["repro.h5"]["rolling"]
     assert group.attrs["stiffness_verdict"] == "stable" and group.attrs["deciding"] == "right.schur"
