@@ -66,7 +66,7 @@ def test_results_mirror_the_relative_paths_of_folders_files_and_globs(tmp_path):
     assert sorted({(r["spec"], r["output"]) for r in rows}) == sorted({
         (f"{specs}/a/x.yaml", "results.h5#x"), (f"{specs}/a/b/y.yml", "results.h5#b/y"),
         (str(other / "w.yaml"), "results.h5#w")})
-    assert sorted(batch_results(tmp_path / "out")) == ["b/y.h5", "w.h5", "x.h5"]
+    assert sorted(batch_results(tmp_path / "out2")) == ["b/y.h5", "w.h5", "x.h5"]
 
 
 def test_summary_has_a_row_per_analyzer_with_the_smallest_eigenvalue_read_back_from_the_result(tmp_path):
