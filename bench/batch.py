@@ -1,13 +1,14 @@
-"""Benchmark: `graspcli batch` over N generated specs of the Example 1 kind.
+"""Benchmark: `graspcli batch` over N generated specs, every example spec with numbers varied.
 
 Prints specs per second for `graspcli batch --jobs 1`, `--jobs 2` and through a local Dask
 cluster (2 worker processes of 1 thread; the first batch on a fresh cluster pays the workers'
-imports, so a second one is timed too), the ratio against running `graspcli analyze -o` once
-per file, and the start-up time of `graspcli --help`. Every command runs as a real process,
-timed from the outside; the results of the three batch runs are checked equal with
+imports, so a second one is timed too), the same with `--per-spec`, the rate of running
+`graspcli analyze -o` once per file (on a sample), the ratios, and the start-up time of
+`graspcli --help`. Every command runs as a real process, timed from the outside (start-up,
+summary and results.h5 included); the results of the batch runs are checked equal with
 `graspcli diff`.
 
-    python bench/batch.py [N]          (default 200; needs dask[distributed] for the Dask line)
+    python bench/batch.py [N]          (default 2000; needs dask[distributed] for the Dask line)
 """
 
 from __future__ import annotations
@@ -25,16 +26,49 @@ EXAMPLE1 = (ROOT / "specs" / "example1.yaml").read_text()
 ANALYZE_SAMPLE = 30  # `graspcli analyze` runs timed (the rate is per file, so a sample will do)
 
 
-def variant(k: int) -> str:
-    """Example 1 with curvatures, grip force and joint stiffness varied (both fingers alike)."""
-    text = EXAMPLE1.replace("name: example-1", f"name: example-1-variant-{k}", 1)
-    for old, new in [("kappa_object: 100", f"kappa_object: {60 + 10 * (k % 7)}"),
-                     ("kappa_finger: 200", f"kappa_finger: {150 + 25 * (k % 5)}"),
-                     ("normal_force: 10", f"normal_force: {5 + k % 11}"),
-                     ("joint_defaults: {stiffness: 10}", f"joint_defaults: {{stiffness: {5 + 2.5 * (k % 4)}}}")]:
-        assert text.count(old) == 2, old
-        text = text.replace(old, new)
-    return text
+#: Fields scaled in each variant, by their own name: one factor per variant for all of them, so
+#: forces stay balanced (every normal force alike) and springs stay springs.
+SCALED = {"stiffness", "damping", "kappa_object", "kappa_finger", "normal_force", "mu", "rolling_resistance"}
+
+
+def _scale(node, factor: float):
+    if isinstance(node, dict):
+        return {k: (_times(v, factor) if k in SCALED else _scale(v, factor)) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_scale(v, factor) for v in node]
+    return node
+
+
+def _times(value, factor: float):
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, (int, float)):
+        return value * factor
+    if isinstance(value, list):
+        return [_times(v, factor) for v in value]
+    if isinstance(value, dict):
+        return _scale(value, factor)
+    return value  # a string with units ("20 deg"): kept as written
+
+
+def variants(n: int) -> list[tuple[str, str]]:
+    """n specs: every example spec in turn, its springs, dampers, curvatures, grip forces and
+    friction scaled by a factor in [0.8, 1.2) (the same factor for all of them in one spec; the
+    object's mass too where virtual springs carry it)."""
+    import yaml
+
+    examples = sorted((ROOT / "specs").glob("*.yaml"))
+    docs = [(p.stem, yaml.safe_load(p.read_text())) for p in examples]
+    out = []
+    for k in range(n):
+        stem, doc = docs[k % len(docs)]
+        factor = 0.8 + 0.4 * ((k * 0.6180339887) % 1.0)
+        varied = _scale(doc, factor)
+        if "gravity_spring" in varied and isinstance(varied.get("object", {}).get("mass"), (int, float)):
+            varied["object"]["mass"] *= factor  # weight scaled with the springs: still in equilibrium
+        varied["name"] = f"{doc.get('name', stem)}-variant-{k}"
+        out.append((f"{stem}-{k:05d}.yaml", yaml.safe_dump(varied, sort_keys=False, allow_unicode=True)))
+    return out
 
 
 def timed(cmd: list[str], env: dict) -> float:
@@ -53,9 +87,10 @@ def main(n: int = 200) -> None:
         tmp = Path(tmp_name)
         specs = tmp / "specs"
         specs.mkdir()
-        for k in range(n):
-            (specs / f"v{k:04d}.yaml").write_text(variant(k))
-        print(f"{n} specs of the Example 1 kind (sliding + rolling each), {os.cpu_count()} cores")
+        for name, text in variants(n):
+            (specs / name).write_text(text)
+        print(f"{n} specs: the {len(list((ROOT / 'specs').glob('*.yaml')))} example specs with numbers varied, "
+              f"{os.cpu_count()} cores")
 
         help_times = [timed([*graspcli, "--help"], env) for _ in range(7)]
         print(f"graspcli --help start-up          {statistics.median(help_times) * 1e3:7.0f} ms (median of 7)")
@@ -65,6 +100,15 @@ def main(n: int = 200) -> None:
             t = timed([*graspcli, "batch", str(specs), "-o", str(tmp / f"jobs{jobs}"), "--jobs", str(jobs)], env)
             rates[f"jobs {jobs}"] = n / t
             print(f"graspcli batch --jobs {jobs}           {n / t:7.1f} specs/s  ({t:.2f} s, start-up included)")
+        t = timed([*graspcli, "batch", str(specs), "-o", str(tmp / "per-spec"), "--jobs", "2", "--per-spec"], env)
+        rates["per-spec"] = n / t
+        print(f"graspcli batch --jobs 2 --per-spec {n / t:7.1f} specs/s  ({t:.2f} s)")
+        statuses = subprocess.run([*graspcli, "report", str(tmp / "jobs1" / "results.h5"), "--format", "json"],
+                                  env=env, cwd=ROOT, capture_output=True, text=True).stdout
+        import json
+
+        counts = {k: v for k, v in json.loads(statuses)["attrs"].items() if k in ("ok", "invalid", "numerical", "error")}
+        print(f"  statuses: {counts}")
 
         try:
             from distributed import LocalCluster
@@ -93,7 +137,7 @@ def main(n: int = 200) -> None:
         for name, rate in rates.items():
             print(f"  batch {name:<10} / analyze per file: {rate / per_file:5.1f}x")
 
-        for other in ["jobs2", "dask-warm"]:
+        for other in ["jobs2", "dask-warm", "per-spec"]:
             if (tmp / other).exists():
                 same = subprocess.run([*graspcli, "diff", str(tmp / other), str(tmp / "jobs1")], env=env, cwd=ROOT,
                                       stdout=subprocess.DEVNULL).returncode == 0
@@ -101,4 +145,4 @@ def main(n: int = 200) -> None:
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 200)
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 2000)

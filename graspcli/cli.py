@@ -645,8 +645,18 @@ def _check_writable(output: Path, *inputs: str) -> None:
             raise SpecError("the output would replace the input file; choose another -o", file=str(output))
 
 
+#: BLAS thread pools of one thread unless the user says otherwise: graspcli's matrices are small
+#: (≤ 100 × 100, in stacks), where a pool's threads only wait on each other — on 2 cores a 12 × 12
+#: triangular solve took 0.87 ms with OpenBLAS's pool and 0.16 ms without — and batch and sweep
+#: workers are one process per core already.
+SINGLE_THREADED_BLAS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
 def main(argv: list[str] | None = None, env: Environment | None = None) -> None:
     """Entry point: run the CLI and exit with the status of :class:`ExitStatus`."""
+    if "numpy" not in sys.modules:  # read when numpy loads its BLAS: too late once it has
+        for name in SINGLE_THREADED_BLAS:
+            os.environ.setdefault(name, "1")
     sys.exit(run(argv, env))
 
 

@@ -306,6 +306,8 @@ class _Comparer:
             self.data(L_a, L_b, path_l, "as a set")
             self.data(V_a, V_b, path_v, "elementwise")
             return
+        if np.array_equal(L_a, L_b, equal_nan=L_a.dtype.kind != "c") and np.array_equal(V_a, V_b):
+            return  # identical: the subspace projection below would add rounding of its own
         L_b_paired, perm = _pair_eigenvalues(L_a, L_b)
         V_b_paired = np.take_along_axis(V_b, perm[..., None, :], axis=-1)
         self.numbers(L_a, L_b_paired, path_l, "as a set")

@@ -22,7 +22,9 @@ Layout (format version :data:`graspcli.FORMAT_VERSION`, root attr ``kind = "batc
                                 attribute equal for all n specs stays an attribute, one that
                                 varies is the dataset ``@NAME`` (n,) beside the group's children
 
-Every axis of a stacked dataset is a dimension scale (``result``, else ``NAME_dimK``), so
+Every axis of a stacked dataset is a dimension scale — ``result``, else one shared by every axis
+of that structure with the same entries: named by its labels (``x,y,ζ``, ``λ1,λ2,λ3``) or its
+length (``n6``) — so
 ``xarray.open_dataset(path, group="structures/0/sliding/grasp", engine="h5netcdf")`` opens a
 group with no options, and ``group="specs"`` gives the index (``.to_dataframe()`` for pandas).
 
@@ -115,7 +117,7 @@ def _is_array_template(node: dict) -> bool:
 
 
 def _walk_template(template: dict, prefix: str = ""):
-    """(path, group template) of every group, then (path, array template) of every array."""
+    """(path, template) of every group and array, depth first in the tree's order."""
     yield prefix, template
     for name, child in template["children"]:
         path = f"{prefix}/{name}"
@@ -211,13 +213,61 @@ def _template_key(template: dict) -> str:
 
 
 def stacks_of(named_trees: Iterable[tuple[str, Group]]) -> list[Stack]:
-    """Group trees by structure and stack each group, in order of first appearance."""
-    groups: dict[str, tuple[list[str], list[Group]]] = {}
+    """Group trees by structure and stack each group, in order of first appearance.
+
+    Each tree is walked once: its skeleton as a hashable signature, its arrays and attribute
+    values in walk order; the JSON template is made once per structure.
+    """
+    groups: dict[tuple, tuple[Group, list[str], list[list], list[list]]] = {}
     for name, tree in named_trees:
-        names, trees = groups.setdefault(_template_key(template_of(tree)), ([], []))
+        signature, arrays, attrs = [], [], []
+        _flatten(tree, signature, arrays, attrs)
+        first, names, all_arrays, all_attrs = groups.setdefault(tuple(signature), (tree, [], [], []))
         names.append(name)
-        trees.append(tree)
-    return [Stack.from_trees(names, trees) for names, trees in groups.values()]
+        all_arrays.append(arrays)
+        all_attrs.append(attrs)
+    stacks = []
+    for first, names, all_arrays, all_attrs in groups.values():
+        template = template_of(first)
+        stack = Stack(template, np.array(names, dtype=str))
+        array_paths, attr_keys = [], []
+        for path, node in _walk_template(template):
+            if _is_array_template(node):
+                array_paths.append(path)
+            else:
+                attr_keys += [((path, key), kind) for key, kind in node["attrs"]]
+        for k, path in enumerate(array_paths):
+            stack.arrays[path] = np.stack([arrays[k] for arrays in all_arrays])
+        for k, (key, kind) in enumerate(attr_keys):
+            stack.attrs[key] = np.array([attrs[k] for attrs in all_attrs], dtype=_ATTR_DTYPES[kind])
+        stacks.append(stack)
+    return stacks
+
+
+def _flatten(tree: Group, signature: list, arrays: list, attrs: list) -> None:
+    """Append the tree's skeleton to ``signature``, and its data in the order of
+    :func:`_walk_template`: a group's attrs before its children's, arrays after all groups'."""
+    groups, leaves = [], []
+    _collect(tree, "", groups, leaves)
+    for path, group in groups:
+        signature.append((path, group.description, tuple(group.children),
+                          tuple((k, _attr_type(v)) for k, v in group.attrs.items())))
+        attrs.extend(group.attrs.values())
+    for path, array in leaves:
+        data = array.data
+        units = array.units if isinstance(array.units, str) else tuple(array.units.ravel().tolist())
+        signature.append((path, "str" if data.dtype.kind == "U" else data.dtype.str, data.shape, units,
+                          array.description, array.labels, array.dims))
+        arrays.append(data)
+
+
+def _collect(group: Group, path: str, groups: list, leaves: list) -> None:
+    groups.append((path, group))
+    for name, child in group.children.items():
+        if isinstance(child, Group):
+            _collect(child, f"{path}/{name}", groups, leaves)
+        else:
+            leaves.append((f"{path}/{name}", child))
 
 
 def merge_stacks(stacks: Iterable[Stack]) -> list[Stack]:
@@ -304,10 +354,11 @@ def _write_stack(g: h5py.Group, stack: Stack) -> None:
                 path.rsplit("/", 1)[1], track_order=True)
             groups[path] = h5
             _write_group_attrs(h5, node, path, stack, spec)
+    scales: dict[str, h5py.Dataset] = {"result": spec}
     for path, node in _walk_template(stack.template):
         if _is_array_template(node):
             parent, name = path.rsplit("/", 1)
-            _write_stacked_array(groups[parent], name, node, stack.arrays[path], spec)
+            _write_stacked_array(groups[parent], name, node, stack.arrays[path], g, scales)
 
 
 def _write_group_attrs(h5: h5py.Group, node: dict, path: str, stack: Stack, spec: h5py.Dataset) -> None:
@@ -328,7 +379,27 @@ def _same(a, b) -> bool:
     return type(a) is type(b) and (a == b or (a != a and b != b))
 
 
-def _write_stacked_array(parent: h5py.Group, name: str, node: dict, data: np.ndarray, spec: h5py.Dataset) -> None:
+def _axis_scale(root: h5py.Group, scales: dict, labels, length: int, taken: set) -> h5py.Dataset:
+    """The structure's dimension scale for an axis with these labels (or this length); ``taken``:
+    the scales of the array's earlier axes (a square matrix gets two: xarray needs distinct dims)."""
+    name = ",".join(labels) if labels is not None else f"n{length}"
+    if name not in scales and (name in root or "/" in name or name in ("", ".")):
+        name = f"labels_{hashlib.sha1(name.encode()).hexdigest()[:8]}"
+    base, copy = name, 1
+    while name in taken:
+        copy += 1
+        name = f"{base}_{copy}"
+    taken.add(name)
+    if name not in scales:
+        values = np.array(labels, dtype=object) if labels is not None else np.arange(length)
+        scale = root.create_dataset(name, data=values, dtype=_STR if labels is not None else None)
+        scale.make_scale(name)
+        scales[name] = scale
+    return scales[name]
+
+
+def _write_stacked_array(parent: h5py.Group, name: str, node: dict, data: np.ndarray, root: h5py.Group,
+                         scales: dict) -> None:
     options = {}
     if data.size > _COMPRESS_ABOVE:
         options = {"compression": "gzip", "compression_opts": 1, "shuffle": data.dtype.kind != "U"}
@@ -343,15 +414,12 @@ def _write_stacked_array(parent: h5py.Group, name: str, node: dict, data: np.nda
     for axis, names in enumerate(node["labels"] or ()):
         if names is not None:
             ds.attrs.create(f"labels_{axis}", np.array(names, dtype=object), dtype=_STR)
-    ds.dims[0].attach_scale(spec)
+    ds.dims[0].attach_scale(scales["result"])
+    taken: set = set()
     for axis in range(1, data.ndim):
         # every axis named, so netCDF readers need no phony dimensions
         labels = (node["labels"] or [None] * (data.ndim - 1))[axis - 1]
-        scale_name = f"{name}_dim{axis}"
-        values = np.array(labels, dtype=object) if labels is not None else np.arange(data.shape[axis])
-        scale = parent.create_dataset(scale_name, data=values, dtype=_STR if labels is not None else None)
-        scale.make_scale(scale_name)
-        ds.dims[axis].attach_scale(scale)
+        ds.dims[axis].attach_scale(_axis_scale(root, scales, labels, data.shape[axis], taken))
 
 
 def _write_attr(h5obj, key: str, value) -> None:

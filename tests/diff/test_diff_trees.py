@@ -184,3 +184,12 @@ def test_nan_equals_nan_ints_equal_floats_and_nan_against_a_number_differs():
     assert d.max_abs == np.inf and d.count == 1 and d.a == "[2] 2" and d.b == "[2] nan"
     tb.attrs["n"] = True  # a bool is not a number here
     assert ("@n", "type") in {(x.path, x.kind) for x in diff_trees(ta, tb)}
+
+
+def test_identical_degenerate_eigenvectors_are_the_same_at_zero_tolerance():
+    from graspcli.results import Group
+
+    g = Group()
+    g.add("eigenvalues", np.array([2.0, 1.0, 1.0]))
+    g.add("eigenvectors", np.array([[1.0, 0, 0], [0, 0.6, 0.8], [0, -0.8, 0.6]]))
+    assert diff_trees(g, g, rtol=0, atol=0) == []
