@@ -87,6 +87,10 @@ def test_the_index_and_a_structure_open_in_xarray_without_options(tmp_path, exam
     assert grasp["stiffness"].dims[0] == "result" and len(set(grasp["stiffness"].dims)) == 3
     np.testing.assert_array_equal(grasp["stiffness"].values[0],
                                   dict(example_trees)["example1"]["rolling/grasp/stiffness"].data)
+    # as a tree, every group inherits its structure's result coordinate
+    tree = xr.open_datatree(tmp_path / "results.h5", engine="h5netcdf")
+    np.testing.assert_array_equal(tree[f"structures/{k}/rolling/grasp"].stiffness.sel(result="example1").values,
+                                  dict(example_trees)["example1"]["rolling/grasp/stiffness"].data)
 
 
 def test_a_failed_spec_is_in_the_index_with_its_message_and_no_result(tmp_path):
