@@ -65,13 +65,34 @@ def sweep(spec: GraspSpec, vary: tuple[str, ...] | list[str] = (), values: tuple
     return _sweep.run_sweep(spec, axes, tuple(analyzers), locate_boundary=locate_boundary)
 
 
-def read(path: Union[str, Path]) -> Group:
-    """A result file (HDF5 ``.h5`` or JSON) as a result tree."""
+def read(path: Union[str, Path], spec: str | None = None) -> Group:
+    """A result file (HDF5 ``.h5`` or JSON) as a result tree; for a batch's ``results.h5`` the
+    tree of the spec named ``spec`` (its result name: relative path without suffix), or without
+    it the batch's index (a row per analyzer of each spec).
+
+    >>> one = read("sample_runs/results.h5", spec="example1")
+    >>> one["sliding"].attrs["verdict"], one.attrs["name"]
+    ('unstable', 'example-1')
+    >>> index = read("sample_runs/results.h5")["index"]
+    >>> sorted(set(index["analyzer"].data.tolist()))[:3]
+    ['closure', 'contact-dynamics', 'gravity-spring']
+    """
     path = Path(path)
     if path.suffix.lower() == ".json":
         from graspcli.io.jsonio import result_from_json
 
         return result_from_json(path.read_text(), source=str(path))
+    from graspcli.io import batchfile
+
+    if batchfile.is_batch_file(path):
+        from graspcli.batch import overview
+
+        bf = batchfile.BatchFile(path)
+        return bf.tree(bf.find(spec)) if spec else overview(bf)
+    if spec is not None:
+        from graspcli.errors import ResultFileError
+
+        raise ResultFileError(f"{path}: not a batch file; spec= chooses a spec of a batch's results.h5")
     from graspcli.io.hdf5 import read_result
 
     return read_result(path)

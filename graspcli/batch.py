@@ -1069,36 +1069,36 @@ def _csv_value(v) -> str:
 
 
 def overview(bf: "batchfile.BatchFile") -> Group:
-    """The index of a batch file as a result tree: per spec its status and each analyzer's
-    verdict and margin (what ``graspcli report results.h5`` shows without ``--spec``)."""
-    n = len(bf.entries)
-    columns: dict[str, list] = {}
-    for i, entry in enumerate(bf.entries):
-        if entry.structure < 0:
-            continue
-        stack = bf.stacks[entry.structure]
-        for name, child in stack.template["children"]:
-            if name in ("spec", "provenance") or "dtype" in child:
-                continue
-            keys = {k for k, _ in child["attrs"]}
-            verdicts = columns.setdefault(f"{name}_verdict", [""] * n)
-            margins = columns.setdefault(f"{name}_margin", [math.nan] * n)
-            if "verdict" in keys:
-                verdicts[i] = str(stack.attrs[(f"/{name}", "verdict")][entry.row])
-            if "margin" in keys:
-                margins[i] = float(stack.attrs[(f"/{name}", "margin")][entry.row])
+    """The index of a batch file as a result tree: a row per analyzer of each spec (one row for
+    a spec without results) with its status, verdict and margin — what ``graspcli report
+    results.h5`` shows without ``--spec``."""
+    rows: list[tuple] = []
+    for entry in bf.entries:
+        analyzers = []
+        if entry.structure >= 0:
+            stack = bf.stacks[entry.structure]
+            for name, child in stack.template["children"]:
+                if name in ("spec", "provenance") or "dtype" in child:
+                    continue
+                value = {key: stack.attrs[(f"/{name}", key)][entry.row] for key, _ in child["attrs"]
+                         if key in ("verdict", "margin", "margin_units")}
+                analyzers.append((name, str(value.get("verdict", "")), float(value.get("margin", math.nan)),
+                                  str(value.get("margin_units", ""))))
+        for name, verdict, margin, units in analyzers or [("", "", math.nan, "")]:
+            rows.append((entry.result, entry.status, name, verdict, margin, units, entry.message))
     root = Group(attrs={k: v for k, v in bf.attrs.items() if k != "format_version"},
-                 description=f"graspcli batch: {n} specs; graspcli report {bf.path.name} --spec NAME for one")
-    index = root.group("index", "one row per spec: status, and each analyzer's verdict and margin (> 0 where stable)")
-    names = [e.result for e in bf.entries]
-    index.add("result", np.array(names, dtype=str).reshape(n), "", "result name (--spec NAME)")
-    index.add("status", np.array([e.status for e in bf.entries], dtype=str).reshape(n), "", "ok, invalid, numerical, error or not run")
-    for key, values in columns.items():
-        if key.endswith("_verdict"):
-            index.add(key, np.array(values, dtype=str).reshape(n), "", "the analyzer's verdict")
-        else:
-            index.add(key, np.array(values, dtype=float).reshape(n), "", "the analyzer's margin (units in its group)")
-    failed = [e for e in bf.entries if e.message]
-    if failed:
-        index.add("message", np.array([e.message for e in bf.entries], dtype=str).reshape(n), "", "why a spec failed")
+                 description=f"graspcli batch of {len(bf.entries)} specs: "
+                             f"graspcli report {bf.path.name} --spec NAME reports one")
+    index = root.group("index", "a row per analyzer of each spec: status, verdict, margin (> 0 where stable)")
+    n = len(rows)
+    columns = list(zip(*rows)) if rows else [()] * 7
+    for k, (name, description) in enumerate([
+            ("result", "result name (--spec NAME)"), ("status", "ok, invalid, numerical, error or not run"),
+            ("analyzer", "analyzer"), ("verdict", "the analyzer's verdict"),
+            ("margin", "the analyzer's margin, > 0 where stable"), ("margin_units", "its units"),
+            ("message", "why the spec failed")]):
+        if name == "message" and not any(columns[k]):
+            continue
+        dtype = float if name == "margin" else str
+        index.add(name, np.array(columns[k], dtype=dtype).reshape(n), "", description)
     return root

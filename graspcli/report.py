@@ -100,6 +100,15 @@ def render_summary(root: Group, console: Console) -> None:
         for renderable in _sweep_summary(root["sweep"]):
             console.print(renderable)
         return
+    if root.attrs.get("kind") in ("batch", "batch-summary"):
+        for name, child in root.children.items():
+            if name in SKIPPED or not isinstance(child, Group):
+                continue
+            console.print(Text())
+            for renderable in _section_title(name, child.description, width):
+                console.print(renderable)
+            console.print(_column_table(child))
+        return
     for name, child in root.children.items():
         if name in SKIPPED or not isinstance(child, Group):
             continue
@@ -373,6 +382,28 @@ def _summary_body(group: Group, width: int) -> list[RenderableType]:
             out.append(Text())
             out.append(_members_table(path, group[path]))
     return out
+
+
+def _column_table(group: Group) -> RenderableType:
+    """A group of equal-length 1-D arrays (a batch's index or summary) as one table, a column
+    per array (sha256 columns left out: they are for scripts), a row per entry."""
+    columns = [(n, a) for n, a in group.children.items()
+               if isinstance(a, Array) and a.data.ndim == 1 and "sha256" not in n]
+    if not columns or len({len(a.data) for _, a in columns}) != 1:
+        return Stack(*_body(group, 80))
+    table = _table()
+    for n, a in columns:
+        units = units_text(a.units)
+        table.add_column(Text(f"{n} ({units})" if units and units != "mixed" else n),
+                         justify="right" if a.data.dtype.kind in "iufc" else "left")
+    for i in range(len(columns[0][1].data)):
+        cells = []
+        for n, a in columns:
+            v = a.data[i]
+            text = _fmt(v.item() if isinstance(v, np.generic) else v)
+            cells.append(Text(text, style=_verdict_colour(text) if n.endswith("verdict") else ""))
+        table.add_row(*cells)
+    return table
 
 
 def _members_table(name: str, group: Group) -> RenderableType:
