@@ -967,9 +967,9 @@ def _known_sha(spec: SpecFile) -> str:
 def write_summary(report: BatchReport, command: str, stacks: list | None = None) -> None:
     """summary.csv and summary.h5 in OUTDIR — and results.h5 when ``stacks`` are given — together:
     all are written under temporary names and only then renamed, so they always describe the
-    same run. When one cannot be written (a full disk), none changes and the old summaries are
-    removed — they would describe results that are no longer the ones on disk — and a
-    WriteError names the file and why.
+    same run. When one cannot be written (a full disk), none changes and a WriteError names the
+    file and why; with per-spec results (no ``stacks``) the old summaries are removed too, as
+    they would describe result files that are no longer the ones on disk.
 
     summary.h5 is a graspcli result: the columns are datasets of /summary, except the ones
     that change from run to run (wall_time_s, resumed, and the spec path as written on the
@@ -1005,7 +1005,7 @@ def write_summary(report: BatchReport, command: str, stacks: list | None = None)
         from graspcli.errors import WriteError
 
         removed = []
-        for old in targets[:2]:
+        for old in targets[:2] if stacks is None else ():  # results.h5 and its summaries still agree
             try:
                 old.unlink()
                 removed.append(old.name)
@@ -1013,6 +1013,9 @@ def write_summary(report: BatchReport, command: str, stacks: list | None = None)
                 pass
         note = (f"removed the old {' and '.join(removed)} (they described other results); "
                 "run the batch again with --resume to write the summary") if removed else ""
+        if stacks is not None:
+            note = ("results.h5 and the summaries in OUTDIR are those of the previous run, unchanged; "
+                    "run the batch again once there is room (--resume keeps what is up to date there)")
         raise WriteError(str(writing), failed, note) from None
 
 

@@ -189,6 +189,40 @@ def test_a_full_disk_under_the_summary_never_leaves_summary_csv_and_h5_disagreei
             assert f.attrs["spec_sha256"] == from_h5[-1]  # b's rows come last
 
 
+def test_a_full_disk_under_results_h5_leaves_the_previous_results_and_summaries_as_they_were(tmp_path):
+    specs = tmp_path / "specs"
+    specs.mkdir()
+    (specs / "a.yaml").write_text(EXAMPLE1)
+    with small_tmpfs(tmp_path / "disk", "2m") as disk:
+        out = disk / "out"
+        code, stdout, err = call("batch", str(specs), "-o", str(out), "--jobs", "1")
+        assert code == 0, stdout + err
+        before = {p.name: p.read_bytes() for p in out.iterdir()}
+        assert sorted(before) == ["results.h5", "summary.csv", "summary.h5"]
+        (specs / "b.yaml").write_text(EXAMPLE1.replace("normal_force: 10", "normal_force: 11"))
+        real = batching.write_summary
+
+        def fill_then_write(report, command, *rest):
+            fill(disk, leave=16384)  # room for the summaries, not for results.h5
+            real(report, command, *rest)
+
+        batching.write_summary = fill_then_write
+        try:
+            code, stdout, err = call("batch", str(specs), "-o", str(out), "--jobs", "1")
+        finally:
+            batching.write_summary = real
+        assert code == 1, stdout + err
+        assert "no space left on device" in err and str(out) in err and "internal error" not in err
+        assert "previous run, unchanged" in err
+        # the old trio whole and unchanged, no temporary file left
+        assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+        (disk / "filler").unlink()
+        code, stdout, err = call("batch", str(specs), "-o", str(out), "--jobs", "1", "--resume")
+        assert code == 0, stdout + err
+        assert "(1 up to date)" in stdout
+        assert sorted(batch_results(out)) == ["a.h5", "b.h5"]
+
+
 def test_the_next_batch_removes_temporaries_a_killed_run_left_but_not_a_live_ones(tmp_path):
     specs = tmp_path / "specs"
     write_variants(specs, 1)
