@@ -248,6 +248,85 @@ def _sampled_sweep(spec, samples, n, seed, analyzers, jobs, output, fmt, env) ->
 
 
 @cli.command()
+@click.argument("spec", metavar="SPEC")
+@click.option("--objective", required=True, metavar="ANALYZER.FIGURE",
+              help="The figure to improve: an analyzer's margin (rolling.margin), modal.F, closure.epsilon_l1, "
+                   "… (any number of the analyzer's result attributes).")
+@click.option("--vary", "ranges", multiple=True, metavar="PATH=LO:HI",
+              help="Vary a spec field within bounds (repeatable; [*] makes one variable of several fields).")
+@click.option("--move", type=click.Choice(["contacts"]), help="Move the contacts over the object's surface "
+              "(modal, D–H fingers; the paper's Sec. 11 planning).")
+@click.option("--surface", type=click.Choice(["cylinder", "sphere"]), help="The object's surface for --move contacts.")
+@click.option("--axis", type=click.Choice(["x", "y", "z"]), help="The cylinder's axis through the centroid "
+              "(default: the one every contact is equally far from).")
+@click.option("--max-move", default="10 mm", show_default=True, metavar="LENGTH",
+              help="--move contacts: how far each contact may move along the surface, per surface coordinate.")
+@click.option("--friction", type=click.FloatRange(min=0), metavar="MU",
+              help="--move contacts: static friction coefficient f of eqs. (65)–(66).")
+@click.option("--grip", default="1", show_default=True, metavar="N",
+              help="--move contacts: the squeeze each finger adds along its inward normal, N (the bias force of eq. 63).")
+@click.option("--sense", type=click.Choice(["max", "min"]), help="Maximise or minimise (default: max; min for "
+              "modal.F = −Σ ρ_p s_p, which falls as the modes decay faster).")
+@click.option("--method", type=click.Choice(["SLSQP", "trust-constr"]), default="SLSQP", show_default=True)
+@click.option("--multi-start", type=click.IntRange(1), default=1, show_default=True,
+              help="Starts: the spec's values and N−1 seeded random points within the bounds.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random starts.")
+@click.option("--max-iter", type=click.IntRange(1), default=200, show_default=True, help="Iterations per start.")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path), metavar="OUT.yaml",
+              help="The optimised spec (the input's text with the changed fields replaced).")
+@click.option("--result", type=click.Path(dir_okay=False, path_type=Path), metavar="OUT.h5",
+              help="The result file: iterates, constraints, the analysis before and after (default OUT.h5 beside OUT.yaml).")
+@click.option("--report", "full_report", is_flag=True, help="Also print the analyzer's summary before and after.")
+def optimize(spec: str, objective: str, ranges: tuple[str, ...], move: str | None, surface: str | None,
+             axis: str | None, max_move: str, friction: float | None, grip: str, sense: str | None, method: str,
+             multi_start: int, seed: int, max_iter: int, output: Path, result: Path | None, full_report: bool) -> None:
+    """Improve an analyzer's figure over spec fields within bounds, or by moving the contacts.
+
+    \b
+      graspcli optimize specs/example1.yaml --objective rolling.margin \\
+          --vary 'fingers[*].joints[*].stiffness=1:50' -o stiffer.yaml
+      graspcli optimize specs/modal_three_finger_cylinder.yaml --objective modal.F \\
+          --move contacts --surface cylinder --friction 0.5 -o better.yaml --report
+    Gradients by forward differences, one stacked evaluation per iterate; SLSQP or trust-constr.
+    The optimum is written into OUT.yaml and re-analyzed; the reported figure is the re-analysis's.
+    No valid, stable point within the bounds: exit 3, nothing written. See docs/optimize.md.
+    """
+    from graspcli import optimize as op
+    from graspcli import pipeline
+    from graspcli.io.atomic import write_bytes
+    from graspcli.io.hdf5 import write_result
+    from graspcli.optimize_report import render_optimization
+    from graspcli.spec import load_spec
+
+    env = _env()
+    result = result if result is not None else output.with_suffix(".h5")
+    for out in (output, result):
+        _check_writable(out, spec)
+    if output == result:
+        raise click.UsageError("--result must differ from -o")
+    model = load_spec(spec)
+    if move:
+        if ranges:
+            raise click.UsageError("--move contacts plans the contacts: not with --vary")
+        if surface is None or friction is None:
+            raise click.UsageError("--move contacts needs --surface and --friction")
+        from graspcli.contact_planning import contact_problem
+
+        problem = contact_problem(model, objective, surface, axis=axis, max_move=max_move, friction=friction,
+                                  grip=grip, sense=sense)
+    else:
+        if surface or axis or friction is not None:
+            raise click.UsageError("--surface, --axis and --friction belong to --move contacts")
+        problem = op.design_problem(model, objective, ranges, sense)
+    root, text = op.run_optimize(model, problem, method, multi_start, seed, max_iter)
+    root.children["provenance"] = pipeline.provenance(model)
+    _writing(output, lambda: write_bytes(output, text.encode("utf-8")))
+    _writing(result, lambda: write_result(root, result))
+    render_optimization(root, env.stdout, analyses=full_report)
+    _plain(env.stderr, f"wrote {output} and {result}")
+
+
+@cli.command()
 @click.argument("result", type=click.Path(dir_okay=False, path_type=Path), metavar="RESULT.h5")
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path),
               help="Figure file: .png, .svg or .pdf. Default: RESULT with .png.")

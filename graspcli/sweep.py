@@ -570,3 +570,8 @@ def add_coordinates(group: Group, axes: list[Axis]) -> None:
                 child.dims = tuple(names) + ("eigenvalue",)
     group.children = {**coords, **group.children}
 
+
+
+def unit_kind(concrete: str) -> str | None:
+    """"angle" or "length" when a field may carry that unit (its values then parse as such)."""
+    return _unit_kind(concrete)
