@@ -56,13 +56,6 @@ def yaml_number(value: float) -> str:
     return text
 
 
-def _offsets(text: str) -> list[int]:
-    starts = [0]
-    for line in text.splitlines(keepends=True):
-        starts.append(starts[-1] + len(line))
-    return starts
-
-
 def _nodes(text: str):
     loader = yaml.SafeLoader(text)  # the pure Python composer: its marks count characters
     try:
@@ -129,11 +122,15 @@ def _insertion(text: str, mapping: yaml.MappingNode, pairs: list[tuple[str, str]
     if not mapping.value:
         raise SpecError("cannot insert into an empty block mapping")
     indent = mapping.value[0][0].start_mark.column
-    last = mapping.value[-1][1]
-    starts = _offsets(text)
-    # after the line the last value ends on (a block value ends at the start of the next line)
-    line = last.end_mark.line if last.end_mark.column > 0 else last.end_mark.line - 1
-    at = starts[min(line + 1, len(starts) - 1)]
+    idx = mapping.value[-1][1].end_mark.index
+    # a block value ends where the next token starts (on a later line): insert at that line's
+    # start; a value ending inside its line: after that line
+    line_start = text.rfind("\n", 0, idx) + 1
+    if text[line_start:idx].strip() == "":
+        at = line_start
+    else:
+        end = text.find("\n", idx)
+        at = len(text) if end < 0 else end + 1
     prefix = "" if at == 0 or text[at - 1] == "\n" else "\n"
     body = "".join(f"{' ' * indent}{k}: {v}\n" for k, v in pairs)
     return at, at, prefix + body
