@@ -308,8 +308,10 @@ class Outcome:
 
 
 def _to_x(lo: np.ndarray, hi: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Scaled → SI; the bounds exactly at u = 0 and 1 (lo + 1·(hi − lo) may round off hi)."""
+    """Scaled → SI; the bounds exactly at u = 0 and 1 (lo + 1·(hi − lo) may round off hi, and
+    SLSQP may stop a rounding error inside an active bound)."""
     u = np.clip(np.asarray(u, float), 0.0, 1.0)
+    u = np.where(u > 1.0 - 1e-12, 1.0, np.where(u < 1e-12, 0.0, u))
     return np.where(u >= 1.0, hi, np.where(u <= 0.0, lo, lo + u * (hi - lo)))
 
 
