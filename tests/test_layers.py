@@ -21,8 +21,9 @@ LAYERS = [
     {"graspcli.spec"},
     {"graspcli.analyzers", "graspcli.io"},
     {"graspcli.pipeline", "graspcli.diff"},
-    {"graspcli.sweep", "graspcli.sampling", "graspcli.batch", "graspcli.api"},
-    {"graspcli.report", "graspcli.plot"},
+    {"graspcli.sweep", "graspcli.sampling", "graspcli.batch", "graspcli.api", "graspcli.optimize",
+     "graspcli.contact_planning"},
+    {"graspcli.report", "graspcli.plot", "graspcli.optimize_report"},
     {"graspcli.cli", "graspcli.__main__"},
 ]
 

@@ -1,0 +1,149 @@
+"""graspcli optimize --move contacts: the modal paper's Sec. 11 planning on its Sec. 12 grasp."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import pytest
+from rich.console import Console
+
+from graspcli import contact_planning as cp
+from graspcli import pipeline
+from graspcli import spatial
+from graspcli.cli import Environment, run
+from graspcli.io.hdf5 import read_result
+from graspcli.spec import load_spec
+
+from tests.conftest import SPECS
+
+CYLINDER = SPECS / "modal_three_finger_cylinder.yaml"
+
+
+def _cli(args):
+    out, err = io.StringIO(), io.StringIO()
+    env = Environment(stdout=Console(file=out, width=160), stderr=Console(file=err, width=200))
+    return run(args, env), out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def planned(tmp_path_factory):
+    out = tmp_path_factory.mktemp("plan") / "better.yaml"
+    code, text, err = _cli(["optimize", str(CYLINDER), "--objective", "modal.F", "--move", "contacts", "--surface",
+                            "cylinder", "--friction", "0.5", "-o", str(out)])
+    assert code == 0, err
+    return out, read_result(out.with_suffix(".h5")), text
+
+
+def test_planning_makes_the_modes_decay_faster_and_the_reanalysis_reports_exactly_that(planned):
+    out, root, text = planned
+    opt = root["optimize"]
+    before = pipeline.analyze(load_spec(str(CYLINDER)), ("modal",))["modal"]
+    after = pipeline.analyze(load_spec(str(out)), ("modal",))["modal"]
+    assert opt.attrs["objective_before"] == before.attrs["F"]
+    assert opt.attrs["objective_after"] == after.attrs["F"]
+    # F = −Σ ρ_p s_p: lower is a larger weighted sum of decay rates
+    assert after.attrs["F"] < before.attrs["F"] - 100
+    assert after.attrs["stable"] and after.attrs["classification"] == "asymptotically stable"
+    s = after["pairs/s"].data
+    assert after.attrs["F"] == pytest.approx(-np.sum(after["pairs/weights"].data * s), rel=1e-12)
+    assert "modal.F (lower is better)" in text
+
+
+def test_the_planned_contacts_lie_on_the_cylinder_and_the_fingers_reach_them_to_a_nanometre(planned):
+    out, _, _ = planned
+    model = load_spec(str(out)).sections["modal"]
+    original = load_spec(str(CYLINDER)).sections["modal"]
+    moved = 0.0
+    for c, c0 in zip(model.contacts, original.contacts):
+        P = c.position
+        assert np.hypot(P[0], P[2]) == pytest.approx(0.03, abs=1e-12)  # eq. (60): on the surface
+        tip, _ = cp.fingertip(c.finger, cp.joint_values(c.finger)[None, :])
+        assert np.linalg.norm(tip[0] - P) < 1e-9  # forward kinematics of the written joints
+        assert np.allclose(c.finger.base, c0.finger.base, atol=1e-15)  # the bases stay where they were
+        moved = max(moved, float(np.linalg.norm(P - c0.position)))
+    assert moved > 1e-3
+
+
+def test_the_constraints_hold_for_the_forces_of_the_planned_grasp(planned):
+    out, root, _ = planned
+    spec = load_spec(str(out))
+    model = spec.sections["modal"]
+    P = np.array([c.position for c in model.contacts])
+    n_out = np.column_stack([P[:, 0], np.zeros(3), P[:, 2]]) / 0.03
+    t1 = np.cross(np.array([0.0, 1.0, 0.0]), n_out)  # circumferential direction
+    t2 = np.tile([0.0, 1.0, 0.0], (3, 1))
+    w = np.concatenate([np.zeros(3), 0.2 * np.array([0, 0, -9.81])])
+    g = cp.contact_forces(P, -n_out, t1, t2, w, 1.0)
+    assert np.all(g[:, 0] > 0)  # eq. (64): every finger pushes
+    assert np.all(0.5 * g[:, 0] - np.abs(g[:, 1:]).T >= -1e-12)  # eqs. (65)–(66)
+    stored = root["optimize/constraints/value"].data
+    assert np.all(stored >= -1e-9)
+    assert stored.reshape(3, 3)[:, 0] == pytest.approx(g[:, 0], rel=1e-9)
+
+
+def test_contact_forces_balance_the_weight_and_the_squeeze_is_internal():
+    rng = np.random.default_rng(3)
+    P = rng.normal(size=(4, 3))
+    n_in = -P / np.linalg.norm(P, axis=1, keepdims=True)
+    w = np.array([0.0, 0.0, 0.0, 0.3, -0.2, -1.962])
+    basis = np.eye(3)
+    g = cp.contact_forces(P, n_in, basis[[0] * 4], basis[[1] * 4], w, 2.0)
+    # independently: least-squares weight share plus the squeeze projected onto W's null space
+    W = spatial.grasp_matrix(P)
+    f_w = np.linalg.lstsq(W, -w, rcond=None)[0]
+    N = np.eye(12) - np.linalg.pinv(W) @ W
+    f = f_w + N @ (2.0 * n_in.ravel())
+    assert np.allclose(W @ f, -w, atol=1e-12)
+    assert g[:, 0] == pytest.approx(np.sum(f.reshape(4, 3) * n_in, axis=1), abs=1e-12)
+    assert g[:, 1] == pytest.approx(f.reshape(4, 3)[:, 0], abs=1e-12)
+
+
+def test_a_point_no_finger_reaches_is_infeasible_not_clipped():
+    spec = load_spec(str(CYLINDER))
+    problem = cp.contact_problem(spec, "modal.F", "cylinder", friction=0.5)
+    x = np.array([v.start for v in problem.variables])
+    far = x.copy()
+    far[1] = 0.5  # contact A half a metre along the axis: beyond its 150 mm finger
+    ev = problem.evaluate(np.vstack([x, far]))
+    assert ev.valid.tolist() == [True, False]
+    assert "finger of contact A does not reach" in ev.messages[1]
+    finger = spec.sections["modal"].contacts[0].finger
+    q, reached = cp.inverse_kinematics(finger, np.array([[0.0, 0.5, -0.03], [0.0, 0.005, -0.03]]))
+    assert reached.tolist() == [False, True]
+    tip, _ = cp.fingertip(finger, q[1:])
+    assert np.linalg.norm(tip[0] - [0.0, 0.005, -0.03]) <= cp.IK_TOLERANCE
+
+
+def test_the_surface_parameterisation_satisfies_the_surface_equation():
+    P0 = np.array([[0.0, 0.0, -0.03], [0.03, 0.01, 0.0]])
+    for kind in cp.SURFACES:
+        surf = cp._Surface(kind, P0 if kind == "cylinder" else P0 / np.linalg.norm(P0, axis=1, keepdims=True) * 0.03,
+                           None, "x.yaml")
+        c = np.random.default_rng(1).uniform(-1, 1, (50, 2))
+        P, n, t1, t2 = surf.points(c)
+        r = np.linalg.norm(P, axis=-1) if kind == "sphere" else np.hypot(P[:, 0], P[:, 2])
+        assert r == pytest.approx(0.03, abs=1e-15)
+        assert np.einsum("ij,ij->i", n, t1) == pytest.approx(0, abs=1e-15)
+        assert np.einsum("ij,ij->i", n, t2) == pytest.approx(0, abs=1e-15)
+        assert surf.coordinates(P) == pytest.approx(c, abs=1e-12)
+
+
+def test_no_friction_leaves_no_feasible_plan_exit_3_and_nothing_written(tmp_path):
+    out = tmp_path / "f0.yaml"
+    code, _, err = _cli(["optimize", str(CYLINDER), "--objective", "modal.F", "--move", "contacts", "--surface",
+                         "cylinder", "--friction", "0", "-o", str(out)])
+    assert code == 3 and "satisfies the constraints" in err and "no sliding" in err
+    assert not out.exists()
+
+
+def test_contacts_off_the_surface_and_wrong_analyzers_are_input_errors(tmp_path):
+    code, _, err = _cli(["optimize", str(CYLINDER), "--objective", "modal.F", "--move", "contacts", "--surface",
+                         "cylinder", "--axis", "z", "--friction", "0.5", "-o", str(tmp_path / "x.yaml")])
+    assert code == 2 and "do not lie on one cylinder about the z axis" in err
+    code, _, err = _cli(["optimize", str(SPECS / "example1.yaml"), "--objective", "rolling.margin", "--move",
+                         "contacts", "--surface", "cylinder", "--friction", "0.5", "-o", str(tmp_path / "x.yaml")])
+    assert code == 2 and "modal analyzer" in err
+    code, _, err = _cli(["optimize", str(CYLINDER), "--objective", "modal.F", "--move", "contacts",
+                         "-o", str(tmp_path / "x.yaml")])
+    assert code == 2 and "--surface and --friction" in err
