@@ -2,11 +2,12 @@
 # The grasp of specs/modal_three_finger_cylinder.yaml (Zhen Lu 1994, Sec. 12) after the
 # contact-point planning of Sec. 11, written by
 #   graspcli optimize specs/modal_three_finger_cylinder.yaml --objective modal.F \
-#       --move contacts --surface cylinder --friction 0.5 -o specs/modal_three_finger_cylinder_planned.yaml
+#       --move contacts --surface cylinder --friction 0.5 --multi-start 4 -o specs/modal_three_finger_cylinder_planned.yaml
 # (each contact within 10 mm of its place along the surface coordinates, friction f = 0.5,
 # a 1 N squeeze per finger). The contacts moved over the cylinder (eq. 60), the joint values
 # follow by inverse kinematics and the finger bases are written out (they stay where the
-# original spec placed them). F = -sum rho_p s_p fell from -642.5 to -3171.4 1/s; see
+# original spec placed them). F = -sum rho_p s_p fell from -642.5 to -3231.3 1/s, with
+# contact C on the edge of its friction cone (eq. 65 active); see
 # docs/optimize.md for what that does to the slowest mode.
 format_version: 1
 name: modal-three-finger-cylinder-planned
@@ -24,14 +25,14 @@ modal:
   source: joints
   contacts:
     - name: A
-      position: [2.286381344619137e-08, 0.01, -0.029999999999991287]
+      position: [-0.003886651583172538, 0.01, -0.029747166915036167]
       finger:
         base_orientation: [{ry: 0 deg}, {rz: 90 deg}]
         joint_defaults: {stiffness: 10, damping: 0.02}
         joints:
-          - {a: 50 mm, alpha: 90 deg, theta: -2.397748639051389e-07}
-          - {a: 50 mm, alpha: 0, theta: 0.8230824310159204}
-          - {a: 50 mm, alpha: 0, theta: 0.5185713988133933}
+          - {a: 50 mm, alpha: 90 deg, theta: 0.04073711447417819}
+          - {a: 50 mm, alpha: 0, theta: 0.8339453796091341}
+          - {a: 50 mm, alpha: 0, theta: 0.49785090144254457}
         base_position: [-1.032315182715842e-33, -0.08535533905932739, -0.11535533905932738]
     - name: B
       position: [-0.029458622081676208, 0.01, 0.005673586612450629]
