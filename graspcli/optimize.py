@@ -140,20 +140,27 @@ def figure_values(spec: GraspSpec, doc: Document, analyzer: str, figure: str, ov
     out = {"objective": np.full(P, np.nan), "margin": np.full(P, np.nan), "stable": np.zeros(P, bool),
            "valid": np.zeros(P, bool), "verdict": np.full(P, "invalid", dtype=object),
            "messages": np.full(P, "", dtype=object)}
-    if figure == "margin":
+    if figure == "margin" or (analyzer, figure) in STACKED_FIGURES:
         axes = [sw.Axis(path=t, targets=[t], values=np.empty(0), units="") for t in overrides]
         idx = np.flatnonzero(ok)
-        if idx.size:
-            points = np.stack([np.asarray(v, float)[idx] for v in overrides.values()], axis=-1)
+        if not idx.size:
+            return {k: (v.astype(str) if v.dtype == object else v) for k, v in out.items()}
+        points = np.stack([np.asarray(v, float)[idx] for v in overrides.values()], axis=-1)
+        if figure == "margin":
             figs, _ = sw.evaluate(spec, doc, analyzer, axes, points)
-            valid = ~np.isin(figs.verdict, ("invalid", "failed"))
-            out["objective"][idx] = figs.margin
+            value = figs.margin
+        else:
+            figs = sw.hook_figures(spec, analyzer, axes, points)
+            value = None if figs is None else STACKED_FIGURES[analyzer, figure](spec, figs)
+        if value is not None:
+            valid = ~np.isin(figs.verdict, ("invalid", "failed")) & np.isfinite(value)
+            out["objective"][idx] = value
             out["margin"][idx] = figs.margin
             out["stable"][idx] = figs.stable
             out["valid"][idx] = valid
             out["verdict"][idx] = figs.verdict
             out["messages"][idx] = figs.messages if figs.messages is not None else ""
-        return {k: (v.astype(str) if v.dtype == object else v) for k, v in out.items()}
+            return {k: (v.astype(str) if v.dtype == object else v) for k, v in out.items()}
     for i in np.flatnonzero(ok):
         values = {path: float(v[i]) for path, v in overrides.items()}
         try:
@@ -167,6 +174,23 @@ def figure_values(spec: GraspSpec, doc: Document, analyzer: str, figure: str, ov
         out["margin"][i], out["stable"][i], out["verdict"][i] = record.margin, record.stable, record.verdict
         out["valid"][i] = math.isfinite(float(value))
     return {k: (v.astype(str) if v.dtype == object else v) for k, v in out.items()}
+
+
+def _modal_F(spec: GraspSpec, figs) -> np.ndarray:
+    """Modal F = −Σ ρ_p s_p (eq. 59) from the hook's roots, which come in the analyzer's pair
+    order: s_p = −(λ_2p−1 + λ_2p)/2 (eq. 58), with the analyzer's own kernels."""
+    from graspcli.analyzers.modal_kernels import objective, pair_parameters
+
+    if figs.eigenvalues is None:
+        return np.full(len(figs.verdict), np.nan)
+    roots = np.asarray(figs.eigenvalues, complex)
+    pairs = roots.reshape(roots.shape[0], -1, 2)
+    return objective(pair_parameters(pairs)["s"], spec.sections["modal"].weights)
+
+
+#: Figures other than the margin that are computed from a sweep hook's stacked figures; where
+#: the hook does not take the varied fields they are read from the analyzer's group per point.
+STACKED_FIGURES = {("modal", "F"): _modal_F}
 
 
 def analyze_variant(spec: GraspSpec, doc: Document, analyzer: str, values: dict[str, float]) -> Group:

@@ -575,3 +575,22 @@ def add_coordinates(group: Group, axes: list[Axis]) -> None:
 def unit_kind(concrete: str) -> str | None:
     """"angle" or "length" when a field may carry that unit (its values then parse as such)."""
     return _unit_kind(concrete)
+
+
+def hook_figures(spec: GraspSpec, analyzer: str, axes: list[Axis], points: np.ndarray) -> SweepFigures | None:
+    """The analyzer's vectorized figures at ``points`` (schema bounds applied, as in
+    :func:`evaluate`), or None when it has no hook or the hook does not take these fields."""
+    from graspcli.analyzers import ANALYZERS
+
+    hook = getattr(ANALYZERS[analyzer], "sweep", None)
+    if hook is None:
+        return None
+    options = dict(spec.analyses.get(analyzer, {}))
+    parts = []
+    for start in range(0, len(points), CHUNK):
+        overrides = _overrides(axes, points[start:start + CHUNK])
+        got = hook(spec, options, overrides)
+        if got is None:
+            return None
+        parts.append(_with_schema_bounds(got, overrides))
+    return _concat(parts)

@@ -143,3 +143,28 @@ def test_trust_constr_reaches_the_same_optimum_as_slsqp():
     a, b = op.solve(problem, "SLSQP"), op.solve(problem, "trust-constr")
     assert a.x[0] == 50.0
     assert b.x == pytest.approx(a.x, rel=1e-3)  # trust-constr's barrier stops just inside the bound
+
+
+def test_modal_F_from_the_stacked_hook_equals_the_analyzers_F_point_by_point(monkeypatch):
+    spec = load_spec(str(MODAL))
+    doc = parse_yaml(spec.text, spec.source)
+    overrides = {"modal.contacts[0].finger.joint_defaults.damping": np.linspace(0.005, 0.5, 5),
+                 "modal.contacts[1].finger.joints[1].stiffness": np.linspace(2.0, 30.0, 5)}
+    stacked = op.figure_values(spec, doc, "modal", "F", overrides)
+    each = [op.analyze_variant(spec, doc, "modal", {k: v[i] for k, v in overrides.items()}).attrs["F"]
+            for i in range(5)]
+    assert stacked["valid"].all()
+    assert stacked["objective"] == pytest.approx(each, rel=1e-12)
+    # and the design optimiser uses it: every iterate one hook call of n + 1 points
+    calls = []
+    hook = ANALYZERS["modal"].sweep
+
+    def counting(spec, options, overrides):
+        calls.append(len(next(iter(overrides.values()))))
+        return hook(spec, options, overrides)
+
+    monkeypatch.setattr(ANALYZERS["modal"], "sweep", counting)
+    problem = op.design_problem(spec, "modal.F", ("contacts[*].finger.joint_defaults.damping=0.01:0.05",))
+    outcome = op.solve(problem)
+    assert problem.sense == "min" and outcome.x[0] == 0.05  # more damping, faster decay, lower F
+    assert set(calls[1:1 + outcome.runs[0].evaluations]) == {2}
