@@ -4,9 +4,11 @@ The contacts of a spatial ``modal`` grasp with D–H fingers move over the objec
 
 - **eq. (60) by construction**: each contact is a point of the surface given by two surface
   coordinates — on a cylinder about an axis through the centroid, the angle φ about the axis
-  and the height h along it, P = h a + r (cos φ e₁ + sin φ e₂); on a sphere about the
-  centroid, azimuth and elevation. The radius is the contacts' common distance (they must lie
-  on the surface to begin with).
+  and the height h along it, P = h a + r (cos φ e₁ + sin φ e₂); on a sphere or an ellipsoid
+  about the centroid (semi-axes along the object axes), azimuth and elevation; on a box's
+  faces (half sides along the object axes), the two coordinates within the contact's face.
+  Cylinder and sphere radii are the contacts' common distance; the contacts must lie on the
+  surface to begin with.
 - **the fingers follow** by inverse kinematics of their D–H chains, the bases fixed (a base the
   spec places from its contact is made explicit as ``base_position``), Newton from the spec's
   joint values (θ revolute, d prismatic) with the pseudo-inverse step. A point a finger does
@@ -34,7 +36,7 @@ from graspcli.errors import SpecError
 from graspcli.optimize import MINIMISED, Problem, Variable, check_objective
 from graspcli.spec.load import Document, join_path, parse_yaml
 
-SURFACES = ("cylinder", "sphere")
+SURFACES = ("cylinder", "sphere", "ellipsoid", "box")
 IK_TOLERANCE = 1e-13  # m: a finger reaches its contact to this, or the point is infeasible
 IK_ITERATIONS = 60
 ON_SURFACE_RTOL = 1e-6  # the contacts' distances from the axis (centre) must agree to this × r
@@ -42,7 +44,7 @@ _AXES = {"x": 0, "y": 1, "z": 2}
 
 
 def contact_problem(spec, objective: str, surface: str, *, axis: str | None = None, max_move="10 mm",
-                    friction: float, grip="1", sense: str | None = None) -> Problem:
+                    friction: float, grip="1", sense: str | None = None, extent=None) -> Problem:
     """The planning problem of ``--move contacts --surface SURFACE`` for the spec's modal grasp."""
     from graspcli.spec.expr import ExpressionError, parse_quantity
 
@@ -54,8 +56,10 @@ def contact_problem(spec, objective: str, surface: str, *, axis: str | None = No
     try:
         reach = float(parse_quantity(str(max_move), "length"))
         squeeze = float(parse_quantity(str(grip), None))
+        if isinstance(extent, str):
+            extent = [float(parse_quantity(v.strip(), "length")) for v in extent.split(",")]
     except ExpressionError as exc:
-        raise SpecError(f"cannot read --max-move/--grip: {exc}") from None
+        raise SpecError(f"cannot read --max-move/--grip/--extent: {exc}") from None
     if not reach > 0 or not squeeze >= 0:
         raise SpecError(f"expected --max-move > 0 and --grip >= 0, got {max_move!r}, {grip!r}")
     model = spec.sections.get("modal")
@@ -71,14 +75,14 @@ def contact_problem(spec, objective: str, surface: str, *, axis: str | None = No
         positions.append(np.asarray(c.position, float))
         fingers.append(f)
     P0 = np.array(positions)
-    geometry = _Surface(surface, P0, axis, spec.source)
+    geometry = _Surface(surface, P0, axis, spec.source, extent)
     u0 = geometry.coordinates(P0)  # (k, 2)
+    lo, hi = geometry.bounds(u0, reach)
     k = len(P0)
     variables = []
     for i, name in enumerate(names):
-        for j, (coord, units, scale) in enumerate(geometry.coordinate_names):
-            half = reach / (geometry.radius if scale == "angle" else 1.0)
-            variables.append(Variable(f"{name}.{coord}", u0[i, j] - half, u0[i, j] + half, u0[i, j], units,
+        for j, (coord, units) in enumerate(geometry.coordinate_names):
+            variables.append(Variable(f"{name}.{coord}", float(lo[i, j]), float(hi[i, j]), float(u0[i, j]), units,
                                       (f"modal.contacts[{i}].position",)))
     doc = parse_yaml(spec.text, spec.source)
     data = doc.data
@@ -125,63 +129,122 @@ def contact_problem(spec, objective: str, surface: str, *, axis: str | None = No
 
 
 class _Surface:
-    """A cylinder about a coordinate axis through the centroid, or a sphere about it."""
+    """The object's surface, centred at the centroid, its axes the object frame's: a cylinder
+    about a coordinate axis, a sphere, an ellipsoid (semi-axes ``extent``) or the faces of a
+    box (half side lengths ``extent``). Two coordinates per contact, eq. (60) by construction."""
 
-    def __init__(self, kind: str, P: np.ndarray, axis: str | None, source: str):
-        self.kind = kind
-        if kind == "sphere":
-            radii = np.linalg.norm(P, axis=1)
-            self._check(radii, "the centroid", source)
-            self.coordinate_names = (("azimuth", "rad", "angle"), ("elevation", "rad", "angle"))
-            return
-        candidates = [axis] if axis else list(_AXES)
-        fits = []
-        for name in candidates:
-            a = _AXES[name]
-            radii = np.linalg.norm(np.delete(P, a, axis=1), axis=1)
-            if np.ptp(radii) <= ON_SURFACE_RTOL * np.max(radii) and np.max(radii) > 0:
-                fits.append(name)
-        if not fits:
-            where = f"the {axis} axis" if axis else "any coordinate axis"
-            raise SpecError(f"the contacts do not lie on one cylinder about {where} through the centroid "
-                            f"(their distances differ by more than {ON_SURFACE_RTOL:g} of the radius)", file=source,
-                            path="modal.contacts")
-        if len(fits) > 1:
-            raise SpecError(f"the contacts lie on cylinders about several axes ({', '.join(fits)}): choose one with --axis")
-        self.axis = fits[0]
-        a = _AXES[self.axis]
-        self.a = np.eye(3)[a]
-        self.e1, self.e2 = np.eye(3)[(a + 1) % 3], np.eye(3)[(a + 2) % 3]  # right-handed: e1 × e2 = a
-        self.radius = float(np.mean(np.linalg.norm(np.delete(P, a, axis=1), axis=1)))
-        self.coordinate_names = (("phi", "rad", "angle"), ("height", "m", "length"))
+    def __init__(self, kind: str, P: np.ndarray, axis: str | None, source: str, extent=None):
+        self.kind, self.source = kind, source
+        k = len(P)
+        if kind in ("ellipsoid", "box"):
+            if extent is None or len(extent) != 3 or not np.all(np.asarray(extent, float) > 0):
+                raise SpecError(f"--surface {kind} needs --extent X,Y,Z > 0 (the "
+                                f"{'semi-axes' if kind == 'ellipsoid' else 'half side lengths'}, m)")
+            self.extent = np.asarray(extent, float)
+        if kind in ("sphere", "ellipsoid"):
+            if kind == "sphere":
+                radii = np.linalg.norm(P, axis=1)
+                self._check(np.ptp(radii) <= ON_SURFACE_RTOL * np.max(radii) and np.max(radii) > 0,
+                            "one sphere about the centroid")
+                self.radius = float(np.mean(radii))
+                self.extent = np.full(3, self.radius)
+            else:
+                level = np.sum((P / self.extent) ** 2, axis=1)
+                self._check(np.all(np.abs(level - 1) <= 2 * ON_SURFACE_RTOL),
+                            f"the ellipsoid of semi-axes {self.extent.tolist()} m")
+                self.radius = float(np.mean(self.extent))  # the angle bounds: max-move over the mean semi-axis
+            # the poles (where azimuth is no coordinate) on the axis the contacts are farthest from
+            a = _AXES[axis] if axis else int(np.argmin(np.max(np.abs(P) / self.extent, axis=0)))
+            self.axis = "xyz"[a]
+            self.frame = np.eye(3)[[(a + 1) % 3, (a + 2) % 3, a]]  # rows e1, e2, pole axis
+            self.semi = self.extent[[(a + 1) % 3, (a + 2) % 3, a]]
+            self.coordinate_names = (("azimuth", "rad"), ("elevation", "rad"))
+        elif kind == "box":
+            rel = np.abs(P) / self.extent
+            inside = np.all(rel <= 1 + ON_SURFACE_RTOL, axis=1)
+            face = np.argmax(rel, axis=1)
+            on = np.abs(rel[np.arange(k), face] - 1) <= ON_SURFACE_RTOL
+            self._check(bool(np.all(inside & on)), f"the faces of the box of half sides {self.extent.tolist()} m")
+            self.face = face
+            self.sign = np.sign(P[np.arange(k), face])
+            eye = np.eye(3)
+            self.normal = self.sign[:, None] * eye[face]
+            self.e1, self.e2 = eye[(face + 1) % 3], eye[(face + 2) % 3]
+            self.origin = self.normal * self.extent[face][:, None]
+            self.radius = 1.0
+            self.coordinate_names = (("u", "m"), ("v", "m"))
+        else:
+            candidates = [axis] if axis else list(_AXES)
+            fits = []
+            for name in candidates:
+                radii = np.linalg.norm(np.delete(P, _AXES[name], axis=1), axis=1)
+                if np.ptp(radii) <= ON_SURFACE_RTOL * np.max(radii) and np.max(radii) > 0:
+                    fits.append(name)
+            if not fits:
+                self._check(False, f"one cylinder about {f'the {axis} axis' if axis else 'any coordinate axis'} "
+                            "through the centroid")
+            if len(fits) > 1:
+                raise SpecError(f"the contacts lie on cylinders about several axes ({', '.join(fits)}): choose one "
+                                "with --axis")
+            self.axis = fits[0]
+            a = _AXES[self.axis]
+            self.a = np.eye(3)[a]
+            self.e1, self.e2 = np.eye(3)[(a + 1) % 3], np.eye(3)[(a + 2) % 3]  # right-handed: e1 × e2 = a
+            self.radius = float(np.mean(np.linalg.norm(np.delete(P, a, axis=1), axis=1)))
+            self.coordinate_names = (("phi", "rad"), ("height", "m"))
 
-    def _check(self, radii, centre, source):
-        if np.ptp(radii) > ON_SURFACE_RTOL * np.max(radii) or not np.max(radii) > 0:
-            raise SpecError(f"the contacts do not lie on one sphere about {centre} (their distances differ by more "
-                            f"than {ON_SURFACE_RTOL:g} of the radius)", file=source, path="modal.contacts")
-        self.radius = float(np.mean(radii))
+    def _check(self, ok: bool, what: str) -> None:
+        if not ok:
+            raise SpecError(f"the contacts do not lie on {what} (to {ON_SURFACE_RTOL:g} of its size)",
+                            file=self.source, path="modal.contacts")
 
     def describe(self) -> str:
         if self.kind == "sphere":
-            return f"sphere about the centroid, r = {self.radius:.6g} m"
+            return f"sphere about the centroid, r = {self.radius:.6g} m, poles on the {self.axis} axis"
+        if self.kind == "ellipsoid":
+            return (f"ellipsoid about the centroid, semi-axes {', '.join(f'{v:.6g}' for v in self.extent)} m, "
+                    f"poles on the {self.axis} axis")
+        if self.kind == "box":
+            return f"box faces, half sides {', '.join(f'{v:.6g}' for v in self.extent)} m"
         return f"cylinder about the {self.axis} axis through the centroid, r = {self.radius:.6g} m"
 
+    def bounds(self, c0: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
+        """(k, 2) lower and upper bounds of the coordinates: ``reach`` along each (an angle of
+        reach / r), a box's coordinates also within their face."""
+        half = np.array([reach / self.radius if units == "rad" else reach for _, units in self.coordinate_names])
+        lo, hi = c0 - half, c0 + half
+        if self.kind == "box":
+            lim = np.stack([self.extent[(self.face + 1) % 3], self.extent[(self.face + 2) % 3]], axis=-1)
+            lo, hi = np.maximum(lo, -lim), np.minimum(hi, lim)
+        return lo, hi
+
     def coordinates(self, P: np.ndarray) -> np.ndarray:
-        """(k, 2) surface coordinates of points on the surface."""
-        if self.kind == "sphere":
-            return np.stack([np.arctan2(P[:, 1], P[:, 0]),
-                             np.arcsin(np.clip(P[:, 2] / self.radius, -1, 1))], axis=-1)
+        """(..., k, 2) surface coordinates of points (..., k, 3) on the surface."""
+        if self.kind in ("sphere", "ellipsoid"):
+            Q = (P @ self.frame.T) / self.semi
+            return np.stack([np.arctan2(Q[..., 1], Q[..., 0]), np.arcsin(np.clip(Q[..., 2], -1, 1))], axis=-1)
+        if self.kind == "box":
+            return np.stack([np.sum(P * self.e1, -1), np.sum(P * self.e2, -1)], axis=-1)
         return np.stack([np.arctan2(P @ self.e2, P @ self.e1), P @ self.a], axis=-1)
 
     def points(self, c: np.ndarray):
-        """Points, outward normals and the two unit coordinate directions at coordinates c (..., 2)."""
+        """Points, unit outward normals and two orthonormal tangents t₁ (along the first
+        coordinate), t₂ = n × t₁ at coordinates c (..., k, 2)."""
         u, v = c[..., 0], c[..., 1]
-        if self.kind == "sphere":
+        if self.kind == "box":
+            P = self.origin + u[..., None] * self.e1 + v[..., None] * self.e2
+            shape = P.shape
+            return P, np.broadcast_to(self.normal, shape), np.broadcast_to(self.e1, shape), np.broadcast_to(self.e2, shape)
+        if self.kind in ("sphere", "ellipsoid"):
+            ext = self.semi  # in the frame (e1, e2, pole axis)
             cu, su, cv, sv = np.cos(u), np.sin(u), np.cos(v), np.sin(v)
-            n = np.stack([cv * cu, cv * su, sv], axis=-1)
-            t1 = np.stack([-su, cu, np.zeros_like(u)], axis=-1)
-            t2 = np.stack([-sv * cu, -sv * su, cv], axis=-1)
-            return self.radius * n, n, t1, t2
+            Q = np.stack([ext[0] * cv * cu, ext[1] * cv * su, ext[2] * sv], axis=-1)
+            n = Q / ext ** 2
+            n = n / np.linalg.norm(n, axis=-1, keepdims=True)
+            t1 = np.stack([-ext[0] * su, ext[1] * cu, np.zeros_like(u)], axis=-1)
+            t1 = t1 / np.linalg.norm(t1, axis=-1, keepdims=True)
+            R = self.frame  # rows: e1, e2, a in the object frame; x_object = Rᵀ x_local
+            return Q @ R, n @ R, t1 @ R, np.cross(n, t1) @ R
         n = np.cos(u)[..., None] * self.e1 + np.sin(u)[..., None] * self.e2
         t1 = -np.sin(u)[..., None] * self.e1 + np.cos(u)[..., None] * self.e2
         t2 = np.broadcast_to(self.a, n.shape)

@@ -115,18 +115,48 @@ def test_a_point_no_finger_reaches_is_infeasible_not_clipped():
     assert np.linalg.norm(tip[0] - [0.0, 0.005, -0.03]) <= cp.IK_TOLERANCE
 
 
-def test_the_surface_parameterisation_satisfies_the_surface_equation():
-    P0 = np.array([[0.0, 0.0, -0.03], [0.03, 0.01, 0.0]])
-    for kind in cp.SURFACES:
-        surf = cp._Surface(kind, P0 if kind == "cylinder" else P0 / np.linalg.norm(P0, axis=1, keepdims=True) * 0.03,
-                           None, "x.yaml")
-        c = np.random.default_rng(1).uniform(-1, 1, (50, 2))
-        P, n, t1, t2 = surf.points(c)
-        r = np.linalg.norm(P, axis=-1) if kind == "sphere" else np.hypot(P[:, 0], P[:, 2])
-        assert r == pytest.approx(0.03, abs=1e-15)
-        assert np.einsum("ij,ij->i", n, t1) == pytest.approx(0, abs=1e-15)
-        assert np.einsum("ij,ij->i", n, t2) == pytest.approx(0, abs=1e-15)
-        assert surf.coordinates(P) == pytest.approx(c, abs=1e-12)
+@pytest.mark.parametrize("kind, extent, level", [
+    ("cylinder", None, lambda P: np.hypot(P[..., 0], P[..., 2]) / 0.03),
+    ("sphere", None, lambda P: np.linalg.norm(P, axis=-1) / 0.03),
+    ("ellipsoid", [0.03, 0.05, 0.03], lambda P: np.sum((P / [0.03, 0.05, 0.03]) ** 2, axis=-1)),
+    ("box", [0.03, 0.05, 0.03], lambda P: np.max(np.abs(P) / [0.03, 0.05, 0.03], axis=-1)),
+])
+def test_the_surface_parameterisation_satisfies_the_surface_equation(kind, extent, level):
+    P0 = np.array([[0.0, 0.0, -0.03], [-0.03, 0.0, 0.0]])  # on every one of the four surfaces
+    surf = cp._Surface(kind, P0, "y" if kind == "cylinder" else None, "x.yaml", extent)
+    c0 = surf.coordinates(P0)
+    assert surf.points(c0)[0] == pytest.approx(P0, abs=1e-15)
+    lo, hi = surf.bounds(c0, 0.01)
+    c = lo + np.random.default_rng(1).uniform(0, 1, (50,) + c0.shape) * (hi - lo)
+    P, n, t1, t2 = surf.points(c)
+    assert level(P) == pytest.approx(1.0, abs=1e-14)  # eq. (60)
+    for a, b in ((n, t1), (n, t2), (t1, t2)):
+        assert np.sum(a * b, axis=-1) == pytest.approx(0, abs=1e-14)
+    assert np.linalg.norm(n, axis=-1) == pytest.approx(1, abs=1e-14)
+    # the normal points out: a small step along it leaves the surface outwards
+    assert np.all(level(P + 1e-6 * n) > 1)
+    assert surf.points(surf.coordinates(P))[0] == pytest.approx(P, abs=1e-15)
+
+
+def test_contacts_on_box_faces_stay_on_their_faces(tmp_path):
+    text = CYLINDER.read_text().replace('["-0.03 * sqrt(3) / 2", 0, 15 mm]', "[-30 mm, 0, 10 mm]").replace(
+        '["0.03 * sqrt(3) / 2", 0, 15 mm]', "[30 mm, 0, 10 mm]")
+    spec = tmp_path / "box.yaml"
+    spec.write_text(text)
+    out = tmp_path / "box_planned.yaml"
+    code, _, err = _cli(["optimize", str(spec), "--objective", "modal.F", "--move", "contacts", "--surface", "box",
+                         "--extent", "30 mm,50 mm,30 mm", "--friction", "0.8", "-o", str(out)])
+    assert code == 0, err
+    model = load_spec(str(out)).sections["modal"]
+    faces = [(2, -0.03), (0, -0.03), (0, 0.03)]
+    for c, (axis, value) in zip(model.contacts, faces):
+        assert c.position[axis] == value
+        assert np.all(np.abs(c.position) <= [0.03, 0.05, 0.03])
+        tip, _ = cp.fingertip(c.finger, cp.joint_values(c.finger)[None, :])
+        assert np.linalg.norm(tip[0] - c.position) < 1e-9
+    code, _, err = _cli(["optimize", str(spec), "--objective", "modal.F", "--move", "contacts", "--surface", "box",
+                         "--friction", "0.8", "-o", str(out)])
+    assert code == 2 and "--extent" in err
 
 
 def test_no_friction_leaves_no_feasible_plan_exit_3_and_nothing_written(tmp_path):
