@@ -583,15 +583,16 @@ def result_tree(spec: GraspSpec, outcome: Outcome, text: str, before: float, aft
     if len(outcome.multipliers):
         var.add("kkt_multipliers", outcome.multipliers, "", "multipliers of the active bounds and constraints "
                 "(scaled variables), ≥ 0", labels=(tuple(outcome.active),))
-    changed = optimum_fields(outcome)
-    fixed = {k: v for k, v in problem.fixed_fields.items()}
-    paths = tuple(list(fixed) + list(changed))
+    changed = {}
+    for path, value in problem.fixed_fields.items():  # lists written whole: one entry per number
+        changed.update({f"{path}[{i}]": float(v) for i, v in enumerate(value)})
+    changed.update(optimum_fields(outcome))
+    paths = tuple(changed)
     fg = opt.group("changed_fields", "every spec field the optimised spec writes")
     fg.add("path", np.array(paths, dtype=str), "", "concrete field path")
-    fg.add("before", np.array([_before_value(problem, p) for p in paths]), "", "the value in the spec (nan: "
-           "absent, a default applied, or a list written whole)")
-    fg.add("after", np.array([changed[p] if p in changed else math.nan for p in paths]), "",
-           "the value written (SI; nan: a list written whole)")
+    fg.add("before", np.array([_before_value(problem, p) for p in paths]), "", "the value in the spec, SI (nan: "
+           "absent — a default applied, or the builder placed it)")
+    fg.add("after", np.array([changed[p] for p in paths]), "", "the value written (SI)")
     if problem.constraint_names:
         cg = opt.group("constraints", "constraint values at the optimum (≥ 0 where satisfied)")
         cg.add("value", outcome.best_eval.constraints[0], np.array(problem.constraint_units), "g(x) ≥ 0",
@@ -623,6 +624,8 @@ def _figure_units(group: Group, figure: str) -> str:
 def _before_value(problem: Problem, path: str) -> float:
     from graspcli import sweep as sw
 
+    if any(path.startswith(f"{fixed}[") for fixed in problem.fixed_fields):
+        return math.nan  # absent from the spec: the builder placed it
     try:
         v = current_value(problem.doc, path, sw.unit_kind(path))
     except SpecError:

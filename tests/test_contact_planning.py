@@ -9,6 +9,7 @@ import pytest
 from rich.console import Console
 
 from graspcli import contact_planning as cp
+from graspcli import optimize as op
 from graspcli import pipeline
 from graspcli import spatial
 from graspcli.cli import Environment, run
@@ -177,3 +178,22 @@ def test_contacts_off_the_surface_and_wrong_analyzers_are_input_errors(tmp_path)
     code, _, err = _cli(["optimize", str(CYLINDER), "--objective", "modal.F", "--move", "contacts",
                          "-o", str(tmp_path / "x.yaml")])
     assert code == 2 and "--surface and --friction" in err
+
+
+def test_kkt_holds_at_the_example_plan_with_an_active_friction_constraint():
+    # specs/modal_three_finger_cylinder_planned.yaml is the multi-start optimum (docs/optimize.md)
+    spec = load_spec(str(CYLINDER))
+    problem = cp.contact_problem(spec, "modal.F", "cylinder", friction=0.5)
+    planned = load_spec(str(SPECS / "modal_three_finger_cylinder_planned.yaml")).sections["modal"]
+    P = np.array([c.position for c in planned.contacts])
+    surf = cp._Surface("cylinder", P, "y", "x.yaml")
+    x = surf.coordinates(P).ravel()
+    start = np.array([v.start for v in problem.variables])
+    x[::2] = start[::2] + np.angle(np.exp(1j * (x[::2] - start[::2])))  # the angles near their starts
+    x = np.clip(x, problem.lo, problem.hi)  # the written values are the bounds to rounding
+    grad, mult, active, residual = op.kkt(problem, x, -1.0)
+    assert "C: no sliding along t1 (65)" in active and "A.height ≤ 0.01" in active
+    assert residual < 1e-6 and np.all(mult >= 0)
+    ev = problem.evaluate(x[None, :])
+    assert ev.objective[0] == pytest.approx(pipeline.analyze(load_spec(str(SPECS / "modal_three_finger_cylinder_planned.yaml")),
+                                                             ("modal",))["modal"].attrs["F"], rel=1e-9)
