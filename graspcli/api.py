@@ -21,6 +21,12 @@ A sweep over a field path (as in error messages; ``[*]`` for every index):
 >>> grid = api.sweep(spec, vary=["fingers[*].contact.normal_force=5:50:10"], analyzers=("rolling",))
 >>> grid["sweep/rolling/stable"].data.all(), grid["sweep/rolling/margin"].units
 (np.True_, 'mixed (N/m, N/rad, N·m/rad)')
+
+An optimisation (``graspcli optimize``): the result tree and the optimised spec's text:
+
+>>> best, text = api.optimize(spec, "rolling.margin", vary=["fingers[*].joints[*].stiffness=1:50"])
+>>> best["optimize"].attrs["objective_after"] == api.analyze(api.load("x.yaml", text))["rolling"].attrs["margin"]
+True
 """
 
 from __future__ import annotations
@@ -34,7 +40,7 @@ from graspcli.results import Group
 from graspcli.spec import load_spec
 from graspcli.spec.model import GraspSpec
 
-__all__ = ["load", "analyze", "verdicts", "sweep", "read", "write", "to_dict"]
+__all__ = ["load", "analyze", "verdicts", "sweep", "optimize", "read", "write", "to_dict"]
 
 
 def load(source: Union[str, Path], text: str | None = None) -> GraspSpec:
@@ -63,6 +69,27 @@ def sweep(spec: GraspSpec, vary: tuple[str, ...] | list[str] = (), values: tuple
 
     axes = _sweep.make_axes(spec, tuple(vary), tuple(values))
     return _sweep.run_sweep(spec, axes, tuple(analyzers), locate_boundary=locate_boundary)
+
+
+def optimize(spec: GraspSpec, objective: str, vary: tuple[str, ...] | list[str] = (), move: str | None = None,
+             method: str = "SLSQP", multi_start: int = 1, seed: int = 0, **contacts) -> tuple[Group, str]:
+    """``graspcli optimize``: ``objective`` ``ANALYZER.FIGURE``; ``vary`` holds ``PATH=LO:HI``
+    bounds, or ``move="contacts"`` with the keywords of
+    :func:`graspcli.contact_planning.contact_problem` (``surface``, ``friction``, ``max_move``,
+    ``grip``, ``axis``, ``extent``). Returns the result tree (docs/optimize.md) and the
+    optimised spec's text; raises :class:`graspcli.optimize.InfeasibleError` when no valid,
+    stable, feasible point is found."""
+    from graspcli import optimize as _optimize
+
+    if move == "contacts":
+        from graspcli.contact_planning import contact_problem
+
+        problem = contact_problem(spec, objective, **contacts)
+    elif move is not None:
+        raise ValueError(f"move must be None or 'contacts', got {move!r}")
+    else:
+        problem = _optimize.design_problem(spec, objective, tuple(vary))
+    return _optimize.run_optimize(spec, problem, method, multi_start, seed)
 
 
 def read(path: Union[str, Path]) -> Group:
