@@ -296,7 +296,7 @@ def optimize(spec: str, objective: str, ranges: tuple[str, ...], move: str | Non
     """
     from graspcli import optimize as op
     from graspcli import pipeline
-    from graspcli.io.atomic import write_bytes
+    from graspcli.io.atomic import replacing_all
     from graspcli.io.hdf5 import write_result
     from graspcli.optimize_report import render_optimization
     from graspcli.spec import load_spec
@@ -323,8 +323,12 @@ def optimize(spec: str, objective: str, ranges: tuple[str, ...], move: str | Non
         problem = op.design_problem(model, objective, ranges, sense)
     root, text = op.run_optimize(model, problem, method, multi_start, seed, max_iter)
     root.children["provenance"] = pipeline.provenance(model)
-    _writing(output, lambda: write_bytes(output, text.encode("utf-8")))
-    _writing(result, lambda: write_result(root, result))
+    def write_both():  # together: both files change, or neither does
+        with replacing_all([output, result]) as (spec_tmp, result_tmp):
+            spec_tmp.write_bytes(text.encode("utf-8"))
+            write_result(root, result_tmp)
+
+    _writing(output, write_both)
     render_optimization(root, env.stdout, analyses=full_report)
     _plain(env.stderr, f"wrote {output} and {result}")
 

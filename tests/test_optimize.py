@@ -168,3 +168,22 @@ def test_modal_F_from_the_stacked_hook_equals_the_analyzers_F_point_by_point(mon
     outcome = op.solve(problem)
     assert problem.sense == "min" and outcome.x[0] == 0.05  # more damping, faster decay, lower F
     assert set(calls[1:1 + outcome.runs[0].evaluations]) == {2}
+
+
+def test_the_two_outputs_are_written_together_or_not_at_all(tmp_path, monkeypatch):
+    import errno
+
+    import graspcli.io.hdf5 as hdf5
+
+    def full_disk(root, path):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(hdf5, "write_result", full_disk)
+    out = tmp_path / "o.yaml"
+    code, _, err = _cli(["optimize", str(EXAMPLE1), "--objective", "rolling.margin", "--vary",
+                         "fingers[*].joints[*].stiffness=1:50", "-o", str(out)])
+    assert code == 1 and "no space left on device" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+    code, _, err = _cli(["optimize", str(EXAMPLE1), "--objective", "rolling.margin", "--vary",
+                         "fingers[*].joints[*].stiffness=1:50", "-o", str(out), "--result", str(tmp_path / "no/r.h5")])
+    assert code == 2 and "does not exist" in err
