@@ -6,7 +6,8 @@ The contacts of a spatial ``modal`` grasp with D–H fingers move over the objec
   coordinates — on a cylinder about an axis through the centroid, the angle φ about the axis
   and the height h along it, P = h a + r (cos φ e₁ + sin φ e₂); on a sphere or an ellipsoid
   about the centroid (semi-axes along the object axes), azimuth and elevation; on a box's
-  faces (half sides along the object axes), the two coordinates within the contact's face.
+  faces (half sides along the object axes), the two coordinates within the contact's face; on
+  a plane (outward normal given, through the contacts), two coordinates in it.
   Cylinder and sphere radii are the contacts' common distance; the contacts must lie on the
   surface to begin with.
 - **the fingers follow** by inverse kinematics of their D–H chains, the bases fixed (a base the
@@ -36,7 +37,7 @@ from graspcli.errors import SpecError
 from graspcli.optimize import MINIMISED, Problem, Variable, check_objective
 from graspcli.spec.load import Document, join_path, parse_yaml
 
-SURFACES = ("cylinder", "sphere", "ellipsoid", "box")
+SURFACES = ("cylinder", "sphere", "ellipsoid", "box", "plane")
 IK_TOLERANCE = 1e-13  # m: a finger reaches its contact to this, or the point is infeasible
 IK_ITERATIONS = 60
 ON_SURFACE_RTOL = 1e-6  # the contacts' distances from the axis (centre) must agree to this × r
@@ -44,7 +45,7 @@ _AXES = {"x": 0, "y": 1, "z": 2}
 
 
 def contact_problem(spec, objective: str, surface: str, *, axis: str | None = None, max_move="10 mm",
-                    friction: float, grip="1", sense: str | None = None, extent=None) -> Problem:
+                    friction: float, grip="1", sense: str | None = None, extent=None, normal=None) -> Problem:
     """The planning problem of ``--move contacts --surface SURFACE`` for the spec's modal grasp."""
     from graspcli.spec.expr import ExpressionError, parse_quantity
 
@@ -58,8 +59,10 @@ def contact_problem(spec, objective: str, surface: str, *, axis: str | None = No
         squeeze = float(parse_quantity(str(grip), None))
         if isinstance(extent, str):
             extent = [float(parse_quantity(v.strip(), "length")) for v in extent.split(",")]
+        if isinstance(normal, str):
+            normal = [float(parse_quantity(v.strip(), None)) for v in normal.split(",")]
     except ExpressionError as exc:
-        raise SpecError(f"cannot read --max-move/--grip/--extent: {exc}") from None
+        raise SpecError(f"cannot read --max-move/--grip/--extent/--normal: {exc}") from None
     if not reach > 0 or not squeeze >= 0:
         raise SpecError(f"expected --max-move > 0 and --grip >= 0, got {max_move!r}, {grip!r}")
     model = spec.sections.get("modal")
@@ -75,7 +78,7 @@ def contact_problem(spec, objective: str, surface: str, *, axis: str | None = No
         positions.append(np.asarray(c.position, float))
         fingers.append(f)
     P0 = np.array(positions)
-    geometry = _Surface(surface, P0, axis, spec.source, extent)
+    geometry = _Surface(surface, P0, axis, spec.source, extent, normal)
     u0 = geometry.coordinates(P0)  # (k, 2)
     lo, hi = geometry.bounds(u0, reach)
     k = len(P0)
@@ -133,7 +136,7 @@ class _Surface:
     about a coordinate axis, a sphere, an ellipsoid (semi-axes ``extent``) or the faces of a
     box (half side lengths ``extent``). Two coordinates per contact, eq. (60) by construction."""
 
-    def __init__(self, kind: str, P: np.ndarray, axis: str | None, source: str, extent=None):
+    def __init__(self, kind: str, P: np.ndarray, axis: str | None, source: str, extent=None, normal=None):
         self.kind, self.source = kind, source
         k = len(P)
         if kind in ("ellipsoid", "box"):
@@ -159,6 +162,20 @@ class _Surface:
             self.frame = np.eye(3)[[(a + 1) % 3, (a + 2) % 3, a]]  # rows e1, e2, pole axis
             self.semi = self.extent[[(a + 1) % 3, (a + 2) % 3, a]]
             self.coordinate_names = (("azimuth", "rad"), ("elevation", "rad"))
+        elif kind == "plane":
+            if normal is None or len(normal) != 3 or not np.linalg.norm(np.asarray(normal, float)) > 0:
+                raise SpecError("--surface plane needs --normal X,Y,Z (its outward normal, not zero)")
+            nrm = np.asarray(normal, float) / np.linalg.norm(np.asarray(normal, float))
+            d = P @ nrm
+            size = max(float(np.max(np.linalg.norm(P, axis=1))), 1e-300)
+            self._check(np.ptp(d) <= ON_SURFACE_RTOL * size, f"one plane of normal {nrm.round(6).tolist()}")
+            e1 = np.cross(nrm, np.eye(3)[int(np.argmin(np.abs(nrm)))])
+            e1 /= np.linalg.norm(e1)
+            self.normal = np.tile(nrm, (k, 1))
+            self.e1, self.e2 = np.tile(e1, (k, 1)), np.tile(np.cross(nrm, e1), (k, 1))
+            self.origin = np.tile(float(np.mean(d)) * nrm, (k, 1))
+            self.radius = 1.0
+            self.coordinate_names = (("u", "m"), ("v", "m"))
         elif kind == "box":
             rel = np.abs(P) / self.extent
             inside = np.all(rel <= 1 + ON_SURFACE_RTOL, axis=1)
@@ -206,6 +223,9 @@ class _Surface:
                     f"poles on the {self.axis} axis")
         if self.kind == "box":
             return f"box faces, half sides {', '.join(f'{v:.6g}' for v in self.extent)} m"
+        if self.kind == "plane":
+            n = self.normal[0]
+            return f"plane n·P = {float(self.origin[0] @ n):.6g} m, n = ({', '.join(f'{v:.6g}' for v in n)})"
         return f"cylinder about the {self.axis} axis through the centroid, r = {self.radius:.6g} m"
 
     def bounds(self, c0: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
@@ -223,7 +243,7 @@ class _Surface:
         if self.kind in ("sphere", "ellipsoid"):
             Q = (P @ self.frame.T) / self.semi
             return np.stack([np.arctan2(Q[..., 1], Q[..., 0]), np.arcsin(np.clip(Q[..., 2], -1, 1))], axis=-1)
-        if self.kind == "box":
+        if self.kind in ("box", "plane"):
             return np.stack([np.sum(P * self.e1, -1), np.sum(P * self.e2, -1)], axis=-1)
         return np.stack([np.arctan2(P @ self.e2, P @ self.e1), P @ self.a], axis=-1)
 
@@ -231,7 +251,7 @@ class _Surface:
         """Points, unit outward normals and two orthonormal tangents t₁ (along the first
         coordinate), t₂ = n × t₁ at coordinates c (..., k, 2)."""
         u, v = c[..., 0], c[..., 1]
-        if self.kind == "box":
+        if self.kind in ("box", "plane"):
             P = self.origin + u[..., None] * self.e1 + v[..., None] * self.e2
             shape = P.shape
             return P, np.broadcast_to(self.normal, shape), np.broadcast_to(self.e1, shape), np.broadcast_to(self.e2, shape)

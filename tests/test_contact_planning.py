@@ -121,10 +121,11 @@ def test_a_point_no_finger_reaches_is_infeasible_not_clipped():
     ("sphere", None, lambda P: np.linalg.norm(P, axis=-1) / 0.03),
     ("ellipsoid", [0.03, 0.05, 0.03], lambda P: np.sum((P / [0.03, 0.05, 0.03]) ** 2, axis=-1)),
     ("box", [0.03, 0.05, 0.03], lambda P: np.max(np.abs(P) / [0.03, 0.05, 0.03], axis=-1)),
+    ("plane", None, lambda P: 1 + (P @ [-1.0, 0.0, -1.0] / np.sqrt(2) - 0.03 / np.sqrt(2))),
 ])
 def test_the_surface_parameterisation_satisfies_the_surface_equation(kind, extent, level):
-    P0 = np.array([[0.0, 0.0, -0.03], [-0.03, 0.0, 0.0]])  # on every one of the four surfaces
-    surf = cp._Surface(kind, P0, "y" if kind == "cylinder" else None, "x.yaml", extent)
+    P0 = np.array([[0.0, 0.0, -0.03], [-0.03, 0.0, 0.0]])  # on every one of these surfaces
+    surf = cp._Surface(kind, P0, "y" if kind == "cylinder" else None, "x.yaml", extent, [-1, 0, -1])
     c0 = surf.coordinates(P0)
     assert surf.points(c0)[0] == pytest.approx(P0, abs=1e-15)
     lo, hi = surf.bounds(c0, 0.01)
