@@ -473,9 +473,9 @@ def _infeasible_message(problem: Problem, ends: Evaluation) -> str:
 
 
 def kkt(problem: Problem, x: np.ndarray, sign: float, rel_active: float = 1e-6):
-    """The first-order optimality conditions at ``x`` for max sign·f s.t. c ≥ 0, lo ≤ x ≤ hi:
-    ∇(sign·f) = Σ μ_i ∇(−g_i) … written as ∇(sign·f) + Σ_i μ_i ∇g_i = 0 over the active set
-    (bounds and constraints within ``rel_active``), μ ≥ 0 by non-negative least squares.
+    """The first-order optimality conditions at ``x`` for max sign·f s.t. g(x) ≥ 0, lo ≤ x ≤ hi:
+    ∇(sign·f) + Σ_i μ_i ∇g_i = 0 over the active set (bounds x − lo ≥ 0 and hi − x ≥ 0, and
+    constraints, within ``rel_active``), μ ≥ 0 by non-negative least squares.
     Returns the gradient of f (SI, forward differences of 1e-6 of each width), the multipliers,
     the active set's names and the residual relative to |∇f|."""
     from scipy.optimize import nnls

@@ -93,6 +93,11 @@ def render_summary(root: Group, console: Console) -> None:
     it names in ``summary_attrs``, the arrays it names in its ``summary`` attribute
     (comma-separated paths), and one row per member of each group it names in
     ``summary_tables`` (e.g. one row per finger with its condition verdicts)."""
+    if root.attrs.get("kind") == "optimization" and isinstance(root.children.get("optimize"), Group):
+        from graspcli.optimize_report import render_optimization
+
+        render_optimization(root, console, analyses=True)
+        return
     width = console.width
     for renderable in _header(root):
         console.print(renderable)

@@ -187,3 +187,14 @@ def test_the_two_outputs_are_written_together_or_not_at_all(tmp_path, monkeypatc
     code, _, err = _cli(["optimize", str(EXAMPLE1), "--objective", "rolling.margin", "--vary",
                          "fingers[*].joints[*].stiffness=1:50", "-o", str(out), "--result", str(tmp_path / "no/r.h5")])
     assert code == 2 and "does not exist" in err
+
+
+def test_graspcli_report_renders_a_stored_optimisation(tmp_path):
+    out = tmp_path / "o.yaml"
+    code, first, err = _cli(["optimize", str(EXAMPLE1), "--objective", "rolling.margin", "--vary",
+                             "fingers[*].joints[*].stiffness=1:50", "-o", str(out), "--report"])
+    assert code == 0, err
+    code, text, err = _cli(["report", str(out.with_suffix(".h5"))])
+    assert code == 0, err
+    assert "rolling.margin (higher is better): 3.349256 → 18.83179" in text
+    assert "— before —" in text and "— after —" in text and "— after —" in first
