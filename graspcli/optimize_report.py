@@ -45,7 +45,7 @@ def render_optimization(root: Group, console: Console, analyses: bool = False) -
     fields = opt["changed_fields"]
     t = _table("changed field", "before", "after")
     for p, b, v in zip(fields["path"].data, fields["before"].data, fields["after"].data):
-        t.add_row(str(p), "—" if math.isnan(b) else repr(float(b)), "—" if math.isnan(v) else repr(float(v)))
+        t.add_row(str(p), "—" if math.isnan(b) else f"{float(b):.12g}", "—" if math.isnan(v) else f"{float(v):.12g}")
     console.print(t)
     if "constraints" in opt.children:
         c = opt["constraints/value"]
@@ -66,5 +66,6 @@ def render_optimization(root: Group, console: Console, analyses: bool = False) -
 def _table(*columns: str) -> Table:
     t = Table(show_edge=False, pad_edge=False, box=None, header_style="bold")
     for i, c in enumerate(columns):
-        t.add_column(c, justify="left" if i == 0 else "right")
+        # field paths are the point of the table: wrapped, never cut to "…"
+        t.add_column(c, justify="left" if i == 0 else "right", overflow="fold", no_wrap=i != 0)
     return t
