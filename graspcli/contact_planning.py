@@ -34,7 +34,7 @@ import numpy as np
 
 from graspcli import spatial
 from graspcli.errors import SpecError
-from graspcli.optimize import MINIMISED, Problem, Variable, check_objective
+from graspcli.optimize import MINIMISED, Problem, Variable, check_objective, unbounded_numbers, working_document
 from graspcli.spec.load import Document, join_path, parse_yaml
 
 SURFACES = ("cylinder", "sphere", "ellipsoid", "box", "plane")
@@ -96,7 +96,7 @@ def contact_problem(spec, objective: str, surface: str, *, axis: str | None = No
             base = [float(v) for v in f.base[:3, 3]]
             data["modal"]["contacts"][i]["finger"]["base_position"] = base
             fixed[join_path(fpath, "base_position")] = base
-    doc = Document(data=data, positions=doc.positions)
+    doc = working_document(Document(data=data, positions=doc.positions), analyzer, ())
     mass, gravity = float(spec.object.mass or 0.0), np.asarray(spec.gravity, float)
     w_ext = np.concatenate([np.zeros(3), mass * gravity]) if gravity.shape == (3,) else np.zeros(6)
     cnames = tuple(f"{n}: {what}" for n in names for what in ("normal force pushes (64)", "no sliding along t1 (65)",
@@ -126,9 +126,13 @@ def contact_problem(spec, objective: str, surface: str, *, axis: str | None = No
 
     notes = {"surface": geometry.describe(), "friction": friction, "grip_N": squeeze, "max_move_m": reach,
              "forces": "f = −W⁺ w_g + grip (E − W⁺W) n_in (minimum-norm weight share plus internal squeeze)"}
+    written = [f"modal.contacts[{i}].position[{j}]" for i in range(k) for j in range(3)] + [
+        f"modal.contacts[{i}].finger.joints[{j}].{'d' if f.prismatic[j] else 'theta'}"
+        for i, f in enumerate(fingers) for j in range(f.n_joints)]
     return Problem(spec=spec, doc=doc, analyzer=analyzer, figure=figure, variables=variables, fields=fields,
                    constraint_names=cnames, constraint_units=tuple("N" for _ in cnames), kind="contacts",
-                   sense=sense or ("min" if figure in MINIMISED else "max"), notes=notes, fixed_fields=fixed)
+                   sense=sense or ("min" if figure in MINIMISED else "max"), notes=notes, fixed_fields=fixed,
+                   validate=not unbounded_numbers(written))
 
 
 class _Surface:

@@ -101,6 +101,9 @@ class Problem:
     notes: dict = field(default_factory=dict)
     #: fields the optimum writes besides the variables' own (e.g. a finger base made explicit)
     fixed_fields: dict = field(default_factory=dict)
+    #: validate each point's document against the JSON Schema (False only where the varied
+    #: fields are numbers it does not bound: :func:`unbounded_numbers`)
+    validate: bool = True
 
     @property
     def lo(self) -> np.ndarray:
@@ -114,7 +117,7 @@ class Problem:
         """The figures at the points X (P, n), SI units."""
         X = np.atleast_2d(np.asarray(X, float))
         overrides, cons, ok, why = self.fields(X)
-        figs = figure_values(self.spec, self.doc, self.analyzer, self.figure, overrides, ok)
+        figs = figure_values(self.spec, self.doc, self.analyzer, self.figure, overrides, ok, self.validate)
         valid = figs["valid"] & ok
         cons = np.where(valid[:, None], cons, np.nan) if cons.size else np.zeros((len(X), 0))
         messages = np.where(ok, figs["messages"], why).astype(str)
@@ -127,7 +130,7 @@ class Problem:
 # --- figures at points ------------------------------------------------------------------------
 
 def figure_values(spec: GraspSpec, doc: Document, analyzer: str, figure: str, overrides: dict,
-                  ok: np.ndarray | None = None) -> dict:
+                  ok: np.ndarray | None = None, validate: bool = True) -> dict:
     """``figure`` of ``analyzer`` (with its verdict) where the fields take the values in
     ``overrides`` (concrete path → (P,)). The margin goes through :func:`graspcli.sweep.evaluate`
     (stacked where the analyzer's hook takes the fields); other figures are the analyzer
@@ -164,7 +167,7 @@ def figure_values(spec: GraspSpec, doc: Document, analyzer: str, figure: str, ov
     for i in np.flatnonzero(ok):
         values = {path: float(v[i]) for path, v in overrides.items()}
         try:
-            group = analyze_variant(spec, doc, analyzer, values)
+            group = analyze_variant(spec, doc, analyzer, values, validate)
         except (SpecError, NumericalError, np.linalg.LinAlgError) as exc:
             out["messages"][i] = f"{exc.path}: {exc.message}" if getattr(exc, "path", None) else str(exc)
             continue
@@ -193,15 +196,44 @@ def _modal_F(spec: GraspSpec, figs) -> np.ndarray:
 STACKED_FIGURES = {("modal", "F"): _modal_F}
 
 
-def analyze_variant(spec: GraspSpec, doc: Document, analyzer: str, values: dict[str, float]) -> Group:
-    """The analyzer's group for the spec with the fields at concrete paths set to ``values``."""
+def working_document(doc: Document, analyzer: str, targets) -> Document:
+    """``doc`` for evaluating figures: the modal free response (``modal.response``, a time
+    series that enters no figure of the analyzer group: tested) left out unless varied, as it
+    costs most of a point's analysis. The optimum is re-analyzed from the full text."""
+    if analyzer != "modal" or not isinstance(doc.data.get("modal"), dict) or "response" not in doc.data["modal"] \
+            or any(str(t).startswith("modal.response") for t in targets):
+        return doc
+    data = copy.deepcopy(doc.data)
+    del data["modal"]["response"]
+    return Document(data=data, positions=doc.positions)
+
+
+def unbounded_numbers(paths) -> bool:
+    """Whether every field at these concrete paths is a number the JSON Schema does not bound:
+    a variant differing from a validated document only there validates too."""
+    from graspcli.spec.paths import parse_path
+    from graspcli.spec.schema import field_schema
+
+    bounds = ("minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum")
+    return all(field_schema(parse_path(p)) and not any(k in field_schema(parse_path(p)) for k in bounds)
+               for p in paths)
+
+
+def analyze_variant(spec: GraspSpec, doc: Document, analyzer: str, values: dict[str, float],
+                    validate: bool = True) -> Group:
+    """The analyzer's group for the spec with the fields at concrete paths set to ``values``;
+    ``validate=False`` skips the JSON Schema (the section builder's checks still run) where
+    :func:`unbounded_numbers` says it cannot refuse the variant."""
     from graspcli.analyzers import ANALYZERS
     from graspcli import sweep as sw
+    from graspcli.spec.build import Builder
 
     data = copy.deepcopy(doc.data)
     for path, value in values.items():
         sw.set_value(data, path, value)
-    variant = spec_from_document(Document(data=data, positions=doc.positions), spec.source, spec.text)
+    variant_doc = Document(data=data, positions=doc.positions)
+    variant = (spec_from_document(variant_doc, spec.source, spec.text) if validate
+               else Builder(variant_doc, spec.source).spec(spec.text))
     return ANALYZERS[analyzer].analyze(variant, dict(variant.analyses.get(analyzer, {})))
 
 
@@ -261,6 +293,7 @@ def design_problem(spec: GraspSpec, objective: str, assignments: tuple[str, ...]
         overrides = {t: X[:, k] for k, v in enumerate(variables) for t in v.targets}
         return overrides, np.zeros((len(X), 0)), np.ones(len(X), bool), np.full(len(X), "")
 
+    doc = working_document(doc, analyzer, seen)
     return Problem(spec=spec, doc=doc, analyzer=analyzer, figure=figure, variables=variables, fields=fields,
                    sense=sense or ("min" if figure in MINIMISED else "max"))
 

@@ -198,3 +198,16 @@ def test_kkt_holds_at_the_example_plan_with_an_active_friction_constraint():
     ev = problem.evaluate(x[None, :])
     assert ev.objective[0] == pytest.approx(pipeline.analyze(load_spec(str(SPECS / "modal_three_finger_cylinder_planned.yaml")),
                                                              ("modal",))["modal"].attrs["F"], rel=1e-9)
+
+
+def test_points_built_without_the_schema_give_the_same_figures_as_validated_ones():
+    spec = load_spec(str(CYLINDER))
+    problem = cp.contact_problem(spec, "modal.F", "cylinder", friction=0.5)
+    assert problem.validate is False  # positions and joint angles: numbers the schema does not bound
+    x = np.array([v.start for v in problem.variables])
+    X = np.vstack([x, x + 0.1 * (problem.hi - x)])
+    fast = problem.evaluate(X)
+    problem.validate = True
+    slow = problem.evaluate(X)
+    assert np.array_equal(fast.objective, slow.objective) and np.array_equal(fast.margin, slow.margin)
+    assert not op.unbounded_numbers(["planar.fingers[0].joints[0].stiffness"])  # ≥ 0 in the schema

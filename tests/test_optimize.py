@@ -198,3 +198,18 @@ def test_graspcli_report_renders_a_stored_optimisation(tmp_path):
     assert code == 0, err
     assert "rolling.margin (higher is better): 3.349256 → 18.83179" in text
     assert "— before —" in text and "— after —" in text and "— after —" in first
+
+
+def test_leaving_out_the_modal_free_response_changes_no_figure_of_the_modal_group():
+    from graspcli import pipeline
+
+    spec = load_spec(str(MODAL))
+    doc = parse_yaml(spec.text, spec.source)
+    work = op.working_document(doc, "modal", ())
+    assert "response" in doc.data["modal"] and "response" not in work.data["modal"]
+    full = op.analyze_variant(spec, doc, "modal", {})
+    lean = op.analyze_variant(spec, work, "modal", {})
+    assert "response" in full.children and "response" not in lean.children
+    assert lean.attrs == full.attrs
+    assert op.working_document(doc, "modal", ("modal.response.duration",)) is doc
+    assert pipeline  # the optimum itself is re-analyzed from the full text (test above)
