@@ -256,10 +256,12 @@ def _sampled_sweep(spec, samples, n, seed, analyzers, jobs, output, fmt, env) ->
               help="Vary a spec field within bounds (repeatable; [*] makes one variable of several fields).")
 @click.option("--move", type=click.Choice(["contacts"]), help="Move the contacts over the object's surface "
               "(modal, D–H fingers; the paper's Sec. 11 planning).")
-@click.option("--surface", type=click.Choice(["cylinder", "sphere", "ellipsoid", "box", "plane"]),
+@click.option("--surface", type=click.Choice(["cylinder", "sphere", "ellipsoid", "box", "plane", "implicit"]),
               help="The object's surface for --move contacts, centred at the centroid, along the object axes.")
 @click.option("--extent", metavar="X,Y,Z", help="--surface ellipsoid: its semi-axes; box: its half side lengths (m).")
 @click.option("--normal", metavar="X,Y,Z", help="--surface plane: its outward normal (the plane passes through the contacts).")
+@click.option("--equation", metavar="S(x,y,z)", help="--surface implicit: S with S = 0 on the surface and S > 0 "
+              "outside, e.g. 'x^2 + z^2 - 0.03^2' (m; eq. 60 then an equality constraint).")
 @click.option("--axis", type=click.Choice(["x", "y", "z"]), help="The cylinder's axis through the centroid "
               "(default: the one every contact is equally far from); a sphere's or ellipsoid's pole axis "
               "(default: the one the contacts are farthest from).")
@@ -282,7 +284,7 @@ def _sampled_sweep(spec, samples, n, seed, analyzers, jobs, output, fmt, env) ->
               help="The result file: iterates, constraints, the analysis before and after (default OUT.h5 beside OUT.yaml).")
 @click.option("--report", "full_report", is_flag=True, help="Also print the analyzer's summary before and after.")
 def optimize(spec: str, objective: str, ranges: tuple[str, ...], move: str | None, surface: str | None,
-             axis: str | None, extent: str | None, normal: str | None, max_move: str, friction: float | None, grip: str, sense: str | None, method: str,
+             axis: str | None, extent: str | None, normal: str | None, equation: str | None, max_move: str, friction: float | None, grip: str, sense: str | None, method: str,
              multi_start: int, seed: int, max_iter: int, output: Path, result: Path | None, full_report: bool) -> None:
     """Improve an analyzer's figure over spec fields within bounds, or by moving the contacts.
 
@@ -317,10 +319,11 @@ def optimize(spec: str, objective: str, ranges: tuple[str, ...], move: str | Non
         from graspcli.contact_planning import contact_problem
 
         problem = contact_problem(model, objective, surface, axis=axis, max_move=max_move, friction=friction,
-                                  grip=grip, sense=sense, extent=extent, normal=normal)
+                                  grip=grip, sense=sense, extent=extent, normal=normal, equation=equation)
     else:
-        if surface or axis or extent or normal or friction is not None:
-            raise click.UsageError("--surface, --axis, --extent, --normal and --friction belong to --move contacts")
+        if surface or axis or extent or normal or equation or friction is not None:
+            raise click.UsageError("--surface, --axis, --extent, --normal, --equation and --friction belong to "
+                                   "--move contacts")
         problem = op.design_problem(model, objective, ranges, sense)
     root, text = op.run_optimize(model, problem, method, multi_start, seed, max_iter)
     root.children["provenance"] = pipeline.provenance(model)

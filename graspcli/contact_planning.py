@@ -37,7 +37,7 @@ from graspcli.errors import SpecError
 from graspcli.optimize import MINIMISED, Problem, Variable, check_objective, unbounded_numbers, working_document
 from graspcli.spec.load import Document, join_path, parse_yaml
 
-SURFACES = ("cylinder", "sphere", "ellipsoid", "box", "plane")
+SURFACES = ("cylinder", "sphere", "ellipsoid", "box", "plane", "implicit")
 IK_TOLERANCE = 1e-13  # m: a finger reaches its contact to this, or the point is infeasible
 IK_ITERATIONS = 60
 ON_SURFACE_RTOL = 1e-6  # the contacts' distances from the axis (centre) must agree to this × r
@@ -45,7 +45,8 @@ _AXES = {"x": 0, "y": 1, "z": 2}
 
 
 def contact_problem(spec, objective: str, surface: str, *, axis: str | None = None, max_move="10 mm",
-                    friction: float, grip="1", sense: str | None = None, extent=None, normal=None) -> Problem:
+                    friction: float, grip="1", sense: str | None = None, extent=None, normal=None,
+                    equation: str | None = None) -> Problem:
     """The planning problem of ``--move contacts --surface SURFACE`` for the spec's modal grasp."""
     from graspcli.spec.expr import ExpressionError, parse_quantity
 
@@ -78,8 +79,8 @@ def contact_problem(spec, objective: str, surface: str, *, axis: str | None = No
         positions.append(np.asarray(c.position, float))
         fingers.append(f)
     P0 = np.array(positions)
-    geometry = _Surface(surface, P0, axis, spec.source, extent, normal)
-    u0 = geometry.coordinates(P0)  # (k, 2)
+    geometry = _Surface(surface, P0, axis, spec.source, extent, normal, equation)
+    u0 = geometry.coordinates(P0)  # (k, m): m surface coordinates per contact
     lo, hi = geometry.bounds(u0, reach)
     k = len(P0)
     variables = []
@@ -99,13 +100,21 @@ def contact_problem(spec, objective: str, surface: str, *, axis: str | None = No
     doc = working_document(Document(data=data, positions=doc.positions), analyzer, ())
     mass, gravity = float(spec.object.mass or 0.0), np.asarray(spec.gravity, float)
     w_ext = np.concatenate([np.zeros(3), mass * gravity]) if gravity.shape == (3,) else np.zeros(6)
-    cnames = tuple(f"{n}: {what}" for n in names for what in ("normal force pushes (64)", "no sliding along t1 (65)",
-                                                               "no sliding along t2 (66)"))
+    implicit = surface == "implicit"
+    if implicit:  # eq. (60) as equality constraints, the friction cone (basis-free) for (65)–(66)
+        cnames = tuple(f"{n}: on the surface (60)" for n in names) + tuple(
+            f"{n}: {what}" for n in names for what in ("normal force pushes (64)", "no sliding, |f_t| ≤ f g_n (65–66)"))
+        cunits = ("m",) * k + ("N",) * (2 * k)
+    else:
+        cnames = tuple(f"{n}: {what}" for n in names for what in (
+            "normal force pushes (64)", "no sliding along t1 (65)", "no sliding along t2 (66)"))
+        cunits = ("N",) * (3 * k)
+    m = len(geometry.coordinate_names)
 
     def fields(X):
         X = np.asarray(X, float)
         Pn = len(X)
-        coords = X.reshape(Pn, k, 2)
+        coords = X.reshape(Pn, k, m)
         P, n_out, t1, t2 = geometry.points(coords)  # (Pn, k, 3) each
         overrides, ok = {}, np.ones(Pn, bool)
         why = np.full(Pn, "", dtype=object)
@@ -120,8 +129,13 @@ def contact_problem(spec, objective: str, surface: str, *, axis: str | None = No
             for j in range(f.n_joints):
                 overrides[f"modal.contacts[{i}].finger.joints[{j}].{key[j]}"] = q[:, j]
         g = contact_forces(P, -n_out, t1, t2, w_ext, squeeze)  # (Pn, k, 3): g_n, g_t1, g_t2
-        cons = np.stack([g[..., 0], friction * g[..., 0] - np.abs(g[..., 1]),
-                         friction * g[..., 0] - np.abs(g[..., 2])], axis=-1).reshape(Pn, 3 * k)
+        if implicit:
+            tangential = np.hypot(g[..., 1], g[..., 2])
+            cons = np.concatenate([geometry.distance(P), np.stack([g[..., 0], friction * g[..., 0] - tangential],
+                                                                  axis=-1).reshape(Pn, 2 * k)], axis=1)
+        else:
+            cons = np.stack([g[..., 0], friction * g[..., 0] - np.abs(g[..., 1]),
+                             friction * g[..., 0] - np.abs(g[..., 2])], axis=-1).reshape(Pn, 3 * k)
         return overrides, cons, ok, why.astype(str)
 
     notes = {"surface": geometry.describe(), "friction": friction, "grip_N": squeeze, "max_move_m": reach,
@@ -130,7 +144,7 @@ def contact_problem(spec, objective: str, surface: str, *, axis: str | None = No
         f"modal.contacts[{i}].finger.joints[{j}].{'d' if f.prismatic[j] else 'theta'}"
         for i, f in enumerate(fingers) for j in range(f.n_joints)]
     return Problem(spec=spec, doc=doc, analyzer=analyzer, figure=figure, variables=variables, fields=fields,
-                   constraint_names=cnames, constraint_units=tuple("N" for _ in cnames), kind="contacts",
+                   constraint_names=cnames, constraint_units=cunits, kind="contacts", n_equality=k if implicit else 0,
                    sense=sense or ("min" if figure in MINIMISED else "max"), notes=notes, fixed_fields=fixed,
                    validate=not unbounded_numbers(written))
 
@@ -140,9 +154,24 @@ class _Surface:
     about a coordinate axis, a sphere, an ellipsoid (semi-axes ``extent``) or the faces of a
     box (half side lengths ``extent``). Two coordinates per contact, eq. (60) by construction."""
 
-    def __init__(self, kind: str, P: np.ndarray, axis: str | None, source: str, extent=None, normal=None):
+    def __init__(self, kind: str, P: np.ndarray, axis: str | None, source: str, extent=None, normal=None,
+                 equation: str | None = None):
         self.kind, self.source = kind, source
         k = len(P)
+        if kind == "implicit":
+            from graspcli.spec.implicit import parse_surface
+
+            if not equation:
+                raise SpecError("--surface implicit needs --equation 'S(x, y, z)' (S = 0 on the surface, > 0 outside)")
+            self.S, self.equation = parse_surface(equation), equation
+            self.h = 1e-7 * max(float(np.max(np.abs(P))), 1e-3)  # central-difference step of ∇S, m
+            self.radius = 1.0
+            self.coordinate_names = (("x", "m"), ("y", "m"), ("z", "m"))
+            gap = np.abs(self.distance(P))
+            size = max(float(np.max(np.linalg.norm(P, axis=1))), 1e-300)
+            self._check(bool(np.all(np.isfinite(gap)) and np.all(gap <= ON_SURFACE_RTOL * size)),
+                        f"the surface {equation!r} = 0")
+            return
         if kind in ("ellipsoid", "box"):
             if extent is None or len(extent) != 3 or not np.all(np.asarray(extent, float) > 0):
                 raise SpecError(f"--surface {kind} needs --extent X,Y,Z > 0 (the "
@@ -219,7 +248,22 @@ class _Surface:
             raise SpecError(f"the contacts do not lie on {what} (to {ON_SURFACE_RTOL:g} of its size)",
                             file=self.source, path="modal.contacts")
 
+    def gradient(self, P: np.ndarray) -> np.ndarray:
+        """∇S at points (..., 3) by central differences (1/m·[S])."""
+        g = np.empty(P.shape)
+        for j in range(3):
+            step = np.zeros(3)
+            step[j] = self.h
+            g[..., j] = (self.S(*np.moveaxis(P + step, -1, 0)) - self.S(*np.moveaxis(P - step, -1, 0))) / (2 * self.h)
+        return g
+
+    def distance(self, P: np.ndarray) -> np.ndarray:
+        """S/|∇S| (m): the first-order signed distance from the surface, eq. (60)'s residual."""
+        return self.S(*np.moveaxis(P, -1, 0)) / np.linalg.norm(self.gradient(P), axis=-1)
+
     def describe(self) -> str:
+        if self.kind == "implicit":
+            return f"implicit surface {self.equation} = 0 (> 0 outside)"
         if self.kind == "sphere":
             return f"sphere about the centroid, r = {self.radius:.6g} m, poles on the {self.axis} axis"
         if self.kind == "ellipsoid":
@@ -247,6 +291,8 @@ class _Surface:
         if self.kind in ("sphere", "ellipsoid"):
             Q = (P @ self.frame.T) / self.semi
             return np.stack([np.arctan2(Q[..., 1], Q[..., 0]), np.arcsin(np.clip(Q[..., 2], -1, 1))], axis=-1)
+        if self.kind == "implicit":
+            return np.array(P, float)
         if self.kind in ("box", "plane"):
             return np.stack([np.sum(P * self.e1, -1), np.sum(P * self.e2, -1)], axis=-1)
         return np.stack([np.arctan2(P @ self.e2, P @ self.e1), P @ self.a], axis=-1)
@@ -254,6 +300,13 @@ class _Surface:
     def points(self, c: np.ndarray):
         """Points, unit outward normals and two orthonormal tangents t₁ (along the first
         coordinate), t₂ = n × t₁ at coordinates c (..., k, 2)."""
+        if self.kind == "implicit":  # the point itself; eq. (60) is a constraint here
+            n = self.gradient(c)
+            n = n / np.linalg.norm(n, axis=-1, keepdims=True)
+            least = np.argmin(np.abs(n), axis=-1)
+            t1 = np.cross(n, np.eye(3)[least])
+            t1 = t1 / np.linalg.norm(t1, axis=-1, keepdims=True)
+            return c, n, t1, np.cross(n, t1)
         u, v = c[..., 0], c[..., 1]
         if self.kind in ("box", "plane"):
             P = self.origin + u[..., None] * self.e1 + v[..., None] * self.e2

@@ -48,6 +48,8 @@ MINIMISED = {"F"}
 FD_STEP = 1e-6
 #: Objective (scaled) given to a point the builder or analyzer rejects: far worse than any valid one.
 PENALTY = 1e6
+#: An equality constraint holds at the optimum when within this of zero (its units: m for eq. 60).
+EQUALITY_TOLERANCE = 1e-9
 
 
 class InfeasibleError(NumericalError):
@@ -104,6 +106,8 @@ class Problem:
     #: validate each point's document against the JSON Schema (False only where the varied
     #: fields are numbers it does not bound: :func:`unbounded_numbers`)
     validate: bool = True
+    #: the first ``n_equality`` constraints are equalities (= 0), the others inequalities (≥ 0)
+    n_equality: int = 0
 
     @property
     def lo(self) -> np.ndarray:
@@ -440,8 +444,14 @@ def solve(problem: Problem, method: str = "SLSQP", multi_start: int = 1, seed: i
     # constraints likewise; invalid starts fall back to 1
     f0 = start_eval.objective[0]
     scale = abs(f0) if np.isfinite(f0) and f0 != 0 else 1.0
-    c0 = start_eval.constraints[0] if start_eval.constraints.size else np.zeros(0)
-    cscale = np.where(np.isfinite(c0) & (np.abs(c0) > 0), np.abs(c0), 1.0)
+    ne = problem.n_equality
+    c0 = np.abs(start_eval.constraints[0]) if start_eval.constraints.size else np.zeros(0)
+    c0 = np.where(np.isfinite(c0), c0, 0.0)
+    typical = float(np.max(c0[ne:])) if c0[ne:].size and np.max(c0[ne:]) > 0 else 1.0
+    # an inequality that starts (nearly) active is scaled like the others; an equality (zero
+    # at a feasible start) by the variables' typical width
+    cscale = np.where(c0 > 1e-6 * typical, c0, typical)
+    cscale[:ne] = float(np.median(width))
     runs = []
     for u_start in starts:
         run = Run(start=_to_x(lo, hi, u_start), x=_to_x(lo, hi, u_start))
@@ -462,11 +472,17 @@ def solve(problem: Problem, method: str = "SLSQP", multi_start: int = 1, seed: i
         bounds = so.Bounds(np.zeros(n), np.ones(n))
         m = len(problem.constraint_names)
         if method == "SLSQP":
-            cons = [{"type": "ineq", "fun": cache.cfun, "jac": cache.cjac}] if m else []
+            cons = []
+            if ne:
+                cons.append({"type": "eq", "fun": lambda u, c=cache: c.cfun(u)[:ne], "jac": lambda u, c=cache: c.cjac(u)[:ne]})
+            if m > ne:
+                cons.append({"type": "ineq", "fun": lambda u, c=cache: c.cfun(u)[ne:],
+                             "jac": lambda u, c=cache: c.cjac(u)[ne:]})
             res = so.minimize(cache.fun, u_start, jac=cache.jac, bounds=bounds, constraints=cons, method="SLSQP",
                               callback=record, options={"maxiter": max_iter, "ftol": tol})
         else:
-            cons = [so.NonlinearConstraint(cache.cfun, 0.0, np.inf, jac=cache.cjac)] if m else []
+            upper = np.concatenate([np.zeros(ne), np.full(m - ne, np.inf)])
+            cons = [so.NonlinearConstraint(cache.cfun, np.zeros(m), upper, jac=cache.cjac)] if m else []
             res = so.minimize(cache.fun, u_start, jac=cache.jac, bounds=bounds, constraints=cons,
                               method="trust-constr", callback=lambda xk, state, r=record: r(xk),
                               options={"maxiter": max_iter, "xtol": tol, "gtol": tol})
@@ -478,7 +494,8 @@ def solve(problem: Problem, method: str = "SLSQP", multi_start: int = 1, seed: i
     ends = problem.evaluate(np.array([r.x for r in runs]))
     feasible = ends.valid & ends.stable
     if ends.constraints.size:
-        feasible &= np.all(ends.constraints >= -1e-9 * np.maximum(1.0, cscale), axis=1)
+        feasible &= np.all(ends.constraints[:, ne:] >= -1e-9 * np.maximum(1.0, cscale[ne:]), axis=1)
+        feasible &= np.all(np.abs(ends.constraints[:, :ne]) <= EQUALITY_TOLERANCE, axis=1)
     if not feasible.any():
         raise InfeasibleError(_infeasible_message(problem, ends))
     score = np.where(feasible, sign * ends.objective, -np.inf)
@@ -500,15 +517,18 @@ def _infeasible_message(problem: Problem, ends: Evaluation) -> str:
         best = np.nanmax(ends.margin)
         return (f"no stable point found within the bounds of {names}: the best {problem.analyzer} margin "
                 f"reached is {best:.6g} (not stable); widen the bounds or vary other fields")
+    ne = problem.n_equality
     worst = [problem.constraint_names[j] for j in range(ends.constraints.shape[1])
-             if np.all(ends.constraints[:, j] < 0)]
+             if (np.all(np.abs(ends.constraints[:, j]) > EQUALITY_TOLERANCE) if j < ne
+                 else np.all(ends.constraints[:, j] < 0))]
     return f"no point within the bounds of {names} satisfies the constraints ({', '.join(worst) or 'all at once'})"
 
 
 def kkt(problem: Problem, x: np.ndarray, sign: float, rel_active: float = 1e-6):
     """The first-order optimality conditions at ``x`` for max sign·f s.t. g(x) ≥ 0, lo ≤ x ≤ hi:
     ∇(sign·f) + Σ_i μ_i ∇g_i = 0 over the active set (bounds x − lo ≥ 0 and hi − x ≥ 0, and
-    constraints, within ``rel_active``), μ ≥ 0 by non-negative least squares.
+    constraints, within ``rel_active``; equalities always, their multipliers of either sign),
+    μ ≥ 0 by (bounded) non-negative least squares.
     Returns the gradient of f (SI, forward differences of 1e-6 of each width), the multipliers,
     the active set's names and the residual relative to |∇f|."""
     from scipy.optimize import nnls
@@ -528,18 +548,26 @@ def kkt(problem: Problem, x: np.ndarray, sign: float, rel_active: float = 1e-6):
         elif u[k] >= 1 - rel_active:  # hi − x_k ≥ 0 active
             columns.append(-np.eye(n)[k])
             names.append(f"{problem.variables[k].name} ≤ {problem.variables[k].hi:g}")
+    free = [False] * len(columns)
     if ev.constraints.size:
         c = ev.constraints
         cg = (c[1:] - c[0]).T / h[None, :]
         for j, name in enumerate(problem.constraint_names):
             size = np.linalg.norm(cg[j] * width) + 1e-300
-            if abs(c[0, j]) <= rel_active * size * 10:
+            if j < problem.n_equality or abs(c[0, j]) <= rel_active * size * 10:
                 columns.append(cg[j])
                 names.append(name)
+                free.append(j < problem.n_equality)  # an equality's multiplier has either sign
     target = -sign * grad  # stationarity: sign·∇f + Σ μ ∇g = 0
     if columns:
         A = np.array(columns).T * width[:, None]  # in scaled variables, as the optimiser saw them
-        mult, _ = nnls(A, target * width)
+        if any(free):
+            from scipy.optimize import lsq_linear
+
+            lower = np.where(free, -np.inf, 0.0)
+            mult = lsq_linear(A, target * width, bounds=(lower, np.full(len(free), np.inf)), tol=1e-14).x
+        else:
+            mult, _ = nnls(A, target * width)
         residual = float(np.linalg.norm(A @ mult - target * width))
     else:
         mult = np.zeros(0)

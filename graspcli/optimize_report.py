@@ -49,7 +49,7 @@ def render_optimization(root: Group, console: Console, analyses: bool = False) -
     console.print(t)
     if "constraints" in opt.children:
         c = opt["constraints/value"]
-        t = _table("constraint at the optimum (≥ 0 holds)", "value", "units")
+        t = _table("constraint at the optimum (≥ 0 holds; = 0 for a surface equation)", "value", "units")
         for name, value, unit in zip(c.labels[0], c.data, np.broadcast_to(c.units, c.data.shape)):
             t.add_row(name, eng(value), str(unit))
         console.print(t)

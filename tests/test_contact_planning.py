@@ -211,3 +211,28 @@ def test_points_built_without_the_schema_give_the_same_figures_as_validated_ones
     slow = problem.evaluate(X)
     assert np.array_equal(fast.objective, slow.objective) and np.array_equal(fast.margin, slow.margin)
     assert not op.unbounded_numbers(["planar.fingers[0].joints[0].stiffness"])  # ≥ 0 in the schema
+
+
+def test_an_implicit_surface_keeps_the_contacts_on_it_as_equality_constraints(tmp_path):
+    out = tmp_path / "implicit.yaml"
+    code, text, err = _cli(["optimize", str(CYLINDER), "--objective", "modal.F", "--move", "contacts", "--surface",
+                            "implicit", "--equation", "x^2 + z^2 - 0.03^2", "--friction", "0.5", "-o", str(out)])
+    assert code == 0, err
+    root = read_result(out.with_suffix(".h5"))
+    opt = root["optimize"]
+    model = load_spec(str(out)).sections["modal"]
+    for c in model.contacts:
+        assert abs(np.hypot(c.position[0], c.position[2]) - 0.03) < 1e-9  # eq. (60) as a constraint
+        tip, _ = cp.fingertip(c.finger, cp.joint_values(c.finger)[None, :])
+        assert np.linalg.norm(tip[0] - c.position) < 1e-9
+    assert opt.attrs["objective_after"] < opt.attrs["objective_before"] - 100
+    assert opt.attrs["objective_after"] == pipeline.analyze(load_spec(str(out)), ("modal",))["modal"].attrs["F"]
+    assert "A: on the surface (60)" in opt.attrs["kkt_active"] and opt.attrs["kkt_residual"] < 1e-6
+    values = opt["constraints/value"].data
+    assert np.all(np.abs(values[:3]) < 1e-9) and np.all(values[3:] > -1e-9)
+    code, _, err = _cli(["optimize", str(CYLINDER), "--objective", "modal.F", "--move", "contacts", "--surface",
+                         "implicit", "--equation", "x^2 + y^2 - 0.03^2", "--friction", "0.5", "-o", str(out)])
+    assert code == 2 and "do not lie on the surface 'x^2 + y^2 - 0.03^2' = 0" in err
+    code, _, err = _cli(["optimize", str(CYLINDER), "--objective", "modal.F", "--move", "contacts", "--surface",
+                         "implicit", "--equation", "x^2 + w", "--friction", "0.5", "-o", str(out)])
+    assert code == 2 and "unknown name 'w'" in err
