@@ -584,6 +584,22 @@ def optimum_fields(outcome: Outcome) -> dict[str, float]:
     return {path: float(np.asarray(v)[0]) for path, v in overrides.items()}
 
 
+def changed_fields(outcome: Outcome) -> dict[str, float]:
+    """The fields the optimum changes: those of :func:`optimum_fields` whose value differs from
+    the spec's (a field left where it was keeps its text, e.g. ``120 deg``)."""
+    from graspcli import sweep as sw
+
+    out = {}
+    for path, value in optimum_fields(outcome).items():
+        try:
+            before = current_value(outcome.problem.doc, path, sw.unit_kind(path))
+        except SpecError:
+            before = None
+        if before is None or before != value:
+            out[path] = value
+    return out
+
+
 def optimised_text(outcome: Outcome) -> str:
     """The spec's text with the optimum written in (comments and layout kept)."""
     from graspcli.spec.edit import replace_numbers
@@ -592,7 +608,7 @@ def optimised_text(outcome: Outcome) -> str:
     text = problem.spec.text
     if problem.fixed_fields:
         text = replace_numbers(text, problem.fixed_fields, problem.spec.source)
-    return replace_numbers(text, optimum_fields(outcome), problem.spec.source)
+    return replace_numbers(text, changed_fields(outcome), problem.spec.source)
 
 
 def run_optimize(spec: GraspSpec, problem: Problem, method: str = "SLSQP", multi_start: int = 1, seed: int = 0,
@@ -647,7 +663,7 @@ def result_tree(spec: GraspSpec, outcome: Outcome, text: str, before: float, aft
     changed = {}
     for path, value in problem.fixed_fields.items():  # lists written whole: one entry per number
         changed.update({f"{path}[{i}]": float(v) for i, v in enumerate(value)})
-    changed.update(optimum_fields(outcome))
+    changed.update(changed_fields(outcome))
     paths = tuple(changed)
     fg = opt.group("changed_fields", "every spec field the optimised spec writes")
     fg.add("path", np.array(paths, dtype=str), "", "concrete field path")

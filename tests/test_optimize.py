@@ -213,3 +213,14 @@ def test_leaving_out_the_modal_free_response_changes_no_figure_of_the_modal_grou
     assert lean.attrs == full.attrs
     assert op.working_document(doc, "modal", ("modal.response.duration",)) is doc
     assert pipeline  # the optimum itself is re-analyzed from the full text (test above)
+
+
+def test_a_variable_left_at_its_spec_value_keeps_its_text():
+    spec = load_spec(str(EXAMPLE1))
+    problem = op.design_problem(spec, "rolling.margin", ("fingers[*].joints[*].stiffness=1:50",
+                                                         "fingers[0].contact.kappa_object=50:150"))
+    outcome = op.solve(problem)
+    outcome.x = np.array([outcome.x[0], 100.0])  # the spec's kappa_object, written "100"
+    text = op.optimised_text(outcome)
+    assert "        kappa_object: 100\n" in text and "kappa_object: 100.0" not in text
+    assert list(op.changed_fields(outcome)) == [t for t in problem.variables[0].targets]
