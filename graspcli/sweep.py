@@ -571,7 +571,6 @@ def add_coordinates(group: Group, axes: list[Axis]) -> None:
     group.children = {**coords, **group.children}
 
 
-
 def unit_kind(concrete: str) -> str | None:
     """"angle" or "length" when a field may carry that unit (its values then parse as such)."""
     return _unit_kind(concrete)
