@@ -120,8 +120,9 @@ def contact_problem(spec, objective: str, surface: str, *, axis: str | None = No
         why = np.full(Pn, "", dtype=object)
         for i, f in enumerate(fingers):
             q, reached = inverse_kinematics(f, P[:, i])
-            bad = ~reached & ok
-            why[bad] = f"finger of contact {names[i]} does not reach the point {np.round(P[bad][0, i], 6) if bad.any() else ''}"
+            for b in np.flatnonzero(~reached & ok):
+                why[b] = (f"the finger of contact {names[i]} does not reach the point "
+                          f"({', '.join(f'{v:.6g}' for v in P[b, i])}) m from its joint values")
             ok &= reached
             for j in range(3):
                 overrides[f"modal.contacts[{i}].position[{j}]"] = P[:, i, j]

@@ -108,7 +108,7 @@ def test_a_point_no_finger_reaches_is_infeasible_not_clipped():
     far[1] = 0.5  # contact A half a metre along the axis: beyond its 150 mm finger
     ev = problem.evaluate(np.vstack([x, far]))
     assert ev.valid.tolist() == [True, False]
-    assert "finger of contact A does not reach" in ev.messages[1]
+    assert "finger of contact A does not reach the point (" in ev.messages[1] and "0.5, -0.03) m" in ev.messages[1]
     finger = spec.sections["modal"].contacts[0].finger
     q, reached = cp.inverse_kinematics(finger, np.array([[0.0, 0.5, -0.03], [0.0, 0.005, -0.03]]))
     assert reached.tolist() == [False, True]
