@@ -115,6 +115,14 @@ def test_each_iterate_costs_one_stacked_evaluation_of_n_plus_one_points(monkeypa
     assert outcome.runs[0].evaluations >= 1 and set(iterate_calls) == {3}
 
 
+def test_bounds_where_every_point_is_rejected_exit_3_naming_the_check(tmp_path):
+    out = tmp_path / "never.yaml"
+    code, _, err = _cli(["optimize", str(EXAMPLE1), "--objective", "rolling.margin", "--vary",
+                         "fingers[*].contact.kappa_object=-500:-300", "-o", str(out)])
+    assert code == 3 and "no valid point found within the bounds" in err
+    assert "kappa_object + kappa_finger must be > 0" in err and not out.exists()
+
+
 def test_bounds_that_exclude_every_stable_point_exit_3_and_write_nothing(tmp_path):
     out = tmp_path / "never.yaml"
     code, _, err = _cli(["optimize", str(EXAMPLE1), "--objective", "rolling.margin", "--vary",
