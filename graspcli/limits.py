@@ -25,6 +25,10 @@ MAX_EXPRESSION_DEPTH = 100
 MAX_FINGERS = 64
 #: Joints of one finger (planar) or of one chain (modal).
 MAX_JOINTS = 64
+#: Bytes of one URDF file a spec names (hand.urdf), read in chunks and cut off past this.
+MAX_URDF_BYTES = 5_000_000
+#: XML elements of one URDF file (a 24-joint hand with meshes has a few hundred).
+MAX_URDF_ELEMENTS = 100_000
 #: Points of one sweep range, and of the whole sweep grid.
 MAX_SWEEP_POINTS = 10_000_000
 
@@ -37,5 +41,7 @@ TABLE = (
     ("expression nesting", str(MAX_EXPRESSION_DEPTH), "parentheses and signs"),
     ("fingers", str(MAX_FINGERS), "per grasp (planar, gravity-spring)"),
     ("joints", str(MAX_JOINTS), "per finger (planar) or chain (modal)"),
+    ("URDF size", f"{MAX_URDF_BYTES:,} bytes", "the file hand.urdf names; read in chunks and cut off past it"),
+    ("URDF elements", f"{MAX_URDF_ELEMENTS:,}", "XML elements of that file"),
     ("sweep grid", f"{MAX_SWEEP_POINTS:,} points", "per range and for the whole grid"),
 )

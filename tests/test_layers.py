@@ -17,7 +17,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "graspcli"
 
 LAYERS = [
     {"graspcli", "graspcli.errors", "graspcli.results", "graspcli.verdict", "graspcli.figures", "graspcli.limits"},
-    {"graspcli.kinematics", "graspcli.spatial"},
+    {"graspcli.kinematics", "graspcli.spatial", "graspcli.chains"},
     {"graspcli.spec"},
     {"graspcli.analyzers", "graspcli.io"},
     {"graspcli.pipeline", "graspcli.diff"},
