@@ -67,7 +67,9 @@ def finger_jacobian(finger) -> np.ndarray:
 
 
 def finger_frames(finger) -> np.ndarray:
-    """Frames 0…N of a D–H finger in the object frame."""
+    """Frames 0…N of a D–H finger (or of a URDF chain, given) in the object frame."""
+    if finger.frames is not None:
+        return finger.frames
     dh = finger.dh  # (N, 4): a, α, d, θ
     return dh_frames(finger.base, dh[:, 0], dh[:, 1], dh[:, 2], dh[:, 3])
 

@@ -166,7 +166,11 @@ class Builder:
             inertia=inertia,
             com=None if obj.get("com") is None else self.vector(obj["com"], "object.com", "length"),
         )
-        common = {"gravity": gravity, "object": body}
+        common = {"gravity": gravity, "object": body, "hand": None}
+        if "hand" in d:  # finger chains from a URDF file, for the sections that name them
+            from graspcli.spec import hand
+
+            common["hand"] = hand.build(self, d["hand"], hand.KEY)
         models = {}
         for section in sections.SECTIONS:
             if section.KEY in d:
@@ -177,6 +181,7 @@ class Builder:
             name=d["name"], description=d.get("description", ""), source=self.file, text=text,
             sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(), gravity=gravity, object=body,
             analyses=analyses, sections=models, positions=self.doc.positions,
+            notes=common["hand"].notes if common["hand"] is not None else (),
         )
 
     def analyses(self, d: dict, models: dict) -> dict:

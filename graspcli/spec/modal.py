@@ -75,6 +75,9 @@ JOINT = obj({
    "Rot_z(θ) Trans_z(d) Trans_x(a) Rot_x(α).")
 
 FINGER = obj({
+    "hand": {"type": "string", "minLength": 1, "description": "Instead of joints or jacobian: the finger of the "
+             "spec's hand (hand.fingers[].name) whose URDF chain makes this contact; the contact position "
+             "defaults to its fingertip (docs/urdf.md)."},
     "base_orientation": {**ORIENTATION, "description": "Orientation of the finger's base frame (D–H frame 0) in "
                          "the object frame, e.g. A_0(α) = R_y(α + 90°) R_z(90°) in Sec. 12."},
     "base_position": {**POINT3, "description": "Origin of the base frame in the object frame, m. Omit it to place "
@@ -167,6 +170,7 @@ class SpatialFinger:
     stiffness: np.ndarray | None = None  # (N, N)
     damping: np.ndarray | None = None  # (N, N)
     inertia: np.ndarray | None = None  # (N, N) joint-space, given
+    frames: np.ndarray | None = None  # (N+1, 4, 4) a URDF chain's frames in the object frame (graspcli.chains)
     link_masses: np.ndarray | None = None  # (N,) kg
     link_coms: np.ndarray | None = None  # (N, 3) m
     link_inertias: np.ndarray | None = None  # (N, 3, 3) kg·m²
@@ -262,6 +266,7 @@ class _Modal:
         self.path = path
         self.error = b.error
         self.number = b.number
+        self.hand = None  # the spec's hand (graspcli.spec.hand), for fingers that name it
 
     def p(self, *keys) -> str:
         out = self.path
@@ -324,13 +329,19 @@ class _Modal:
             if contacts_d and len(contacts_d) != k:
                 raise self.error(f"the grasp matrix has {k} contacts (3k = {W.shape[1]} columns) but "
                                  f"{len(contacts_d)} contacts are listed", self.p("contacts"))
+        elif not contacts_d and common.get("hand") is not None and "jacobian" not in d:
+            # one contact per hand finger, at its fingertip
+            contacts_d = [{"name": f.name, "finger": {"hand": f.name}} for f in common["hand"].fingers]
+            k = len(contacts_d)
         elif not contacts_d:
             raise self.error("give the contacts (positions, and fingers or contact stiffness) or a grasp_matrix",
                              self.path)
         else:
             k = len(contacts_d)
-        contacts = tuple(self.contact(c, self.p("contacts", i), source, W is None, reach, i)
-                         for i, c in enumerate(contacts_d))
+        self.hand = common.get("hand")
+        implicit = "contacts" not in d and W is None and self.hand is not None
+        contacts = tuple(self.contact(c, self.p("contacts", i) if not implicit else join_path("hand.fingers", i),
+                                      source, W is None, reach, i) for i, c in enumerate(contacts_d))
         names = [c.name for c in contacts]
         for i, nm in enumerate(names):
             if nm in names[:i]:
@@ -455,7 +466,7 @@ class _Modal:
                              "'joints' or 'series')", self.p(key))
         raw = self.b.doc.data[KEY].get("contacts", [])
         for i, f in enumerate(fingers):
-            if f is not None and getattr(f, attr) is not None:
+            if f is not None and f.frames is None and getattr(f, attr) is not None:  # a hand's gains serve all
                 fd = raw[i].get("finger", {})
                 where = self.p("contacts", i, "finger")
                 if f"joint_{attr}" in fd:
@@ -483,6 +494,19 @@ class _Modal:
     def contact(self, c: dict, path: str, source: str, need_position: bool, reach: float, i: int) -> ModalContact:
         name = str(c.get("name", i + 1))
         position = None
+        hf = None
+        if "hand" in c.get("finger", {}):
+            hf = self.hand_finger(c["finger"], join_path(path, "finger"))
+            if "position" in c:
+                given = self.b.vector(c["position"], join_path(path, "position"), "length")
+                gap = float(np.linalg.norm(given - hf.frames[-1, :3, 3]))
+                if gap > reach:
+                    raise self.error(f"the hand's finger {c['finger']['hand']!r} does not reach this contact: its fingertip (with "
+                                     f"contact_offset) is {gap:.4g} m from the position (tolerance {reach:g} m; see "
+                                     "modal.reach_tolerance, or omit position to take the fingertip's)",
+                                     join_path(path, "position"))
+            elif need_position:
+                c = {**c, "position": [float(v) for v in hf.frames[-1, :3, 3]]}
         if "position" in c:
             if not need_position:
                 raise self.error("give contact positions or modal.grasp_matrix, not both", join_path(path, "position"))
@@ -497,14 +521,18 @@ class _Modal:
         if "damping" in c:
             damping = self.square_matrix(c["damping"], join_path(path, "damping"), 3, "3 (x, y, z)", psd=True,
                                          quantity_name="damping")
-        finger = self.finger(c["finger"], join_path(path, "finger"), position, reach) if "finger" in c else None
+        if hf is not None:
+            finger = hf
+        else:
+            finger = self.finger(c["finger"], join_path(path, "finger"), position, reach) if "finger" in c else None
         return ModalContact(name=name, position=position, stiffness=stiffness, damping=damping, finger=finger,
                             path=path)
 
     def finger(self, f: dict, path: str, position, reach: float) -> SpatialFinger:
         has_j, has_dh = "jacobian" in f, "joints" in f
         if has_j == has_dh:
-            raise self.error("give the finger's D–H 'joints' or its 'jacobian'" + (", not both" if has_j else ""),
+            raise self.error("give the finger's D–H 'joints', its 'jacobian' or a 'hand' finger" + (
+                ", not both" if has_j else ""),
                              path)
         if has_j:
             for key in ("base_orientation", "base_position", "tip", "joint_defaults"):
@@ -525,6 +553,32 @@ class _Modal:
             return SpatialFinger(n_joints=N, kinds=kinds, jacobian=J, stiffness=per["stiffness"],
                                  damping=per["damping"], inertia=per["inertia"], path=path)
         return self.dh_finger(f, path, position, reach)
+
+    def hand_finger(self, f: dict, path: str) -> SpatialFinger:
+        """A finger from the spec's hand: its URDF chain's frames in the object frame, the contact
+        point at the fingertip (the frames' last origin), stiffness and damping per joint name."""
+        hand = self.hand
+        hpath = join_path(path, "hand")
+        if hand is None:
+            raise self.error("names a hand finger, but the spec has no hand section (hand.urdf, hand.fingers)", hpath)
+        hf = hand.finger(f["hand"])
+        if hf is None:
+            raise self.error(f"no finger {f['hand']!r} in hand.fingers (fingers: {', '.join(hand.names)})", hpath)
+        for key in f:
+            if key != "hand":
+                raise self.error(f"{key!r} belongs to a D–H or Jacobian finger; a hand finger takes its joints, "
+                                 "stiffness and damping from the hand section", join_path(path, key))
+        per = {}
+        for key, vals in (("stiffness", hf.stiffness), ("damping", hf.damping)):
+            given = [v for v in vals if v is not None]
+            if given and len(given) != len(vals):
+                j = [v is None for v in vals].index(True)
+                raise self.error(f"no {key} for joint {hf.joint_names[j]!r} of the hand's finger {hf.name!r} (set "
+                                 f"hand.joints.{hf.joint_names[j]}.{key} or hand.joint_defaults.{key})", hf.path)
+            per[key] = np.diag([v[0] for v in vals]) if given else None
+        frames = np.linalg.inv(hand.object_pose) @ hf.frames
+        return SpatialFinger(n_joints=len(hf.joint_names), kinds=hf.kinds, frames=frames, tip=np.zeros(3),
+                             base=frames[0], stiffness=per["stiffness"], damping=per["damping"], path=hf.path)
 
     def dh_finger(self, f: dict, path: str, position, reach: float) -> SpatialFinger:
         joints = f["joints"]

@@ -100,6 +100,7 @@ class GraspSpec:
     analyses: Mapping[str, Mapping[str, Any]]  # analyzer name -> options
     sections: Mapping[str, Any] = field(default_factory=dict)  # section key -> its model
     positions: Mapping[str, tuple[int, int]] = field(default_factory=dict, repr=False)  # field path -> (line, col)
+    notes: tuple[str, ...] = ()  # what the reader should know that is not an error (e.g. from hand.urdf)
 
     @property
     def planar(self) -> PlanarGrasp | None:

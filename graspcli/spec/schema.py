@@ -16,7 +16,7 @@ import jsonschema
 
 from graspcli import SPEC_FORMAT_VERSION
 from graspcli.errors import SpecError
-from graspcli.spec import sections
+from graspcli.spec import hand, sections
 from graspcli.spec.fields import LENGTH, obj, quantity
 from graspcli.spec.load import Document, join_path
 
@@ -50,6 +50,7 @@ def spec_schema() -> dict:
                 "com": {"type": "array", "items": LENGTH, "minItems": 2, "maxItems": 3,
                         "description": "Centre of mass, m, where a model takes it separately from the object frame."},
             }, (), "The grasped object."),
+            hand.KEY: hand.SCHEMA,
             **{section.KEY: section.SCHEMA for section in sections.SECTIONS},
             "analyses": {
                 "type": "object", "additionalProperties": False,
