@@ -115,8 +115,11 @@ def validate(specs: tuple[str, ...]) -> None:
     invalid = numerical = 0
     for s in specs:
         try:
-            pipeline.analyze(load_spec(s))
+            model = load_spec(s)
+            pipeline.analyze(model)
             _plain(env.stdout, f"ok         {s}")
+            for note in model.notes:
+                _plain(env.stdout, f"  note: {note}")
         except SpecError as exc:
             invalid += 1
             _plain(env.stdout, f"invalid    {exc.with_file(s)}")

@@ -43,6 +43,8 @@ def analyze(spec: GraspSpec, names: tuple[str, ...] = ()) -> Group:
     if spec.description:
         root.description = spec.description.strip()
     root.attrs["spec_sha256"] = spec.sha256
+    if spec.notes:  # e.g. joint values beyond a URDF's limits, package:// URIs ignored
+        root.attrs["notes"] = "; ".join(spec.notes)
     root.group("spec", "the spec as read", sha256=spec.sha256).add("text", np.array(spec.text), "", "YAML text")
     for name, options in selected_analyses(spec, names).items():
         try:

@@ -204,6 +204,9 @@ def analyze(spec, options: dict) -> Group:
         summary_attrs += ", rank_W, rank_J, rank_G"
     if messages:
         summary_attrs += ", warnings"
+    if model.extra.get("hand"):  # where a URDF hand's chains and gains came from
+        root.attrs["hand"] = model.extra["hand"]
+        summary_attrs += ", hand"
     root.attrs.update(
         summary="matrices/K, matrices/C, roots/eigenvalues, pairs/s, pairs/tau, pairs/omega_n, pairs/zeta",
         summary_attrs=summary_attrs)

@@ -38,6 +38,9 @@ _MODEL = {"enum": list(MODELS), "description": "Contact model: frictionless (nor
 
 CONTACT = obj({
     "name": NAME,
+    "hand": {"type": "string", "minLength": 1, "description": "Instead of position and normal: the finger of the "
+             "spec's hand (hand.fingers[].name) whose fingertip (with contact_offset) and contact normal, in the "
+             "object frame of hand.object_pose, make this contact; planar sets take x and y (docs/urdf.md)."},
     "position": {**_VECTOR, "items": LENGTH, "description": "Contact point in the object frame, m: [x, y] "
                  "(planar) or [x, y, z] (spatial)."},
     "normal": {**_VECTOR, "description": "Inward normal of the object at the contact (the direction a "
@@ -47,7 +50,7 @@ CONTACT = obj({
     "gamma": {**_GAMMA, "description": _GAMMA["description"] + " Default: contacts.gamma."},
     "force": {**_VECTOR, "description": "The finger's force on the object at this contact, object frame, N "
               "(optional): checked against its friction cone (|f_t| / (μ f_n))."},
-}, ("position", "normal"), "One contact: point, inward normal, model.")
+}, (), "One contact: point and inward normal (or a hand finger), model.")
 
 SCHEMA = obj({
     "dimension": {"enum": ["planar", "spatial"], "description": "planar (wrenches f_x, f_y, τ) or spatial "
@@ -190,10 +193,15 @@ def build(b, data: dict, path: str, common: dict) -> ContactSet:
     contacts, names, mu_paths = [], set(), []
     for i, c in enumerate(data["points"]):
         cpath = join_path(ppath, i)
-        name = str(c.get("name", i + 1))
+        name = str(c.get("name", c.get("hand", i + 1)))
         if name in names:
             raise b.error(f"duplicate contact name {name!r}", join_path(cpath, "name"))
         names.add(name)
+        if "hand" in c:
+            c = {**c, **_hand_contact(b, common.get("hand"), c, cpath, d)}
+        for key in ("position", "normal"):
+            if key not in c:
+                raise b.error(f"missing required field {key!r} (or name a hand finger: hand)", cpath)
         vec = {}
         for key in ("position", "normal", "force"):
             if key not in c:
@@ -220,3 +228,27 @@ def build(b, data: dict, path: str, common: dict) -> ContactSet:
                                        model=model, mu=mu, gamma=gamma, force=vec.get("force"), path=cpath))
     return ContactSet(contacts=tuple(contacts), dimension=d, center=center, source=KEY, path=path,
                       mu_paths=tuple(mu_paths))
+
+
+def _hand_contact(b, hand, c: dict, path: str, d: int) -> dict:
+    """position and normal of a contact from a hand finger, in the object frame (hand.object_pose);
+    a planar set takes x and y and needs the normal in the plane."""
+    hpath = join_path(path, "hand")
+    if hand is None:
+        raise b.error("names a hand finger, but the spec has no hand section (hand.urdf, hand.fingers)", hpath)
+    hf = hand.finger(c["hand"])
+    if hf is None:
+        raise b.error(f"no finger {c['hand']!r} in hand.fingers (fingers: {', '.join(hand.names)})", hpath)
+    for key in ("position", "normal"):
+        if key in c:
+            raise b.error(f"{key!r} comes from the hand finger {hf.name!r}: give one or the other", join_path(path, key))
+    if hf.normal is None:
+        raise b.error(f"finger {hf.name!r} has no contact normal: give hand.fingers[].normal or a non-zero "
+                      "contact_offset (its direction is the normal)", hf.path)
+    X_inv = np.linalg.inv(hand.object_pose)
+    p = X_inv[:3, :3] @ hf.frames[-1, :3, 3] + X_inv[:3, 3]
+    n = X_inv[:3, :3] @ hf.normal
+    if d == 2 and abs(n[2]) > 1e-9:
+        raise b.error(f"the contact normal of hand finger {hf.name!r} leaves the x–y plane (object frame: "
+                      f"{n[0]:.4g} {n[1]:.4g} {n[2]:.4g}); use dimension: spatial", hpath)
+    return {"position": [float(v) for v in p[:d]], "normal": [float(v) for v in n[:d]]}

@@ -169,9 +169,6 @@ def build(b, data: dict, path: str = KEY) -> HandModel:
                       + " (require_all is set)", join_path(path, "joint_values") if "joint_values" in data else path)
     if missing:
         notes.append(f"{shown}: joints without a value in hand.joint_values are at 0: {', '.join(missing)}")
-    from_urdf = [n for f in fingers for n, d in zip(f.joint_names, f.damping) if d is not None and d[1] == ""]
-    if from_urdf:
-        notes.append(f"joint damping from the URDF's <dynamics damping> for {', '.join(from_urdf)}")
     return HandModel(file=shown, robot=robot, object_pose=X, fingers=tuple(fingers), values=values,
                      notes=tuple(notes), path=path)
 

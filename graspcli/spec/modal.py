@@ -171,6 +171,7 @@ class SpatialFinger:
     damping: np.ndarray | None = None  # (N, N)
     inertia: np.ndarray | None = None  # (N, N) joint-space, given
     frames: np.ndarray | None = None  # (N+1, 4, 4) a URDF chain's frames in the object frame (graspcli.chains)
+    hand: str | None = None  # the hand finger's name (hand.fingers[].name) when the chain is a URDF's
     link_masses: np.ndarray | None = None  # (N,) kg
     link_coms: np.ndarray | None = None  # (N, 3) m
     link_inertias: np.ndarray | None = None  # (N, 3, 3) kg·m²
@@ -434,7 +435,15 @@ class _Modal:
                         raise self.error("the series model needs positive definite contact stiffness (it inverts "
                                          "K_c)", self.p("contacts", i, "stiffness"))
         grasp_map = d.get("grasp_map", "theory")
-        return ModalModel(contacts=contacts, grasp_matrix=W, jacobian=J,
+        extra = {}
+        if self.hand is not None and any(c.finger is not None and c.finger.frames is not None for c in contacts):
+            used = {n for c in contacts if c.finger is not None and c.finger.frames is not None
+                    for n in self.hand.finger(c.finger.hand).joint_names}
+            urdf = [n for hf in self.hand.fingers for n, dmp in zip(hf.joint_names, hf.damping)
+                    if n in used and dmp is not None and dmp[1] == ""]
+            extra["hand"] = (f"fingers from {self.hand.file}" + (
+                f"; joint damping from its <dynamics damping> for {', '.join(urdf)}" if urdf else ""))
+        return ModalModel(extra=extra, contacts=contacts, grasp_matrix=W, jacobian=J,
                           joint_stiffness=hand.get("joint_stiffness"), joint_damping=hand.get("joint_damping"),
                           joint_inertia=hand.get("joint_inertia"), contact_stiffness=hand.get("contact_stiffness"),
                           contact_damping=hand.get("contact_damping"), joint_kinds=kinds, grasp_map=grasp_map, **kw)
@@ -577,7 +586,7 @@ class _Modal:
                                  f"hand.joints.{hf.joint_names[j]}.{key} or hand.joint_defaults.{key})", hf.path)
             per[key] = np.diag([v[0] for v in vals]) if given else None
         frames = np.linalg.inv(hand.object_pose) @ hf.frames
-        return SpatialFinger(n_joints=len(hf.joint_names), kinds=hf.kinds, frames=frames, tip=np.zeros(3),
+        return SpatialFinger(n_joints=len(hf.joint_names), kinds=hf.kinds, frames=frames, tip=np.zeros(3), hand=hf.name,
                              base=frames[0], stiffness=per["stiffness"], damping=per["damping"], path=hf.path)
 
     def dh_finger(self, f: dict, path: str, position, reach: float) -> SpatialFinger:

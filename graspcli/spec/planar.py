@@ -42,10 +42,14 @@ CONTACT = obj({
     "kappa_finger": quantity("Curvature of the fingertip surface at the contact, 1/m."),
     "normal_force": quantity("Magnitude of the normal force with which the finger pushes, N; > 0.", exclusiveMinimum=0),
     "tangential_force": quantity("Tangential force f_y in Σ_Lf, N (pure rolling contact only)."),
-}, ("kappa_object", "kappa_finger", "normal_force"), "The contact of the fingertip with the object.")
+}, ("kappa_object", "kappa_finger", "normal_force"), "The contact of the fingertip with the object (a hand "
+   "finger's contact frame defaults to its fingertip).")
 
 FINGER = obj({
     "name": NAME,
+    "hand": {"type": "string", "minLength": 1, "description": "Instead of base, joints and tip: the finger of the "
+             "spec's hand (hand.fingers[].name) whose URDF chain, all joint axes along the root link's z, is this "
+             "planar finger; the contact frame defaults to its fingertip (docs/urdf.md)."},
     "base": {**TRANSFORM, "description": "Finger base frame A_i0^b in the base frame. Omit it to place the "
              "base so that the chain meets its contact."},
     "joint_defaults": obj({
@@ -54,7 +58,7 @@ FINGER = obj({
     "joints": {"type": "array", "items": JOINT, "minItems": 1, "maxItems": MAX_JOINTS},
     "tip": {**TRANSFORM, "description": "Fingertip contact frame Σ_Lf in the last joint's frame (A_Lf^{iN})."},
     "contact": CONTACT,
-}, ("joints", "tip", "contact"), "A finger: a serial chain of joints ending at a fingertip contact.")
+}, ("contact",), "A finger: a serial chain of joints ending at a fingertip contact (joints and tip, or hand).")
 
 SCHEMA = obj({
     "object_pose": {**TRANSFORM, "description": "Object frame in the base frame, A_o^b; the object's weight acts "
@@ -112,7 +116,7 @@ def contact_checks(rej: Rejections, path: str, kappa_object, kappa_finger) -> No
 
 def build(b, p: dict, path: str, common: dict) -> PlanarGrasp:
     """The validated planar grasp; ``common`` holds the spec's ``gravity`` and ``object``."""
-    grasp = _Planar(b).planar(p, path, common["gravity"])
+    grasp = _Planar(b, common.get("hand")).planar(p, path, common["gravity"])
     com = common["object"].com
     if com is None:
         return grasp
@@ -123,8 +127,9 @@ def build(b, p: dict, path: str, common: dict) -> PlanarGrasp:
 
 
 class _Planar:
-    def __init__(self, b):
+    def __init__(self, b, hand=None):
         self.b = b
+        self.hand = hand
         self.error = b.error
         self.number = b.number
         self.transform = b.transform
@@ -148,6 +153,11 @@ class _Planar:
         return PlanarGrasp(object_pose=object_pose, fingers=tuple(fingers), path=path)
 
     def finger(self, f: dict, path: str, object_pose: np.ndarray, tol: dict, default_name: str) -> PlanarFinger:
+        if "hand" in f:
+            return self.hand_finger(f, path, object_pose, tol)
+        for key in ("joints", "tip"):
+            if key not in f:
+                raise self.error(f"missing required field {key!r} (or name a hand finger: hand)", path)
         defaults = f.get("joint_defaults", {})
         joints = []
         for j, jd in enumerate(f["joints"]):
@@ -171,6 +181,53 @@ class _Planar:
         else:
             base = target @ kin.inverse(chain_tip_in_base_frame0)
         return PlanarFinger(name=str(f.get("name", default_name)), base=base, joints=tuple(joints), tip=tip,
+                            contact=contact, path=path)
+
+    def hand_finger(self, f: dict, path: str, object_pose: np.ndarray, tol: dict) -> PlanarFinger:
+        """A planar finger from a hand chain: base, joints and tip from the URDF (graspcli.spec.hand), the
+        contact frame from the fingertip unless given (then checked as a placed base is)."""
+        hpath = join_path(path, "hand")
+        if self.hand is None:
+            raise self.error("names a hand finger, but the spec has no hand section (hand.urdf, hand.fingers)", hpath)
+        hf = self.hand.finger(f["hand"])
+        if hf is None:
+            raise self.error(f"no finger {f['hand']!r} in hand.fingers (fingers: {', '.join(self.hand.names)})", hpath)
+        for key in ("base", "joints", "tip", "joint_defaults"):
+            if key in f:
+                raise self.error(f"{key!r} comes from the hand's URDF chain for a hand finger (stiffness and damping "
+                                 "from hand.joints and hand.joint_defaults)", join_path(path, key))
+        try:
+            base, fixed, tip = planar_chain(hf)
+        except ValueError as exc:
+            raise self.error(str(exc), hpath) from None
+        joints = []
+        for j, name in enumerate(hf.joint_names):
+            stiff, damp = hf.stiffness[j], hf.damping[j]
+            if stiff is None:
+                raise self.error(f"no stiffness for joint {name!r} (set hand.joints.{name}.stiffness or "
+                                 "hand.joint_defaults.stiffness)", hf.path)
+            if not stiff[0] > 0:
+                raise self.error(f"a planar joint's stiffness must be > 0, got {stiff[0]:g}", stiff[1])
+            joints.append(Joint(kind="revolute", fixed=fixed[j], stiffness=stiff[0],
+                                damping=0.0 if damp is None else damp[0], path=stiff[1]))
+        reached = base @ kin.chain_frames(np.eye(3), fixed)[-1] @ tip  # Σ_Lf in the base frame
+        c = dict(f["contact"])
+        cpath = join_path(path, "contact")
+        if "object_frame" not in c and "fingertip_frame" not in c:
+            contact = self.contact({**c, "fingertip_frame": []}, cpath)
+            contact = dataclasses.replace(contact, object_frame=kin.inverse(object_pose) @ reached
+                                          @ np.diag([-1.0, -1.0, 1.0]))
+        else:
+            contact = self.contact(c, cpath)
+            target = object_pose @ contact.fingertip_frame
+            gap = np.linalg.norm(reached[:2, 2] - target[:2, 2])
+            turn = abs(kin.angle(kin.inverse(target) @ reached))
+            if gap > tol["position"] or turn > tol["angle"]:
+                raise self.error(f"the hand's finger {hf.name!r} does not reach its contact frame: its fingertip frame "
+                                 f"is {gap:.3g} m and {turn:.3g} rad away (tolerance {tol['position']:g} m, "
+                                 f"{tol['angle']:g} rad; see planar.reach_tolerance, or omit the contact frame to take "
+                                 "the fingertip's)", cpath)
+        return PlanarFinger(name=str(f.get("name", hf.name)), base=base, joints=tuple(joints), tip=tip,
                             contact=contact, path=path)
 
     def joint(self, jd: dict, path: str, defaults: dict, dpath: str) -> Joint:
@@ -219,3 +276,47 @@ class _Planar:
             tangential_force=self.number(c.get("tangential_force", 0.0), join_path(path, "tangential_force")),
             path=path,
         )
+
+
+#: How far (in the rotation matrix's entries, or the axis's unit components) a frame or joint axis
+#: may lean out of the plane and still count as planar.
+PLANAR_TOL = 1e-9
+
+
+def planar_chain(hf) -> tuple[np.ndarray, list[np.ndarray], np.ndarray]:
+    """(base, joint frames with their values, tip) of a hand finger as planar transforms (3 × 3).
+
+    The plane is the URDF root link's x–y plane: every frame of the chain must turn about z only
+    and every joint must be revolute about ±z (a joint about −z turns by −q in the plane); z
+    offsets are dropped. The tip is the contact frame Σ_Lf: the fingertip link moved by
+    contact_offset, its x along the contact normal (from the finger into the object). ValueError
+    names the joint or frame that leaves the plane.
+    """
+    def planar(T: np.ndarray, what: str) -> np.ndarray:
+        R = T[:3, :3]
+        if abs(R[2, 2] - 1.0) > PLANAR_TOL or np.abs(R[2, :2]).max() > PLANAR_TOL:
+            raise ValueError(f"{what} turns out of the root link's x–y plane (its z axis is "
+                             f"({R[0, 2]:.4g} {R[1, 2]:.4g} {R[2, 2]:.4g})): not a planar finger")
+        return kin.transform(R[:2, :2], T[:2, 3])
+
+    c = hf.chain
+    base = planar(hf.base, f"the base link {hf.chain.joints[0].parent!r}" if c.joints else "the base link")
+    fixed = []
+    for j, joint in enumerate(c.joints):
+        a = c.axes[j]
+        if joint.prismatic:
+            raise ValueError(f"joint {joint.name!r} is prismatic: a planar hand finger takes revolute joints about z "
+                             "(an in-plane slider is not supported from a URDF yet)")
+        if abs(abs(a[2]) - 1.0) > PLANAR_TOL:
+            raise ValueError(f"joint {joint.name!r} turns about ({a[0]:.4g} {a[1]:.4g} {a[2]:.4g}) in its frame, not "
+                             "about the root link's z axis: a planar finger needs every joint axis along ±z")
+        fixed.append(planar(c.origins[j], f"the origin of joint {joint.name!r}") @ kin.a_r(np.sign(a[2]) * hf.q[j]))
+    tip = planar(c.tip, f"the fingertip link of {hf.name!r}") @ kin.a_t(hf.offset[0], hf.offset[1])
+    n = hf.normal_local
+    if n is None:
+        raise ValueError(f"finger {hf.name!r} has no contact normal: give hand.fingers[].normal or a non-zero "
+                         "contact_offset (its direction is the normal)")
+    if abs(n[2]) > PLANAR_TOL:
+        raise ValueError(f"the contact normal of {hf.name!r} ({n[0]:.4g} {n[1]:.4g} {n[2]:.4g}, fingertip frame) "
+                         "leaves the plane")
+    return base, fixed, tip @ kin.a_r(np.arctan2(n[1], n[0]))
