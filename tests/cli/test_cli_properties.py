@@ -23,6 +23,7 @@ from graspcli.cli import Environment, run
 from graspcli.spec.schema import spec_schema
 from spec_strategies import EXAMPLES, from_schema, mutated_specs, mutated_texts
 
+HANDS = Path(__file__).resolve().parents[2] / "specs" / "hands"
 EXAMPLE_COUNT = int(os.environ.get("GRASPCLI_HYPOTHESIS_EXAMPLES", "15"))
 # CI runs the same examples every time (a red build names a change, not a lucky draw); setting
 # GRASPCLI_HYPOTHESIS_EXAMPLES explores new random ones
@@ -39,6 +40,7 @@ def analyze(text: str) -> tuple[int, dict, str]:
     with tempfile.TemporaryDirectory() as folder:
         spec = Path(folder) / "spec.yaml"
         spec.write_text(text, encoding="utf-8")
+        (Path(folder) / "hands").symlink_to(HANDS)  # the URDF files the examples name (hand.urdf)
         out = Path(folder) / "out"
         out.mkdir()
         env = Environment(stdout=Console(file=io.StringIO(), width=120), stderr=Console(file=io.StringIO(), width=120))
