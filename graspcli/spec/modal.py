@@ -403,6 +403,10 @@ class _Modal:
             raise self.error(f"source {source!r} needs the hand Jacobian: give each contact a finger (D–H joints or "
                              "a jacobian) or modal.jacobian", self.p("contacts") if contacts_d else self.path)
         if source in ("joints", "series") and not have("joint_stiffness", "stiffness"):
+            bare = next((f for f in fingers if f is not None and f.stiffness is None), None)
+            if bare is not None and bare.frames is not None:
+                raise self.error(f"source {source!r} needs the joint stiffness K_θ of every joint "
+                                 "(hand.joints.<joint>.stiffness or hand.joint_defaults.stiffness)", bare.path)
             raise self.error(f"source {source!r} needs the joint stiffness K_θ of every joint (per joint, "
                              "joint_defaults.stiffness, finger joint_stiffness or modal.joint_stiffness)",
                              self._missing_path(fingers, "stiffness", "joint_stiffness"))
