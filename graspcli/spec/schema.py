@@ -75,7 +75,7 @@ def _validator() -> jsonschema.Draft7Validator:
 def field_schema(path: list) -> dict:
     """The schema of the field at ``path`` (keys, int indices or "*"); {} when there is none.
 
-    Follows ``properties`` and ``items``, looking also into the ``if``/``then``/``else``,
+    Follows ``properties`` (or ``additionalProperties`` for keys it does not list) and ``items``, looking also into the ``if``/``then``/``else``,
     ``anyOf``, ``oneOf`` and ``allOf`` branches where a section builds its fields that way.
     """
     node = spec_schema()
@@ -87,6 +87,8 @@ def field_schema(path: list) -> dict:
 def _child_schema(node: dict, part) -> dict:
     key = "items" if isinstance(part, int) or part == "*" else "properties"
     direct = node.get("items", {}) if key == "items" else node.get("properties", {}).get(part)
+    if not direct and key == "properties" and isinstance(node.get("additionalProperties"), dict):
+        direct = node["additionalProperties"]  # a mapping by name (hand.joint_values.<joint>)
     if direct:
         return direct if isinstance(direct, dict) else {}
     for branch in ("then", "else", "if"):

@@ -329,3 +329,81 @@ def test_a_section_naming_a_hand_finger_without_a_hand_is_an_error(tmp_path):
 
     code, out = validate(variant(tmp_path, CLOSURE_URDF, change))
     assert code == 2 and "contacts.points[0].hand: names a hand finger, but the spec has no hand section" in out
+
+
+# --- a random hand through the spec layer, against Pinocchio --------------------------------------
+
+
+def random_hand(rng, fingers: int = 3) -> str:
+    """A wrist joint, then fingers of random revolute/prismatic/fixed joints branching from a palm."""
+    def vec(v):
+        return " ".join(repr(float(x)) for x in v)
+
+    def joint(name, kind, parent, child):
+        axis = rng.normal(size=3)
+        return (f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+                f'<origin xyz="{vec(rng.uniform(-0.05, 0.05, 3))}" rpy="{vec(rng.uniform(-3, 3, 3))}"/>'
+                f'<axis xyz="{vec(axis / np.linalg.norm(axis))}"/>'
+                + ('<limit lower="-9" upper="9" effort="1" velocity="1"/>' if kind != "fixed" else "") + "</joint>")
+
+    links, joints = ["world", "palm"], [joint("wrist", "revolute", "world", "palm")]
+    for f in range(fingers):
+        parent = "palm"
+        for k in range(int(rng.integers(2, 6))):
+            kind = rng.choice(["revolute", "revolute", "prismatic", "fixed"])
+            child = f"f{f}_l{k}"
+            joints.append(joint(f"f{f}_j{k}", kind, parent, child))
+            links.append(child)
+            parent = child
+        links.append(f"f{f}_tip")
+        joints.append(joint(f"f{f}_tipj", "fixed", parent, f"f{f}_tip"))
+    return ('<?xml version="1.0"?><robot name="random_hand">' + "".join(f'<link name="{n}"/>' for n in links)
+            + "".join(joints) + "</robot>")
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_random_hands_contact_points_and_jacobians_match_pinocchio(tmp_path, seed):
+    pin = pytest.importorskip("pinocchio")
+    from graspcli.analyzers.modal_models import finger_jacobian
+    from graspcli.chains import rpy_rotation
+
+    rng = np.random.default_rng(100 + seed)
+    text = random_hand(rng)
+    (tmp_path / "hand.urdf").write_text(text)
+    model = pin.buildModelFromXML(text)
+    data = model.createData()
+    q = rng.uniform(-1.5, 1.5, model.nq)
+    names = [model.names[i] for i in range(1, model.njoints)]
+    offsets = rng.uniform(-0.02, 0.02, (3, 3))
+    X_pos, X_rpy = rng.uniform(-0.1, 0.1, 3), rng.uniform(-3, 3, 3)
+    spec_text = yaml.safe_dump({
+        "format_version": 1, "name": "random-hand",
+        "object": {"mass": 0.1, "inertia": [1e-4, 1e-4, 1e-4]},
+        "hand": {"urdf": "hand.urdf", "require_all": True,
+                 "joint_values": {n: float(q[model.joints[model.getJointId(n)].idx_q]) for n in names},
+                 "joint_defaults": {"stiffness": 1.0},
+                 "object_pose": {"position": X_pos.tolist(),
+                                 "orientation": [{"rz": float(X_rpy[2])}, {"ry": float(X_rpy[1])},
+                                                 {"rx": float(X_rpy[0])}]},
+                 "fingers": [{"name": f"f{f}", "from": "palm", "to": f"f{f}_tip",
+                              "contact_offset": offsets[f].tolist()} for f in range(3)]},
+        "modal": {"source": "joints"}})
+    (tmp_path / "s.yaml").write_text(spec_text)
+    spec = load_spec(str(tmp_path / "s.yaml"))
+    pin.forwardKinematics(model, data, q)
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    R_X = rpy_rotation(X_rpy)
+    for f, contact in enumerate(spec.sections["modal"].contacts):
+        fid = model.getFrameId(f"f{f}_tip")
+        oMf = data.oMf[fid]
+        p_world = oMf.translation + oMf.rotation @ offsets[f]
+        np.testing.assert_allclose(contact.position, R_X.T @ (p_world - X_pos), rtol=0, atol=1e-12)
+        J6 = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        r = oMf.rotation @ offsets[f]
+        Jv = J6[:3] - np.cross(r, J6[3:].T).T  # velocity of the offset point: v + ω × r
+        chain = spec.sections["modal"].contacts[f].finger
+        cols = [model.joints[model.getJointId(n)].idx_v
+                for n in names if n.startswith(f"f{f}_")]  # this finger's moving joints, base to tip
+        assert chain.n_joints == len(cols)
+        np.testing.assert_allclose(finger_jacobian(chain), R_X.T @ Jv[:, cols], rtol=0, atol=1e-12)
