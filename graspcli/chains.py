@@ -107,6 +107,20 @@ def chain_frames(base, origins, axes, prismatic, q, tip) -> np.ndarray:
     return np.stack(frames, axis=-3)
 
 
+def link_frames(base, origins, axes, prismatic, q) -> np.ndarray:
+    """The frames of the chain's moving links (the child link of each joint), ``(..., N, 4, 4)``,
+    in the frame of ``base``; arguments as :func:`chain_frames`."""
+    origins = np.asarray(origins, float)
+    q = np.asarray(q, float)
+    T = np.asarray(base, float)
+    T = np.broadcast_to(T, np.broadcast_shapes(T.shape, q.shape[:-1] + (4, 4)))
+    out = []
+    for j in range(origins.shape[0]):
+        T = T @ origins[j] @ joint_motion(np.asarray(axes, float)[j], bool(prismatic[j]), q[..., j])
+        out.append(T)
+    return np.stack(out, axis=-3) if out else np.zeros(q.shape[:-1] + (0, 4, 4))
+
+
 def link_pose(base, origins, axes, prismatic, q, tip) -> np.ndarray:
     """The tip frame of a chain alone, ``(..., 4, 4)`` (the last of :func:`chain_frames`)."""
     return chain_frames(base, origins, axes, prismatic, q, tip)[..., -1, :, :]

@@ -78,7 +78,8 @@ def finger_joint_inertia(finger) -> np.ndarray | None:
     """M_θ,i of one finger: given, or from its links' masses and inertia tensors (eq. 37)."""
     if finger.inertia is not None:
         return finger.inertia
-    if finger.dh is None or not (np.any(finger.link_masses) or np.any(finger.link_inertias)):
+    if (finger.dh is None and finger.frames is None) or finger.link_masses is None \
+            or not (np.any(finger.link_masses) or np.any(finger.link_inertias)):
         return None
     return joint_space_inertia(finger_frames(finger), finger.link_masses, finger.link_coms,
                                finger.link_inertias, finger.prismatic)

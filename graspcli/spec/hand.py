@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from graspcli.chains import chain_frames, homogeneous
+from graspcli.chains import chain_frames, homogeneous, link_frames
 from graspcli.limits import MAX_FINGERS
 from graspcli.spec.fields import LENGTH, NAME, obj, quantity
 from graspcli.spec.load import join_path
@@ -98,6 +98,11 @@ class HandFinger:
     stiffness: tuple  # per joint: (value, field path) or None
     damping: tuple  # per joint: (value, field path or "" for the URDF's <dynamics damping>) or None
     path: str = ""
+    # the links each joint carries (its child and what is fixed to it), from the URDF's <inertial>s,
+    # in chain frame j (frames[j], j = 1…N) as graspcli.spatial.joint_space_inertia takes them; None without
+    link_masses: np.ndarray | None = None  # (N,) kg
+    link_coms: np.ndarray | None = None  # (N, 3) m
+    link_inertias: np.ndarray | None = None  # (N, 3, 3) kg·m² about the centre of mass
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -262,5 +267,43 @@ def _finger(b, robot: Robot, fd: dict, path: str, values: dict, gains: dict) -> 
     normal = None if normal_local is None else frames[-1, :3, :3] @ normal_local
     stiffness = tuple(gains.get(n, {}).get("stiffness") for n in c.names)
     damping = tuple(gains.get(n, {}).get("damping") for n in c.names)
+    masses, coms, inertias = link_inertia(robot, c, base, q, frames)
     return HandFinger(name=fd["name"], chain=c, base=base, q=q, frames=frames, normal=normal,
-                      normal_local=normal_local, offset=offset, stiffness=stiffness, damping=damping, path=path)
+                      normal_local=normal_local, offset=offset, stiffness=stiffness, damping=damping, path=path,
+                      link_masses=masses, link_coms=coms, link_inertias=inertias)
+
+
+def link_inertia(robot: Robot, c: Chain, base: np.ndarray, q: np.ndarray, frames: np.ndarray):
+    """Mass, centre of mass and inertia tensor (about it) of what each joint of the chain carries:
+    its child link and every link fixed to that one, merged (parallel axis theorem), in chain
+    frame j (j = 1…N: rigid with the child link of joint j); (None, None, None) when the URDF
+    gives no <inertial>. Kinematics only reads these; the modal analyzer's finger inertia (eq. 37)
+    uses them."""
+    if not robot.inertials:
+        return None, None, None
+    N = len(c.joints)
+    L = link_frames(base, c.origins, c.axes, c.prismatic, q)  # (N, 4, 4) child links, root frame
+    masses, coms, inertias = np.zeros(N), np.zeros((N, 3)), np.zeros((N, 3, 3))
+    for j, joint in enumerate(c.joints):
+        parts = []
+        stack = [(joint.child, L[j])]
+        while stack:
+            link, W = stack.pop()
+            if link in robot.inertials:
+                m, com, I = robot.inertials[link]
+                parts.append((m, W[:3, :3] @ com + W[:3, 3], W[:3, :3] @ I @ W[:3, :3].T))
+            stack += [(cj.child, W @ cj.origin) for cj in robot.children(link) if cj.kind == "fixed"]
+        if not parts:
+            continue
+        m = sum(p[0] for p in parts)
+        centre = sum(p[0] * p[1] for p in parts) / m if m > 0 else parts[0][1]
+        I = np.zeros((3, 3))
+        for mi, ci, Ii in parts:
+            d = ci - centre
+            I += Ii + mi * (d @ d * np.eye(3) - np.outer(d, d))
+        F = frames[j + 1]
+        R = F[:3, :3]
+        masses[j], coms[j], inertias[j] = m, R.T @ (centre - F[:3, 3]), R.T @ I @ R
+    if not (np.any(masses) or np.any(inertias)):
+        return None, None, None
+    return masses, coms, inertias

@@ -445,8 +445,11 @@ class _Modal:
                     for n in self.hand.finger(c.finger.hand).joint_names}
             urdf = [n for hf in self.hand.fingers for n, dmp in zip(hf.joint_names, hf.damping)
                     if n in used and dmp is not None and dmp[1] == ""]
+            inertial = kw["finger_inertia"] and any(c.finger is not None and c.finger.frames is not None
+                                                    and c.finger.link_masses is not None for c in contacts)
             extra["hand"] = (f"fingers from {self.hand.file}" + (
-                f"; joint damping from its <dynamics damping> for {', '.join(urdf)}" if urdf else ""))
+                f"; joint damping from its <dynamics damping> for {', '.join(urdf)}" if urdf else "") + (
+                "; finger link inertia (eq. 37) from its <inertial> elements" if inertial else ""))
         return ModalModel(extra=extra, contacts=contacts, grasp_matrix=W, jacobian=J,
                           joint_stiffness=hand.get("joint_stiffness"), joint_damping=hand.get("joint_damping"),
                           joint_inertia=hand.get("joint_inertia"), contact_stiffness=hand.get("contact_stiffness"),
@@ -591,7 +594,8 @@ class _Modal:
             per[key] = np.diag([v[0] for v in vals]) if given else None
         frames = np.linalg.inv(hand.object_pose) @ hf.frames
         return SpatialFinger(n_joints=len(hf.joint_names), kinds=hf.kinds, frames=frames, tip=np.zeros(3), hand=hf.name,
-                             base=frames[0], stiffness=per["stiffness"], damping=per["damping"], path=hf.path)
+                             base=frames[0], stiffness=per["stiffness"], damping=per["damping"], path=hf.path,
+                             link_masses=hf.link_masses, link_coms=hf.link_coms, link_inertias=hf.link_inertias)
 
     def dh_finger(self, f: dict, path: str, position, reach: float) -> SpatialFinger:
         joints = f["joints"]

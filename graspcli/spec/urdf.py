@@ -67,6 +67,12 @@ class Robot:
     parent_joint: dict  # child link → the name of the joint that carries it
     root: str
     notes: tuple[str, ...] = ()
+    #: link → (mass kg, centre of mass (3,) m, inertia (3, 3) kg·m² about it), both in the link frame
+    inertials: dict = None  # type: ignore[assignment]
+
+    def children(self, link: str) -> list:
+        """The joints whose parent is ``link``."""
+        return [j for j in self.joints.values() if j.parent == link]
 
 
 @dataclass(frozen=True)
@@ -214,8 +220,37 @@ class _Reader:
         package = [el.get("filename") for el in root.iter("mesh") if str(el.get("filename", "")).startswith("package://")]
         notes = (f"{self.file}: {len(package)} package:// mesh URI(s) ignored (meshes are not needed for "
                  "kinematics)",) if package else ()
+        inertials = {}
+        for el in root.findall("link"):
+            inertial = el.find("inertial")
+            if inertial is not None:
+                inertials[el.get("name")] = self.inertial(inertial, f"link {el.get('name')!r} <inertial>")
         return Robot(name=root.get("name", ""), file=self.file, links=tuple(links), joints=joints,
-                     parent_joint=parent_joint, root=roots[0], notes=notes)
+                     parent_joint=parent_joint, root=roots[0], notes=notes, inertials=inertials)
+
+    def inertial(self, el, where: str) -> tuple[float, np.ndarray, np.ndarray]:
+        """(mass, com, inertia) of an ``<inertial>`` in its link's frame: the inertia tensor is
+        given about the centre of mass in the axes of ``<origin rpy>``, so it is turned by R I Rᵀ."""
+        mass_el = el.find("mass")
+        mass = self.number(mass_el, "value", where) if mass_el is not None else None
+        mass = 0.0 if mass is None else mass
+        if mass < 0:
+            raise self.error(f"{where} <mass>", f"must be >= 0, got {mass:g}")
+        origin = el.find("origin")
+        T = origin_transform(self.numbers(origin, "xyz", 3, where, (0.0, 0.0, 0.0)),
+                             self.numbers(origin, "rpy", 3, where, (0.0, 0.0, 0.0)))
+        I_el = el.find("inertia")
+        vals = {k: (self.number(I_el, k, where) or 0.0) if I_el is not None else 0.0
+                for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+        I = np.array([[vals["ixx"], vals["ixy"], vals["ixz"]], [vals["ixy"], vals["iyy"], vals["iyz"]],
+                      [vals["ixz"], vals["iyz"], vals["izz"]]])
+        lam = np.linalg.eigvalsh(I)
+        if lam[0] < -1e-12 * max(abs(lam).max(), 1e-300):
+            raise self.error(f"{where} <inertia>", f"the inertia tensor must be positive semidefinite, it has the "
+                             f"eigenvalue {lam[0]:.4g} kg·m²")
+        R = T[:3, :3]
+        return mass, T[:3, 3], R @ I @ R.T
+
 
     def joint(self, el, k: int, declared: set) -> UrdfJoint:
         name = el.get("name")

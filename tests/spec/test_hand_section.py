@@ -334,10 +334,21 @@ def test_a_section_naming_a_hand_finger_without_a_hand_is_an_error(tmp_path):
 # --- a random hand through the spec layer, against Pinocchio --------------------------------------
 
 
-def random_hand(rng, fingers: int = 3) -> str:
-    """A wrist joint, then fingers of random revolute/prismatic/fixed joints branching from a palm."""
+def random_hand(rng, fingers: int = 3, inertial: bool = False) -> str:
+    """A wrist joint, then fingers of random revolute/prismatic/fixed joints branching from a palm;
+    with ``inertial``, every link has a random <inertial> and some carry a fixed side link."""
     def vec(v):
         return " ".join(repr(float(x)) for x in v)
+
+    def link(name):
+        if not inertial:
+            return f'<link name="{name}"/>'
+        A = rng.normal(size=(3, 3))
+        I = (1e-4 * (A @ A.T + 0.1 * np.eye(3))).tolist()
+        return (f'<link name="{name}"><inertial><origin xyz="{vec(rng.uniform(-0.03, 0.03, 3))}" '
+                f'rpy="{vec(rng.uniform(-3, 3, 3))}"/><mass value="{float(rng.uniform(0.01, 0.1))!r}"/>'
+                f'<inertia ixx="{I[0][0]!r}" ixy="{I[0][1]!r}" ixz="{I[0][2]!r}" iyy="{I[1][1]!r}" '
+                f'iyz="{I[1][2]!r}" izz="{I[2][2]!r}"/></inertial></link>')
 
     def joint(name, kind, parent, child):
         axis = rng.normal(size=3)
@@ -354,10 +365,13 @@ def random_hand(rng, fingers: int = 3) -> str:
             child = f"f{f}_l{k}"
             joints.append(joint(f"f{f}_j{k}", kind, parent, child))
             links.append(child)
+            if inertial and k % 2:  # a side link fixed to this one: carried by the same joint
+                joints.append(joint(f"f{f}_side{k}", "fixed", child, f"f{f}_side{k}"))
+                links.append(f"f{f}_side{k}")
             parent = child
         links.append(f"f{f}_tip")
         joints.append(joint(f"f{f}_tipj", "fixed", parent, f"f{f}_tip"))
-    return ('<?xml version="1.0"?><robot name="random_hand">' + "".join(f'<link name="{n}"/>' for n in links)
+    return ('<?xml version="1.0"?><robot name="random_hand">' + "".join(link(n) for n in links)
             + "".join(joints) + "</robot>")
 
 
@@ -407,3 +421,32 @@ def test_a_random_hands_contact_points_and_jacobians_match_pinocchio(tmp_path, s
                 for n in names if n.startswith(f"f{f}_")]  # this finger's moving joints, base to tip
         assert chain.n_joints == len(cols)
         np.testing.assert_allclose(finger_jacobian(chain), R_X.T @ Jv[:, cols], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_random_hands_finger_joint_space_inertia_from_urdf_inertials_matches_pinocchio(tmp_path, seed):
+    """M_θ of each finger (eq. 37) from the URDF's <inertial>s, side links fixed to a finger link
+    merged into it: the finger's block of Pinocchio's CRBA mass matrix."""
+    pin = pytest.importorskip("pinocchio")
+    from graspcli.analyzers.modal_models import finger_joint_inertia
+
+    rng = np.random.default_rng(200 + seed)
+    text = random_hand(rng, inertial=True)
+    (tmp_path / "hand.urdf").write_text(text)
+    model = pin.buildModelFromXML(text)
+    data = model.createData()
+    q = rng.uniform(-1.5, 1.5, model.nq)
+    names = [model.names[i] for i in range(1, model.njoints)]
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump({
+        "format_version": 1, "name": "random-hand", "object": {"mass": 0.1, "inertia": [1e-4, 1e-4, 1e-4]},
+        "hand": {"urdf": "hand.urdf", "joint_defaults": {"stiffness": 1.0},
+                 "joint_values": {n: float(q[model.joints[model.getJointId(n)].idx_q]) for n in names},
+                 "fingers": [{"name": f"f{f}", "from": "palm", "to": f"f{f}_tip"} for f in range(3)]},
+        "modal": {"source": "joints"}}))
+    spec = load_spec(str(tmp_path / "s.yaml"))
+    M = pin.crba(model, data, q)
+    M = np.triu(M) + np.triu(M, 1).T
+    for f, contact in enumerate(spec.sections["modal"].contacts):
+        cols = [model.joints[model.getJointId(n)].idx_v for n in names if n.startswith(f"f{f}_")]
+        np.testing.assert_allclose(finger_joint_inertia(contact.finger), M[np.ix_(cols, cols)], rtol=0,
+                                   atol=1e-12 * np.abs(M).max())
