@@ -208,7 +208,7 @@ class _Planar:
                                  "hand.joint_defaults.stiffness)", hf.path)
             if not stiff[0] > 0:
                 raise self.error(f"a planar joint's stiffness must be > 0, got {stiff[0]:g}", stiff[1])
-            joints.append(Joint(kind="revolute", fixed=fixed[j], stiffness=stiff[0],
+            joints.append(Joint(kind=hf.kinds[j], fixed=fixed[j], stiffness=stiff[0],
                                 damping=0.0 if damp is None else damp[0], path=stiff[1]))
         reached = base @ kin.chain_frames(np.eye(3), fixed)[-1] @ tip  # Σ_Lf in the base frame
         c = dict(f["contact"])
@@ -286,11 +286,13 @@ PLANAR_TOL = 1e-9
 def planar_chain(hf) -> tuple[np.ndarray, list[np.ndarray], np.ndarray]:
     """(base, joint frames with their values, tip) of a hand finger as planar transforms (3 × 3).
 
-    The plane is the URDF root link's x–y plane: every frame of the chain must turn about z only
-    and every joint must be revolute about ±z (a joint about −z turns by −q in the plane); z
-    offsets are dropped. The tip is the contact frame Σ_Lf: the fingertip link moved by
-    contact_offset, its x along the contact normal (from the finger into the object). ValueError
-    names the joint or frame that leaves the plane.
+    The plane is the URDF root link's x–y plane: every frame of the chain must turn about z only,
+    every revolute joint turn about ±z (a joint about −z turns by −q in the plane) and every
+    prismatic joint slide within the plane; z offsets are dropped. A planar prismatic joint
+    slides along its frame's x axis, so a slider's joint frame is turned by the angle β of its
+    axis, and the next frame turned back by −β. The tip is the contact frame Σ_Lf: the fingertip
+    link moved by contact_offset, its x along the contact normal (from the finger into the
+    object). ValueError names the joint or frame that leaves the plane.
     """
     def planar(T: np.ndarray, what: str) -> np.ndarray:
         R = T[:3, :3]
@@ -300,18 +302,26 @@ def planar_chain(hf) -> tuple[np.ndarray, list[np.ndarray], np.ndarray]:
         return kin.transform(R[:2, :2], T[:2, 3])
 
     c = hf.chain
-    base = planar(hf.base, f"the base link {hf.chain.joints[0].parent!r}" if c.joints else "the base link")
+    base = planar(hf.base, f"the base link of finger {hf.name!r}")
     fixed = []
+    back = np.eye(3)  # turns the previous slider's frame back onto its link
     for j, joint in enumerate(c.joints):
         a = c.axes[j]
+        origin = back @ planar(c.origins[j], f"the origin of joint {joint.name!r}")
         if joint.prismatic:
-            raise ValueError(f"joint {joint.name!r} is prismatic: a planar hand finger takes revolute joints about z "
-                             "(an in-plane slider is not supported from a URDF yet)")
-        if abs(abs(a[2]) - 1.0) > PLANAR_TOL:
-            raise ValueError(f"joint {joint.name!r} turns about ({a[0]:.4g} {a[1]:.4g} {a[2]:.4g}) in its frame, not "
-                             "about the root link's z axis: a planar finger needs every joint axis along ±z")
-        fixed.append(planar(c.origins[j], f"the origin of joint {joint.name!r}") @ kin.a_r(np.sign(a[2]) * hf.q[j]))
-    tip = planar(c.tip, f"the fingertip link of {hf.name!r}") @ kin.a_t(hf.offset[0], hf.offset[1])
+            if abs(a[2]) > PLANAR_TOL:
+                raise ValueError(f"joint {joint.name!r} slides along ({a[0]:.4g} {a[1]:.4g} {a[2]:.4g}) in its frame, "
+                                 "out of the root link's x–y plane: a planar finger's sliders move within the plane")
+            beta = float(np.arctan2(a[1], a[0]))
+            fixed.append(origin @ kin.a_r(beta) @ kin.a_t(hf.q[j], 0.0))
+            back = kin.a_r(-beta)
+        else:
+            if abs(abs(a[2]) - 1.0) > PLANAR_TOL:
+                raise ValueError(f"joint {joint.name!r} turns about ({a[0]:.4g} {a[1]:.4g} {a[2]:.4g}) in its frame, "
+                                 "not about the root link's z axis: a planar finger needs every joint axis along ±z")
+            fixed.append(origin @ kin.a_r(np.sign(a[2]) * hf.q[j]))
+            back = np.eye(3)
+    tip = back @ planar(c.tip, f"the fingertip link of {hf.name!r}") @ kin.a_t(hf.offset[0], hf.offset[1])
     n = hf.normal_local
     if n is None:
         raise ValueError(f"finger {hf.name!r} has no contact normal: give hand.fingers[].normal or a non-zero "

@@ -240,7 +240,7 @@ def replace_urdf(tmp_path, old: str, new: str) -> None:
     ('<origin xyz="0.02 0 0"/> <axis xyz="0 0 1"/>', '<origin xyz="0.02 0 0" rpy="0.2 0 0"/> <axis xyz="0 0 1"/>',
      "the origin of joint 'right_j2' turns out of the root link's x–y plane"),
     ('name="right_j3" type="revolute"', 'name="right_j3" type="prismatic"',
-     "joint 'right_j3' is prismatic: a planar hand finger takes revolute joints about z"),
+     "joint 'right_j3' slides along (0 0 1) in its frame, out of the root link's x–y plane"),
 ])
 def test_a_urdf_chain_that_is_not_planar_is_an_error_naming_the_joint(tmp_path, old, new, words):
     replace_urdf(tmp_path, old, new)
@@ -450,3 +450,67 @@ def test_a_random_hands_finger_joint_space_inertia_from_urdf_inertials_matches_p
         cols = [model.joints[model.getJointId(n)].idx_v for n in names if n.startswith(f"f{f}_")]
         np.testing.assert_allclose(finger_joint_inertia(contact.finger), M[np.ix_(cols, cols)], rtol=0,
                                    atol=1e-12 * np.abs(M).max())
+
+
+def random_planar_hand(rng, n: int) -> tuple[str, list[str]]:
+    """One chain of n joints in the x–y plane: revolute about ±z, prismatic along in-plane axes,
+    fixed; origins turned about z only, with z offsets (dropped by the planar projection).
+    (URDF text, the moving joints' names)."""
+    def vec(v):
+        return " ".join(repr(float(x)) for x in v)
+
+    links, joints, parent, moving = ["base"], [], "base", []
+    for k in range(n):
+        kind = rng.choice(["revolute", "prismatic", "fixed"]) if k else "revolute"
+        if kind != "fixed":
+            moving.append(f"j{k}")
+        if kind == "prismatic":
+            b = rng.uniform(-np.pi, np.pi)
+            axis = [np.cos(b), np.sin(b), 0.0]
+        else:
+            axis = [0.0, 0.0, rng.choice([1.0, -1.0])]
+        xyz = [*rng.uniform(-0.03, 0.03, 2), rng.uniform(-0.01, 0.01)]
+        joints.append(f'<joint name="j{k}" type="{kind}"><parent link="{parent}"/><child link="l{k}"/>'
+                      f'<origin xyz="{vec(xyz)}" rpy="0 0 {float(rng.uniform(-3, 3))!r}"/><axis xyz="{vec(axis)}"/>'
+                      '</joint>')
+        links.append(f"l{k}")
+        parent = f"l{k}"
+    return ('<robot name="planar">' + "".join(f'<link name="{x}"/>' for x in links) + "".join(joints)
+            + "</robot>"), moving
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_a_random_planar_chain_gives_the_3d_fingertip_frame_and_jacobian_in_the_plane(tmp_path, seed):
+    """planar_chain against the spatial chain it projects: Σ_Lf's position and x axis (the normal)
+    and the planar body Jacobian of Σ_Lf (kinematics.finger_jacobian) against the spatial point
+    Jacobian (graspcli.spatial.point_jacobian) seen in Σ_Lf; a joint about −z has the opposite sign."""
+    from graspcli import kinematics as kin
+    from graspcli.spatial import point_jacobian
+    from graspcli.spec import hand as hand_section
+    from graspcli.spec.build import Builder
+    from graspcli.spec.load import parse_yaml
+    from graspcli.spec.planar import planar_chain
+
+    rng = np.random.default_rng(300 + seed)
+    n = int(rng.integers(2, 8))
+    urdf, moving = random_planar_hand(rng, n)
+    (tmp_path / "p.urdf").write_text(urdf)
+    offset = [*map(float, rng.uniform(-0.01, 0.01, 2)), 0.004]
+    text = yaml.safe_dump({"hand": {"urdf": "p.urdf", "joint_values": {k: float(rng.uniform(-1, 1)) for k in moving},
+                                    "fingers": [{"name": "f", "from": "base", "to": f"l{n - 1}",
+                                                 "contact_offset": offset, "normal": [*map(float, rng.normal(size=2)), 0]}]}})
+    doc = parse_yaml(text, str(tmp_path / "s.yaml"))
+    hf = hand_section.build(Builder(doc, str(tmp_path / "s.yaml")), doc.data["hand"]).fingers[0]
+    assert hf.joint_names == tuple(moving)
+    base, fixed, tip = planar_chain(hf)
+    frames2 = kin.chain_frames(base, fixed)
+    tip2 = frames2[-1] @ tip
+    F = hf.frames[-1]
+    np.testing.assert_allclose(tip2[:2, 2], F[:2, 3], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(tip2[:2, 0], hf.normal[:2], rtol=0, atol=1e-14)
+    J2 = kin.finger_jacobian(frames2, tip2, np.array([k == "prismatic" for k in hf.kinds]))
+    Jv, Jw = point_jacobian(hf.frames, np.zeros(3), hf.chain.prismatic)
+    sign = np.where(hf.chain.prismatic, 1.0, np.sign(hf.chain.axes[:, 2]))
+    R = tip2[:2, :2]
+    np.testing.assert_allclose(J2[:2], R.T @ Jv[:2] * sign, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(J2[2], Jw[2] * sign, rtol=0, atol=1e-14)
