@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -68,7 +68,7 @@ class Robot:
     root: str
     notes: tuple[str, ...] = ()
     #: link → (mass kg, centre of mass (3,) m, inertia (3, 3) kg·m² about it), both in the link frame
-    inertials: dict = None  # type: ignore[assignment]
+    inertials: dict = field(default_factory=dict)
 
     def children(self, link: str) -> list:
         """The joints whose parent is ``link``."""
@@ -118,6 +118,8 @@ def read_urdf(path: Path, shown: str) -> Robot:
         raise SpecError("no such URDF file (hand.urdf is relative to the spec file)", file=shown) from None
     except OSError as exc:
         raise SpecError(f"cannot read: {exc.strerror or exc}", file=shown) from None
+    except ValueError as exc:  # a path with a NUL character
+        raise SpecError(f"not a usable file name: {exc}", file=repr(shown)) from None
     return parse_urdf(b"".join(chunks), shown)
 
 

@@ -161,3 +161,13 @@ def test_package_uris_are_ignored_with_a_note(tmp_path):
 def test_the_parser_refuses_entities_itself_not_only_through_the_cli():
     with pytest.raises(SpecError, match="document type"):
         parse_urdf(BILLION_LAUGHS.encode(), "b.urdf")
+
+
+@pytest.mark.parametrize("name", ["bad\x00name.urdf", "x" * 5000 + ".urdf", "/dev/null"])
+def test_an_unusable_urdf_path_is_an_exit_2_error(tmp_path, name):
+    spec = tmp_path / "s.yaml"
+    spec.write_text(SPEC.format().replace("urdf: hand.urdf", f"urdf: {name!r}".replace("'", '"')
+                                          if "\x00" not in name else 'urdf: "bad\\0name.urdf"'))
+    env = Environment(stdout=Console(file=io.StringIO(), width=400), stderr=Console(file=io.StringIO(), width=400))
+    assert run(["validate", str(spec)], env) == 2, env.stdout.file.getvalue() + env.stderr.file.getvalue()
+    assert "Traceback" not in env.stderr.file.getvalue()
