@@ -798,6 +798,8 @@ def _up_to_date(path: Path, sha256: str, index: int) -> Outcome | None:
             if (attrs["spec_sha256"] != sha256 or attrs["graspcli_version"] != __version__
                     or attrs["format_version"] != FORMAT_VERSION):
                 return None
+            if not _files_unchanged(f):
+                return None
             wall = math.nan
             if isinstance(f.get("provenance"), h5py.Group):
                 wall = float(f["provenance"].attrs.get("wall_time_s", math.nan))
@@ -805,6 +807,23 @@ def _up_to_date(path: Path, sha256: str, index: int) -> Outcome | None:
                            resumed=True)
     except (OSError, KeyError, ValueError, TypeError):
         return None  # unreadable: analyze again
+
+
+def _files_unchanged(f) -> bool:
+    """Whether the other files a result's spec read (its hand.urdf) still have the recorded sha256."""
+    import hashlib
+
+    spec = f.get("spec")
+    recorded = spec.attrs.get("urdf_sha256") if isinstance(spec, h5py.Group) else None
+    if recorded is None:
+        return True
+    name = spec.attrs.get("urdf_file", "")
+    name = name.decode() if isinstance(name, bytes) else str(name)
+    recorded = recorded.decode() if isinstance(recorded, bytes) else str(recorded)
+    try:
+        return hashlib.sha256(Path(name).read_bytes()).hexdigest() == recorded
+    except OSError:
+        return False  # moved or unreadable: analyze again
 
 
 def _sha256(text: str) -> str:

@@ -46,6 +46,9 @@ def analyze(spec: GraspSpec, names: tuple[str, ...] = ()) -> Group:
     if spec.notes:  # e.g. joint values beyond a URDF's limits, package:// URIs ignored
         root.attrs["notes"] = "; ".join(spec.notes)
     root.group("spec", "the spec as read", sha256=spec.sha256).add("text", np.array(spec.text), "", "YAML text")
+    for path, sha, text in spec.files:  # the URDF of hand.urdf: the result holds everything it came from
+        root.group("spec").attrs.update(urdf_file=path, urdf_sha256=sha)
+        root.group("spec").add("urdf", np.array(text), "", f"the URDF file hand.urdf named ({path})")
     for name, options in selected_analyses(spec, names).items():
         try:
             root.children[name] = ANALYZERS[name].analyze(spec, options)

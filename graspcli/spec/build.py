@@ -182,6 +182,8 @@ class Builder:
             sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(), gravity=gravity, object=body,
             analyses=analyses, sections=models, positions=self.doc.positions,
             notes=common["hand"].notes if common["hand"] is not None else (),
+            files=((common["hand"].file, common["hand"].robot.sha256, common["hand"].robot.text),)
+            if common["hand"] is not None else (),
         )
 
     def analyses(self, d: dict, models: dict) -> dict:

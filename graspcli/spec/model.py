@@ -101,6 +101,8 @@ class GraspSpec:
     sections: Mapping[str, Any] = field(default_factory=dict)  # section key -> its model
     positions: Mapping[str, tuple[int, int]] = field(default_factory=dict, repr=False)  # field path -> (line, col)
     notes: tuple[str, ...] = ()  # what the reader should know that is not an error (e.g. from hand.urdf)
+    #: other files the spec read: (path as shown, sha256, text), e.g. hand.urdf
+    files: tuple[tuple[str, str, str], ...] = ()
 
     @property
     def planar(self) -> PlanarGrasp | None:

@@ -69,6 +69,8 @@ class Robot:
     notes: tuple[str, ...] = ()
     #: link → (mass kg, centre of mass (3,) m, inertia (3, 3) kg·m² about it), both in the link frame
     inertials: dict = field(default_factory=dict)
+    sha256: str = ""  # of the file's bytes (results record it; batch --resume re-runs when it changes)
+    text: str = ""  # the file as read (results keep it beside the spec text)
 
     def children(self, link: str) -> list:
         """The joints whose parent is ``link``."""
@@ -153,7 +155,11 @@ def parse_urdf(data: bytes, file: str) -> Robot:
             raise SpecError(f"URDF has more than {MAX_URDF_ELEMENTS:,} elements (the limit)", file=file)
     if root.tag != "robot":
         raise SpecError(f"expected a <robot> element at the top, got <{root.tag}>", file=file)
-    return _Reader(file).robot(root)
+    import dataclasses
+    import hashlib
+
+    return dataclasses.replace(_Reader(file).robot(root), sha256=hashlib.sha256(data).hexdigest(),
+                               text=data.decode("utf-8", "replace"))
 
 
 class _Reader:

@@ -169,6 +169,28 @@ def test_resume_skips_up_to_date_results_and_redoes_changed_missing_or_other_ver
     assert diff_paths(out, fresh).same
 
 
+def test_resume_redoes_a_spec_whose_urdf_changed_and_the_result_keeps_the_urdf(tmp_path):
+    import shutil
+
+    from conftest import SPECS
+
+    specs, out = tmp_path / "specs", tmp_path / "out"
+    shutil.copytree(SPECS / "hands", specs / "hands")
+    shutil.copy(SPECS / "example1_urdf.yaml", specs / "e.yaml")
+    shutil.copy(SPECS / "modal_urdf_three_finger_cylinder.yaml", specs / "m.yaml")
+    assert call(str(specs), "-o", str(out))[0] == 0
+    with h5py.File(out / "e.h5") as f:
+        urdf = (specs / "hands" / "example1_two_fingers.urdf").read_text()
+        assert f["spec/urdf"][()].decode() == urdf
+        assert f["spec"].attrs["urdf_file"] == str(specs / "hands" / "example1_two_fingers.urdf")
+    urdf_path = specs / "hands" / "example1_two_fingers.urdf"
+    urdf_path.write_text(urdf.replace('<origin xyz="0.025 0 0" rpy="0 0 0"/>', '<origin xyz="0.026 0 0" rpy="0 0 0"/>'))
+    code, _, stderr = call(str(specs), "-o", str(out), "--resume")
+    skipped = [line.split()[2] for line in stderr.splitlines() if "skipped" in line]
+    assert skipped == [str(specs / "m.yaml")], stderr  # e.yaml's hand changed: analyzed again
+    assert code == 0, stderr  # the moved base is placed by the chain: the contact frame moves with it
+
+
 def test_plain_log_lines_when_not_a_terminal(tmp_path):
     write_variants(tmp_path / "specs", 2)
     _, _, stderr = call(str(tmp_path / "specs"), "-o", str(tmp_path / "out"))
