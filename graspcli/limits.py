@@ -40,7 +40,7 @@ TABLE = (
     ("expression length", f"{MAX_EXPRESSION_LENGTH:,} characters", "one expression string"),
     ("expression nesting", str(MAX_EXPRESSION_DEPTH), "parentheses and signs"),
     ("fingers", str(MAX_FINGERS), "per grasp (planar, gravity-spring)"),
-    ("joints", str(MAX_JOINTS), "per finger (planar) or chain (modal)"),
+    ("joints", str(MAX_JOINTS), "per finger (planar) or chain (modal, hand.fingers)"),
     ("URDF size", f"{MAX_URDF_BYTES:,} bytes", "the file hand.urdf names; read in chunks and cut off past it"),
     ("URDF elements", f"{MAX_URDF_ELEMENTS:,}", "XML elements of that file"),
     ("sweep grid", f"{MAX_SWEEP_POINTS:,} points", "per range and for the whole grid"),

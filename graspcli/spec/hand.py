@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from graspcli.chains import chain_frames, homogeneous, link_frames
-from graspcli.limits import MAX_FINGERS
+from graspcli.limits import MAX_FINGERS, MAX_JOINTS
 from graspcli.spec.fields import LENGTH, NAME, obj, quantity
 from graspcli.spec.load import join_path
 from graspcli.spec.urdf import Chain, ChainError, Robot, chain, read_urdf
@@ -248,6 +248,9 @@ def _finger(b, robot: Robot, fd: dict, path: str, values: dict, gains: dict) -> 
     except ChainError as exc:
         where = "from" if f"no link {fd['from']!r}" in str(exc) else "to"
         raise b.error(str(exc), join_path(path, where)) from None
+    if len(c.joints) > MAX_JOINTS:
+        raise b.error(f"the chain from {fd['from']!r} to {fd['to']!r} has {len(c.joints)} moving joints, more than "
+                      f"{MAX_JOINTS} (the limit of joints per chain)", join_path(path, "to"))
     qb = np.array([values.get(j.name, 0.0) for j in base_chain.joints])
     base = chain_frames(np.eye(4), base_chain.origins, base_chain.axes, base_chain.prismatic, qb,
                         base_chain.tip)[-1]

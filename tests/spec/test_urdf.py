@@ -171,3 +171,17 @@ def test_an_unusable_urdf_path_is_an_exit_2_error(tmp_path, name):
     env = Environment(stdout=Console(file=io.StringIO(), width=400), stderr=Console(file=io.StringIO(), width=400))
     assert run(["validate", str(spec)], env) == 2, env.stdout.file.getvalue() + env.stderr.file.getvalue()
     assert "Traceback" not in env.stderr.file.getvalue()
+
+
+def test_a_chain_of_more_joints_than_the_limit_is_refused(tmp_path):
+    from graspcli.limits import MAX_JOINTS
+
+    n = MAX_JOINTS + 1
+    links = "".join(f'<link name="l{k}"/>' for k in range(n + 1))
+    joints = "".join(JOINT.format(name=f"j{k}", kind="revolute", parent=f"l{k}", child=f"l{k + 1}") for k in range(n))
+    (tmp_path / "hand.urdf").write_text(f'<robot name="long">{links}{joints}</robot>')
+    spec = tmp_path / "s.yaml"
+    spec.write_text(SPEC.format().replace("from: palm, to: tip", f"from: l0, to: l{n}"))
+    env = Environment(stdout=Console(file=io.StringIO(), width=400), stderr=Console(file=io.StringIO(), width=400))
+    assert run(["validate", str(spec)], env) == 2
+    assert f"has {n} moving joints, more than {MAX_JOINTS}" in env.stdout.file.getvalue()
