@@ -31,7 +31,8 @@ def random_urdf(rng, n_joints: int, fixed_every: int = 3) -> tuple[str, list[str
         axis /= np.linalg.norm(axis)
         limit = ' <limit lower="-10" upper="10" effort="1" velocity="1"/>' if kind != "fixed" else ""
         joints.append(f'<joint name="j{k}" type="{kind}"><parent link="{links[-1]}"/><child link="{child}"/>'
-                      f'<origin xyz="{" ".join(repr(float(v)) for v in xyz)}" rpy="{" ".join(repr(float(v)) for v in rpy)}"/>'
+                      f'<origin xyz="{" ".join(repr(float(v)) for v in xyz)}" '
+                      f'rpy="{" ".join(repr(float(v)) for v in rpy)}"/>'
                       f'<axis xyz="{" ".join(repr(float(v)) for v in axis)}"/>{limit}</joint>')
         links.append(child)
         if kind != "fixed":

@@ -241,7 +241,8 @@ def _hand_contact(b, hand, c: dict, path: str, d: int) -> dict:
         raise b.error(f"no finger {c['hand']!r} in hand.fingers (fingers: {', '.join(hand.names)})", hpath)
     for key in ("position", "normal"):
         if key in c:
-            raise b.error(f"{key!r} comes from the hand finger {hf.name!r}: give one or the other", join_path(path, key))
+            raise b.error(f"{key!r} comes from the hand finger {hf.name!r}: give one or the other",
+                          join_path(path, key))
     if hf.normal is None:
         raise b.error(f"finger {hf.name!r} has no contact normal: give hand.fingers[].normal or a non-zero "
                       "contact_offset (its direction is the normal)", hf.path)

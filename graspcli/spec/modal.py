@@ -517,9 +517,9 @@ class _Modal:
                 given = self.b.vector(c["position"], join_path(path, "position"), "length")
                 gap = float(np.linalg.norm(given - hf.frames[-1, :3, 3]))
                 if gap > reach:
-                    raise self.error(f"the hand's finger {c['finger']['hand']!r} does not reach this contact: its fingertip (with "
-                                     f"contact_offset) is {gap:.4g} m from the position (tolerance {reach:g} m; see "
-                                     "modal.reach_tolerance, or omit position to take the fingertip's)",
+                    raise self.error(f"the hand's finger {c['finger']['hand']!r} does not reach this contact: its "
+                                     f"fingertip (with contact_offset) is {gap:.4g} m from the position (tolerance "
+                                     f"{reach:g} m; see modal.reach_tolerance, or omit position to take the fingertip's)",
                                      join_path(path, "position"))
             elif need_position:
                 c = {**c, "position": [float(v) for v in hf.frames[-1, :3, 3]]}

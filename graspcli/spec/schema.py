@@ -75,7 +75,8 @@ def _validator() -> jsonschema.Draft7Validator:
 def field_schema(path: list) -> dict:
     """The schema of the field at ``path`` (keys, int indices or "*"); {} when there is none.
 
-    Follows ``properties`` (or ``additionalProperties`` for keys it does not list) and ``items``, looking also into the ``if``/``then``/``else``,
+    Follows ``properties`` (or ``additionalProperties`` for keys it does not list) and ``items``,
+    looking also into the ``if``/``then``/``else``,
     ``anyOf``, ``oneOf`` and ``allOf`` branches where a section builds its fields that way.
     """
     node = spec_schema()

@@ -225,7 +225,8 @@ class _Reader:
         if len(roots) != 1:
             raise self.error(f"links {', '.join(repr(r) for r in roots[:5])}", "have no parent joint: a URDF is one "
                              "tree with one root link (connect them or remove the extra ones)")
-        package = [el.get("filename") for el in root.iter("mesh") if str(el.get("filename", "")).startswith("package://")]
+        package = [el.get("filename") for el in root.iter("mesh")
+                   if str(el.get("filename", "")).startswith("package://")]
         notes = (f"{self.file}: {len(package)} package:// mesh URI(s) ignored (meshes are not needed for "
                  "kinematics)",) if package else ()
         inertials = {}
@@ -272,8 +273,8 @@ class _Reader:
         for tag in ("parent", "child"):
             found = el.findall(tag)
             if len(found) != 1 or not found[0].get("link"):
-                raise self.error(where, f"needs exactly one <{tag} link='…'>" + (" (missing parent)" if tag == "parent"
-                                                                                   else ""))
+                missing = " (missing parent)" if tag == "parent" else ""
+                raise self.error(where, f"needs exactly one <{tag} link='…'>{missing}")
             link = found[0].get("link")
             if link not in declared:
                 raise self.error(f"{where} <{tag} link={link!r}>", f"the file declares no link {link!r}")

@@ -498,7 +498,8 @@ def test_a_random_planar_chain_gives_the_3d_fingertip_frame_and_jacobian_in_the_
     offset = [*map(float, rng.uniform(-0.01, 0.01, 2)), 0.004]
     text = yaml.safe_dump({"hand": {"urdf": "p.urdf", "joint_values": {k: float(rng.uniform(-1, 1)) for k in moving},
                                     "fingers": [{"name": "f", "from": "base", "to": f"l{n - 1}",
-                                                 "contact_offset": offset, "normal": [*map(float, rng.normal(size=2)), 0]}]}})
+                                                 "contact_offset": offset,
+                                                 "normal": [*map(float, rng.normal(size=2)), 0]}]}})
     doc = parse_yaml(text, str(tmp_path / "s.yaml"))
     hf = hand_section.build(Builder(doc, str(tmp_path / "s.yaml")), doc.data["hand"]).fingers[0]
     assert hf.joint_names == tuple(moving)
