@@ -805,6 +805,9 @@ class _Coordinator:
         if entry is None or entry.status != "ok" or entry.spec_sha256 != sha256 or entry.structure < 0:
             return None
         root = self.previous.tree(entry)
+        spec_group = root.children.get("spec")
+        if not _read_files_unchanged(spec_group.attrs if isinstance(spec_group, Group) else {}):
+            return None  # a file the spec reads (its URDF) changed or is gone
         wall = root.children["provenance"].attrs.get("wall_time_s", math.nan) \
             if isinstance(root.children.get("provenance"), Group) else math.nan
         self.carried.setdefault(entry.structure, []).append(entry.row)
@@ -901,6 +904,8 @@ def _up_to_date(path: Path, sha256: str, index: int) -> Outcome | None:
             if (attrs["spec_sha256"] != sha256 or attrs["graspcli_version"] != __version__
                     or attrs["format_version"] != FORMAT_VERSION):
                 return None
+            if not _files_unchanged(f):
+                return None
             wall = math.nan
             if isinstance(f.get("provenance"), h5py.Group):
                 wall = float(f["provenance"].attrs.get("wall_time_s", math.nan))
@@ -908,6 +913,28 @@ def _up_to_date(path: Path, sha256: str, index: int) -> Outcome | None:
                            resumed=True)
     except (OSError, KeyError, ValueError, TypeError):
         return None  # unreadable: analyze again
+
+
+def _files_unchanged(f) -> bool:
+    """Whether the other files a result's spec read (its hand.urdf) still have the recorded sha256."""
+    spec = f.get("spec")
+    return _read_files_unchanged(dict(spec.attrs) if isinstance(spec, h5py.Group) else {})
+
+
+def _read_files_unchanged(spec_attrs: dict) -> bool:
+    """:func:`_files_unchanged` from the attrs of a result's ``spec`` group."""
+    import hashlib
+
+    recorded = spec_attrs.get("urdf_sha256")
+    if recorded is None:
+        return True
+    name = spec_attrs.get("urdf_file", "")
+    name = name.decode() if isinstance(name, bytes) else str(name)
+    recorded = recorded.decode() if isinstance(recorded, bytes) else str(recorded)
+    try:
+        return hashlib.sha256(Path(name).read_bytes()).hexdigest() == recorded
+    except OSError:
+        return False  # moved or unreadable: analyze again
 
 
 def _sha256(text: str) -> str:

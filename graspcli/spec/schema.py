@@ -16,7 +16,7 @@ import jsonschema
 
 from graspcli import SPEC_FORMAT_VERSION
 from graspcli.errors import SpecError
-from graspcli.spec import sections
+from graspcli.spec import hand, sections
 from graspcli.spec.fields import LENGTH, obj, quantity
 from graspcli.spec.load import Document, join_path
 
@@ -50,6 +50,7 @@ def spec_schema() -> dict:
                 "com": {"type": "array", "items": LENGTH, "minItems": 2, "maxItems": 3,
                         "description": "Centre of mass, m, where a model takes it separately from the object frame."},
             }, (), "The grasped object."),
+            hand.KEY: hand.SCHEMA,
             **{section.KEY: section.SCHEMA for section in sections.SECTIONS},
             "analyses": {
                 "type": "object", "additionalProperties": False,
@@ -74,7 +75,8 @@ def _validator() -> jsonschema.Draft7Validator:
 def field_schema(path: list) -> dict:
     """The schema of the field at ``path`` (keys, int indices or "*"); {} when there is none.
 
-    Follows ``properties`` and ``items``, looking also into the ``if``/``then``/``else``,
+    Follows ``properties`` (or ``additionalProperties`` for keys it does not list) and ``items``,
+    looking also into the ``if``/``then``/``else``,
     ``anyOf``, ``oneOf`` and ``allOf`` branches where a section builds its fields that way.
     """
     node = spec_schema()
@@ -86,6 +88,8 @@ def field_schema(path: list) -> dict:
 def _child_schema(node: dict, part) -> dict:
     key = "items" if isinstance(part, int) or part == "*" else "properties"
     direct = node.get("items", {}) if key == "items" else node.get("properties", {}).get(part)
+    if not direct and key == "properties" and isinstance(node.get("additionalProperties"), dict):
+        direct = node["additionalProperties"]  # a mapping by name (hand.joint_values.<joint>)
     if direct:
         return direct if isinstance(direct, dict) else {}
     for branch in ("then", "else", "if"):

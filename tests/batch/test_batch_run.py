@@ -216,6 +216,29 @@ def test_resume_of_a_batch_file_keeps_up_to_date_specs_and_redoes_changed_new_or
     assert result.same, result.differences[:3]
 
 
+@pytest.mark.parametrize("layout", [(), ("--per-spec",)], ids=["results.h5", "per-spec files"])
+def test_resume_redoes_a_spec_whose_urdf_changed_and_the_result_keeps_the_urdf(tmp_path, layout):
+    import shutil
+
+    from conftest import SPECS
+
+    specs, out = tmp_path / "specs", tmp_path / "out"
+    shutil.copytree(SPECS / "hands", specs / "hands")
+    shutil.copy(SPECS / "example1_urdf.yaml", specs / "e.yaml")
+    shutil.copy(SPECS / "modal_urdf_three_finger_cylinder.yaml", specs / "m.yaml")
+    assert call(str(specs), "-o", str(out), *layout)[0] == 0
+    urdf = (specs / "hands" / "example1_two_fingers.urdf").read_text()
+    tree = read_result(out / "e.h5") if layout else batch_results(out)["e.h5"]
+    assert str(tree["spec/urdf"].data[()]) == urdf
+    assert tree["spec"].attrs["urdf_file"] == str(specs / "hands" / "example1_two_fingers.urdf")
+    urdf_path = specs / "hands" / "example1_two_fingers.urdf"
+    urdf_path.write_text(urdf.replace('<origin xyz="0.025 0 0" rpy="0 0 0"/>', '<origin xyz="0.026 0 0" rpy="0 0 0"/>'))
+    code, _, stderr = call(str(specs), "-o", str(out), "--resume", *layout)
+    skipped = [line.split()[2] for line in stderr.splitlines() if "skipped" in line]
+    assert skipped == [str(specs / "m.yaml")], stderr  # e.yaml's hand changed: analyzed again
+    assert code == 0, stderr  # the moved base is placed by the chain: the contact frame moves with it
+
+
 def test_plain_log_lines_when_not_a_terminal(tmp_path):
     write_variants(tmp_path / "specs", 2)
     _, _, stderr = call(str(tmp_path / "specs"), "-o", str(tmp_path / "out"))
