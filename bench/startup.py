@@ -9,12 +9,20 @@ the floor no command can go below. Run from the repository with graspcli install
     python bench/startup.py [-n 15]
 
 What a command imports is seen with ``python -X importtime -m graspcli COMMAND ...``.
+
+The commands run with Python's bytecode caches, as an installed graspcli does:
+``PYTHONDONTWRITEBYTECODE`` is dropped from their environment (the untimed first run of each
+writes the caches), else every run would compile graspcli's sources again (~100 ms). The CPU
+time (user + system) of each process is printed as well: on a machine shared with other work
+it moves less than the wall time. ``--module`` runs ``python -m graspcli`` instead of the
+``graspcli`` script (to time another checkout: ``PYTHONPATH=../other python bench/startup.py --module``).
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -43,38 +51,45 @@ def graspcli_command() -> list[str]:
     return [found] if found else [sys.executable, "-m", "graspcli"]
 
 
-def wall_times(argv: list[str], runs: int) -> list[float]:
-    """Wall time of ``argv`` run ``runs`` times (after one untimed run that warms the file cache);
-    a failing command stops the benchmark, as its time would mean nothing."""
-    env = {**os.environ, "COLUMNS": "100"}
-    out = []
+def times(argv: list[str], runs: int) -> tuple[list[float], list[float]]:
+    """Wall and CPU times of ``argv`` run ``runs`` times (after one untimed run that warms the
+    file and bytecode caches); a failing command stops the benchmark, as its time would mean nothing."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["COLUMNS"] = "100"
+    wall, cpu = [], []
     for k in range(runs + 1):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         done = subprocess.run(argv, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         elapsed = time.perf_counter() - t0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
         if done.returncode != 0:
             raise SystemExit(f"{' '.join(argv)} exited {done.returncode}: {done.stderr.decode()[-500:]}")
         if k:
-            out.append(elapsed)
-    return out
+            wall.append(elapsed)
+            cpu.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
+    return wall, cpu
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("-n", "--runs", type=int, default=15, help="runs per command (default 15)")
+    ap.add_argument("--module", action="store_true", help="run python -m graspcli, not the graspcli script")
     args = ap.parse_args()
-    base = graspcli_command()
+    base = [sys.executable, "-m", "graspcli"] if args.module else graspcli_command()
     try:
         load = "load average %.2f %.2f %.2f" % os.getloadavg()
     except OSError:
         load = "load average unknown"
-    print(f"wall time of one process, min and median of {args.runs} runs ({os.cpu_count()} cores, {load})")
-    print(f"{'command':<44} {'min ms':>8} {'median ms':>10} {'target ms':>10}  ")
+    print(f"one process per run, {args.runs} runs ({os.cpu_count()} cores, {load}); wall time min and median, "
+          f"CPU time min")
+    print(f"{'command':<40} {'wall min ms':>11} {'median ms':>10} {'CPU min ms':>11} {'target ms':>10}")
     rows = [(["python", "-c", "pass"], [sys.executable, "-c", "pass"], None)]
-    rows += [(["graspcli", *cmd], base + list(cmd), target) for cmd, target in COMMANDS.items()]
+    shown = "python -m graspcli" if args.module else "graspcli"
+    rows += [([shown, *cmd], base + list(cmd), target) for cmd, target in COMMANDS.items()]
     missed = 0
-    for shown, argv, target in rows:
-        t = wall_times(argv, args.runs)
+    for name, argv, target in rows:
+        t, cpu = times(argv, args.runs)
         best, median = min(t), statistics.median(t)
         verdict = ""
         if target is not None:
@@ -82,7 +97,8 @@ def main() -> None:
             missed += not ok
             verdict = "met" if ok else "MISSED"
         tgt = f"< {target * 1e3:.0f}" if target is not None else "–"
-        print(f"{' '.join(shown):<44} {best * 1e3:8.1f} {median * 1e3:10.1f} {tgt:>10}  {verdict}")
+        print(f"{' '.join(name):<40} {best * 1e3:11.1f} {median * 1e3:10.1f} {min(cpu) * 1e3:11.1f} {tgt:>10}  "
+              f"{verdict}")
     if missed:
         print(f"{missed} target(s) missed (a loaded machine inflates every figure; compare with python -c pass)")
 

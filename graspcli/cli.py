@@ -10,14 +10,21 @@ from __future__ import annotations
 
 import os
 import sys
-from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
-from rich.console import Console
 
 from graspcli import ANALYZER_NAMES, __version__
 from graspcli.errors import ExitStatus, GraspcliError, SpecError
+
+if TYPE_CHECKING:
+    from rich.console import Console
+
+# Start-up: importing this module loads click and graspcli's foundations only. Everything a
+# command needs (the spec layer, the analyzers, numpy, h5py, rich's consoles and tables) is
+# imported inside the command's function, so `graspcli --help` and each command pay only for
+# their own work (bench/startup.py; tests/cli/test_cli_startup.py keeps it so).
 
 EPILOG = """\b
 Examples:
@@ -35,12 +42,41 @@ Units: SI throughout (m, rad, N, N·m, kg).
 """
 
 
-@dataclass
 class Environment:
-    """Where the commands write: standard output and standard error as rich consoles."""
+    """Where the commands write: standard output and standard error as rich consoles.
 
-    stdout: Console = field(default_factory=lambda: Console(highlight=False, emoji=False))
-    stderr: Console = field(default_factory=lambda: Console(stderr=True, highlight=False, emoji=False))
+    A console not given is made on first use (rich costs start-up time that ``--help``,
+    ``--version`` and JSON output need not pay).
+    """
+
+    def __init__(self, stdout: Console | None = None, stderr: Console | None = None):
+        self._stdout, self._stderr = stdout, stderr
+
+    @property
+    def stdout(self) -> Console:
+        if self._stdout is None:
+            self._stdout = _console(stderr=False)
+        return self._stdout
+
+    @stdout.setter
+    def stdout(self, console: Console) -> None:
+        self._stdout = console
+
+    @property
+    def stderr(self) -> Console:
+        if self._stderr is None:
+            self._stderr = _console(stderr=True)
+        return self._stderr
+
+    @stderr.setter
+    def stderr(self, console: Console) -> None:
+        self._stderr = console
+
+
+def _console(stderr: bool) -> Console:
+    from rich.console import Console
+
+    return Console(stderr=stderr, highlight=False, emoji=False)
 
 
 def _env() -> Environment:

@@ -67,8 +67,6 @@ def locate(exc: SpecError, spec: GraspSpec) -> SpecError:
 
 def provenance(spec: GraspSpec, argv: list[str] | None = None) -> Group:
     """Everything that changes from run to run, and nothing else."""
-    import h5py  # only for its version: importing it costs start-up time on every command
-
     return Group(attrs={
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "host": platform.node(),
@@ -76,5 +74,42 @@ def provenance(spec: GraspSpec, argv: list[str] | None = None) -> Group:
         "command": " ".join(argv if argv is not None else sys.argv),
         "python": platform.python_version(),
         "numpy": np.__version__,
-        "h5py": h5py.__version__,
+        "h5py": installed_version("h5py"),
     }, description="run metadata (ignored by diff)")
+
+
+def installed_version(package: str) -> str:
+    """The version of ``package`` without importing it where it is not loaded yet: importing
+    h5py (or importlib.metadata) only to name its version costs a command that writes no HDF5
+    file ~40 ms of start-up. Read from the package's ``*.dist-info/METADATA`` on ``sys.path``
+    (as importlib.metadata reads it); the module's ``__version__`` when it is loaded or when no
+    metadata is found.
+
+    >>> import numpy
+    >>> installed_version("numpy") == numpy.__version__
+    True
+    """
+    import importlib
+    import os
+
+    loaded = sys.modules.get(package)
+    if loaded is not None and getattr(loaded, "__version__", None):
+        return loaded.__version__
+    prefix = package.replace("-", "_").lower() + "-"
+    for entry in sys.path:
+        try:
+            names = os.listdir(entry or ".")
+        except OSError:
+            continue
+        for name in names:
+            if name.lower().startswith(prefix) and name.endswith(".dist-info"):
+                try:
+                    with open(os.path.join(entry or ".", name, "METADATA"), encoding="utf-8") as fh:
+                        for line in fh:
+                            if line.startswith("Version:"):
+                                return line.split(":", 1)[1].strip()
+                            if not line.strip():  # end of the headers
+                                break
+                except OSError:
+                    continue
+    return importlib.import_module(package).__version__

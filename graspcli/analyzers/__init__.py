@@ -7,13 +7,18 @@ options) -> Group`` whose group carries the verdict record (:mod:`graspcli.verdi
 optionally ``sweep(spec, options, overrides) -> SweepFigures | None``, the vectorized
 evaluation of a sweep (None: evaluate point by point). Analyzers compute; they never print or
 touch files.
+
+The registry imports an analyzer's module the first time it is looked up, not before: a
+command that runs only the planar analyzers never pays for the others' imports (and their
+spec sections' or scipy's), which is most of a short command's start-up time.
 """
 
 from __future__ import annotations
 
+import importlib
+from collections.abc import Iterator, Mapping
 from typing import Protocol, runtime_checkable
 
-from graspcli.analyzers import closure, contact_dynamics, gravity_spring, modal, rolling, sliding
 from graspcli.results import Group
 
 
@@ -28,5 +33,45 @@ class Analyzer(Protocol):
         """The analyzer's result group for ``spec`` with the given options (SI units)."""
 
 
-ANALYZERS: dict[str, Analyzer] = {m.NAME: m for m in (sliding, rolling, gravity_spring, contact_dynamics, modal,
-                                                         closure)}
+#: name → module of each analyzer, in registry order (graspcli.ANALYZER_NAMES is the same list)
+MODULES = {
+    "sliding": "graspcli.analyzers.sliding",
+    "rolling": "graspcli.analyzers.rolling",
+    "gravity-spring": "graspcli.analyzers.gravity_spring",
+    "contact-dynamics": "graspcli.analyzers.contact_dynamics",
+    "modal": "graspcli.analyzers.modal",
+    "closure": "graspcli.analyzers.closure",
+}
+
+
+class Registry(Mapping):
+    """A read-only mapping name → analyzer module that imports each module on first lookup.
+
+    Iterating, ``len`` and ``in`` see the names only; ``registry[name]`` (and ``values()``,
+    ``items()``) import the modules they return. A module whose ``NAME`` is not its key is an
+    error at lookup, so a renamed analyzer cannot hide behind the list.
+    """
+
+    def __init__(self, modules: dict[str, str]):
+        self._modules = dict(modules)
+
+    def __getitem__(self, name: str) -> Analyzer:
+        module = importlib.import_module(self._modules[name])
+        if module.NAME != name:
+            raise RuntimeError(f"{self._modules[name]} has NAME {module.NAME!r}, registered as {name!r}")
+        return module
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._modules)
+
+    def __len__(self) -> int:
+        return len(self._modules)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._modules
+
+    def __repr__(self) -> str:
+        return f"Registry({list(self._modules)})"
+
+
+ANALYZERS: Mapping[str, Analyzer] = Registry(MODULES)

@@ -11,14 +11,17 @@ from __future__ import annotations
 import difflib
 import json
 from functools import lru_cache
-
-import jsonschema
+from typing import TYPE_CHECKING
 
 from graspcli import SPEC_FORMAT_VERSION
 from graspcli.errors import SpecError
 from graspcli.spec import sections
 from graspcli.spec.fields import LENGTH, obj, quantity
 from graspcli.spec.load import Document, join_path
+from graspcli.spec.validity import is_valid
+
+if TYPE_CHECKING:
+    import jsonschema
 
 SCHEMA_ID = "https://graspcli.invalid/schemas/grasp-spec.schema.json"
 
@@ -68,6 +71,10 @@ def schema_json() -> str:
 
 @lru_cache(maxsize=1)
 def _validator() -> jsonschema.Draft7Validator:
+    """The jsonschema validator, built once per process and only for a spec that is invalid
+    (a valid one is recognised by :func:`graspcli.spec.validity.is_valid` without jsonschema)."""
+    import jsonschema
+
     return jsonschema.Draft7Validator(spec_schema())
 
 
@@ -183,6 +190,8 @@ def _first_of(errors: list):
     """The top-level error best_match would pick, or the first one in document order that is the
     same violation of the same schema rule (``contacts[0]`` before ``contacts[2]``, as a sweep
     reports it)."""
+    import jsonschema
+
     rank = jsonschema.exceptions.relevance
     top = jsonschema.exceptions.best_match(errors, key=rank)
     while top.parent is not None:
@@ -195,6 +204,10 @@ def validate_document(doc: Document, file: str) -> None:
     """Raise SpecError for the first schema violation, with its field path and position."""
     if not isinstance(doc.data, dict):
         raise SpecError(f"expected a YAML mapping at the top level, got {type(doc.data).__name__}", file=file)
+    if is_valid(doc.data, spec_schema()):
+        return
+    import jsonschema
+
     errors = sorted(_validator().iter_errors(doc.data), key=lambda e: (len(list(e.absolute_path)), str(e.absolute_path)))
     if not errors:
         return
