@@ -9,8 +9,10 @@ For k = 2, 3, 5, 10, 20 hard-finger contacts, each made by its own 3-revolute-jo
   3 × 3 blocks instead of one 3k × 3k system), one grasp per call;
 - ``stack``: the same kernel on a stack of 1,000 grasps in one call;
 
-checks that all three agree, and compares with the peer toolbox's figures under Octave
-(26 µs at k = 2, 400 µs at k = 20, quoted in the issue). Run:
+and checks that all three agree. The peer toolbox's figures (SynGrasp under Octave, 26 µs at
+k = 2 and 400 µs at k = 20 per grasp, one grasp per call) are quoted from issue 7, not measured:
+Octave is not installed here, so they come from another machine and another run, and are
+printed apart from the table without any ratio to the local times. Run:
 
     PYTHONPATH=. python bench/stiffness.py [--stack 1000] [--single 200] [--repeat 5]
 """
@@ -25,7 +27,8 @@ import scipy.linalg
 
 from graspcli.analyzers import modal
 
-PEER_OCTAVE_US = {2: 26.0, 20: 400.0}  # per grasp, from the issue
+#: SynGrasp under Octave, µs per grasp, one grasp per call: quoted from issue 7, not measured here
+QUOTED_PEER_US = {2: 26.0, 20: 400.0}
 
 
 def make_grasps(n: int, k: int, seed: int = 0) -> dict:
@@ -113,14 +116,15 @@ def main() -> None:
     rows = run(stack=args.stack, single=args.single, repeat=args.repeat)
     print("series-compliance stiffness K = W (K_c⁻¹ + J K_q⁻¹ Jᵀ)⁻¹ Wᵀ, 3-joint finger per contact")
     print(f"time per grasp in µs (best of {args.repeat}); stack = {args.stack} grasps per call")
-    print(f"{'k':>3} {'plain':>9} {'one/call':>9} {'stack':>8} {'plain/stack':>12} {'peer/stack':>11} "
-          f"{'peer/one':>9} {'max rel. diff':>14}")
+    print("all columns measured in this run on this machine")
+    print(f"{'k':>3} {'plain':>9} {'one/call':>9} {'stack':>8} {'plain/stack':>12} {'max rel. diff':>14}")
     for r in rows:
-        peer = PEER_OCTAVE_US.get(r["k"])
-        ps = f"{peer / r['stack']:11.1f}" if peer else f"{'–':>11}"
-        po = f"{peer / r['one']:9.1f}" if peer else f"{'–':>9}"
         print(f"{r['k']:3d} {r['plain']:9.2f} {r['one']:9.2f} {r['stack']:8.3f} {r['plain'] / r['stack']:12.1f} "
-              f"{ps} {po} {r['err']:14.2e}")
+              f"{r['err']:14.2e}")
+    quoted = ", ".join(f"{v:g} µs at k = {k}" for k, v in QUOTED_PEER_US.items())
+    print(f"not measured: the peer toolbox (SynGrasp under Octave, one grasp per call) is quoted from issue 7 "
+          f"as {quoted},\non another machine and in another run (Octave is not installed here); no ratio to the "
+          f"times above is computed, as it would compare different machines.")
 
 
 if __name__ == "__main__":
