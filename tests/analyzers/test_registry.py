@@ -73,3 +73,42 @@ def test_analyze_help_lists_every_analyzer(capsys):
     text = " ".join((env.stdout.file.getvalue() + capsys.readouterr().out).split())
     for name in ANALYZERS:
         assert name in text
+
+
+def test_every_analyzer_module_of_the_package_is_registered():
+    """A module under graspcli/analyzers with a top-level NAME and analyze() is in MODULES (the lazy
+    registry lists module names, so a forgotten one would be silently absent)."""
+    import ast
+
+    from graspcli.analyzers import MODULES
+
+    folder = ROOT / "graspcli" / "analyzers"
+    found = set()
+    for path in folder.glob("*.py"):
+        tree = ast.parse(path.read_text())
+        names = {t.id for node in tree.body if isinstance(node, ast.Assign) for t in node.targets
+                 if isinstance(t, ast.Name)}
+        functions = {node.name for node in tree.body if isinstance(node, ast.FunctionDef)}
+        if "NAME" in names and "analyze" in functions:
+            found.add(f"graspcli.analyzers.{path.stem}")
+    assert found == set(MODULES.values())
+
+
+def test_the_registry_imports_an_analyzer_only_when_it_is_looked_up():
+    import subprocess
+    import sys
+
+    probe = ("import sys; from graspcli.analyzers import ANALYZERS as A; names = list(A); 'modal' in A; len(A); "
+             "before = sorted(m for m in sys.modules if m.startswith('graspcli.analyzers.')); A['modal']; "
+             "after = sorted(m for m in sys.modules if m.startswith('graspcli.analyzers.')); print(before, after)")
+    out = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+    before, after = out.strip().split("] [")
+    assert before == "[", before
+    assert "graspcli.analyzers.modal'" in after and "closure" not in after and "gravity_spring" not in after
+
+
+def test_a_registered_module_whose_name_differs_is_refused():
+    from graspcli.analyzers import Registry
+
+    with pytest.raises(RuntimeError, match="NAME 'rolling', registered as 'slide'"):
+        Registry({"slide": "graspcli.analyzers.rolling"})["slide"]
