@@ -72,6 +72,14 @@ class Environment:
     def stderr(self, console: Console) -> None:
         self._stderr = console
 
+    @property
+    def stdout_file(self):
+        """The file standard output's console writes to, for text written as it is (JSON, CSV),
+        without making a console for it (a closed stdout is left to the console's null file)."""
+        if self._stdout is None and sys.stdout is not None:
+            return sys.stdout
+        return self.stdout.file
+
 
 def _console(stderr: bool) -> Console:
     from rich.console import Console
@@ -170,7 +178,7 @@ def schema() -> None:
     """Print the spec format as JSON Schema (draft-07), for editors and validators."""
     from graspcli.spec.schema import schema_json
 
-    out = _env().stdout.file
+    out = _env().stdout_file
     out.write(schema_json())
     out.flush()
 
@@ -579,14 +587,14 @@ def _write_csv(root, output: Path) -> None:
 
 def _emit(root, fmt: str, env: Environment, style: str = "summary", source: str = "") -> None:
     if fmt == "csv":
-        env.stdout.file.write(_csv_text(root))
-        env.stdout.file.flush()
+        env.stdout_file.write(_csv_text(root))
+        env.stdout_file.flush()
         return
     if fmt == "json":
         from graspcli.io.jsonio import result_to_json
 
-        env.stdout.file.write(result_to_json(root) + "\n")
-        env.stdout.file.flush()
+        env.stdout_file.write(result_to_json(root) + "\n")
+        env.stdout_file.flush()
     else:
         from graspcli.report import render_brief, render_report, render_summary
 
@@ -615,8 +623,8 @@ def _write_and_emit(root, output: Path | None, fmt: str, env: Environment, style
 
         _writing(output, lambda: write_result(root, output))
     if text is not None:
-        env.stdout.file.write(text)
-        env.stdout.file.flush()
+        env.stdout_file.write(text)
+        env.stdout_file.flush()
     else:
         _emit(root, fmt, env, style, source)
         if output is not None:

@@ -63,6 +63,11 @@ def test_analyzing_a_planar_spec_loads_only_its_analyzers_and_no_validator_or_hd
     assert not packages(modules) & {"jsonschema", "h5py", "scipy", "matplotlib", "dask"}
 
 
+def test_json_output_makes_no_console():
+    code, modules = loaded_after("analyze", str(ROOT / "specs" / "example1.yaml"), "--format", "json")
+    assert code == 0 and "rich" not in packages(modules)
+
+
 def test_validating_a_valid_spec_needs_no_jsonschema_and_an_invalid_one_gets_its_message(tmp_path):
     code, modules = loaded_after("validate", str(ROOT / "specs" / "example1.yaml"))
     assert code == 0 and "jsonschema" not in packages(modules)
