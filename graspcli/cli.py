@@ -10,14 +10,21 @@ from __future__ import annotations
 
 import os
 import sys
-from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
-from rich.console import Console
 
 from graspcli import ANALYZER_NAMES, __version__
 from graspcli.errors import ExitStatus, GraspcliError, SpecError
+
+if TYPE_CHECKING:
+    from rich.console import Console
+
+# Start-up: importing this module loads click and graspcli's foundations only. Everything a
+# command needs (the spec layer, the analyzers, numpy, h5py, rich's consoles and tables) is
+# imported inside the command's function, so `graspcli --help` and each command pay only for
+# their own work (bench/startup.py; tests/cli/test_cli_startup.py keeps it so).
 
 EPILOG = """\b
 Examples:
@@ -35,12 +42,49 @@ Units: SI throughout (m, rad, N, N·m, kg).
 """
 
 
-@dataclass
 class Environment:
-    """Where the commands write: standard output and standard error as rich consoles."""
+    """Where the commands write: standard output and standard error as rich consoles.
 
-    stdout: Console = field(default_factory=lambda: Console(highlight=False, emoji=False))
-    stderr: Console = field(default_factory=lambda: Console(stderr=True, highlight=False, emoji=False))
+    A console not given is made on first use (rich costs start-up time that ``--help``,
+    ``--version`` and JSON output need not pay).
+    """
+
+    def __init__(self, stdout: Console | None = None, stderr: Console | None = None):
+        self._stdout, self._stderr = stdout, stderr
+
+    @property
+    def stdout(self) -> Console:
+        if self._stdout is None:
+            self._stdout = _console(stderr=False)
+        return self._stdout
+
+    @stdout.setter
+    def stdout(self, console: Console) -> None:
+        self._stdout = console
+
+    @property
+    def stderr(self) -> Console:
+        if self._stderr is None:
+            self._stderr = _console(stderr=True)
+        return self._stderr
+
+    @stderr.setter
+    def stderr(self, console: Console) -> None:
+        self._stderr = console
+
+    @property
+    def stdout_file(self):
+        """The file standard output's console writes to, for text written as it is (JSON, CSV),
+        without making a console for it (a closed stdout is left to the console's null file)."""
+        if self._stdout is None and sys.stdout is not None:
+            return sys.stdout
+        return self.stdout.file
+
+
+def _console(stderr: bool) -> Console:
+    from rich.console import Console
+
+    return Console(stderr=stderr, highlight=False, emoji=False)
 
 
 def _env() -> Environment:
@@ -137,7 +181,7 @@ def schema() -> None:
     """Print the spec format as JSON Schema (draft-07), for editors and validators."""
     from graspcli.spec.schema import schema_json
 
-    out = _env().stdout.file
+    out = _env().stdout_file
     out.write(schema_json())
     out.flush()
 
@@ -665,14 +709,14 @@ def _write_csv(root, output: Path) -> None:
 
 def _emit(root, fmt: str, env: Environment, style: str = "summary", source: str = "") -> None:
     if fmt == "csv":
-        env.stdout.file.write(_csv_text(root))
-        env.stdout.file.flush()
+        env.stdout_file.write(_csv_text(root))
+        env.stdout_file.flush()
         return
     if fmt == "json":
         from graspcli.io.jsonio import result_to_json
 
-        env.stdout.file.write(result_to_json(root) + "\n")
-        env.stdout.file.flush()
+        env.stdout_file.write(result_to_json(root) + "\n")
+        env.stdout_file.flush()
     else:
         from graspcli.report import render_brief, render_report, render_summary
 
@@ -701,8 +745,8 @@ def _write_and_emit(root, output: Path | None, fmt: str, env: Environment, style
 
         _writing(output, lambda: write_result(root, output))
     if text is not None:
-        env.stdout.file.write(text)
-        env.stdout.file.flush()
+        env.stdout_file.write(text)
+        env.stdout_file.flush()
     else:
         _emit(root, fmt, env, style, source)
         if output is not None:
