@@ -29,6 +29,7 @@ from graspcli.figures import SweepFigures
 from graspcli.spec.paths import parse_path
 from graspcli.errors import NumericalError, SpecError
 from graspcli.results import Group
+from graspcli.spec.checks import Rejections
 from graspcli.verdict import Verdict, signed_margin
 
 NAME = "contact-dynamics"
@@ -311,14 +312,12 @@ def analyze(spec, options: dict) -> Group:
     if not np.all(np.isfinite(A)):
         raise NumericalError("the dynamics matrix A has non-finite entries", path=NAME)
 
-    equilibrium = equilibrium_residual(grasp, C, F, opts["equilibrium_rtol"])
-    if not equilibrium["balanced"] and not opts["allow_unbalanced"]:
-        f, t = equilibrium["net_force"], equilibrium["torque_residual"]
-        raise SpecError(
-            f"the contact forces are not in equilibrium: net force ({f[0]:.4g}, {f[1]:.4g}, {f[2]:.4g}) N and "
-            f"net torque not taken by friction about the normals ({t[0]:.4g}, {t[1]:.4g}, {t[2]:.4g}) N·m "
-            f"(object frame; tolerance {opts['equilibrium_rtol']:g} relative); adjust the forces or set "
-            f"analyses.contact-dynamics.allow_unbalanced: true", file=spec.source, path=f"{grasp.path}.contacts")
+    equilibrium = equilibrium_residual(C, pos, grasp.center_of_mass, F[None], opts["equilibrium_rtol"])
+    if not opts["allow_unbalanced"]:
+        rej = equilibrium_check(Rejections(1), f"{grasp.path}.contacts", equilibrium, opts["equilibrium_rtol"])
+        if rej.first():
+            raise SpecError(rej.first()[1], file=spec.source, path=rej.first()[0])
+    equilibrium = {key: v[0] for key, v in equilibrium.items()}
 
     k = int(structural_null_count(R22, opts["geometry_rtol"]))
     W = structural_null_directions(R22, k)
@@ -327,9 +326,7 @@ def analyze(spec, options: dict) -> Group:
     A_red = restrict(A, S)
     residual = float(invariance_residual(A, S))
     if not residual <= INVARIANCE_LIMIT:
-        raise NumericalError(f"the structural zero eigenvalues could not be separated exactly (invariance "
-                             f"residual {residual:.3g}); contacts that are only nearly opposed need a smaller "
-                             f"analyses.{NAME}.geometry_rtol (now {opts['geometry_rtol']:g})", path=NAME)
+        raise NumericalError(inseparable_message(residual, opts["geometry_rtol"]), path=NAME)
     try:
         lam = sorted_spectrum(np.linalg.eigvals(A_red))
         lam_all = full_spectrum(lam, A.shape[-1])
@@ -472,25 +469,48 @@ def structural_reason(k: int, dissipation: str) -> str:
     return f"{geometry}; each is a left null vector of G, so wᵀ(Δθ̇ − D Δθ) is conserved ({k} zero(s))"
 
 
-def equilibrium_residual(grasp, C: np.ndarray, F: np.ndarray, rtol: float) -> dict:
+def equilibrium_residual(C: np.ndarray, positions: np.ndarray, com: np.ndarray, F: np.ndarray,
+                         rtol: float) -> dict:
     """Net force and torque about the centre of mass (object frame), and the part of the torque
     that friction about the two normals cannot take; balanced when both are below ``rtol``
-    relative to the largest force (times the largest lever arm for the torque)."""
-    F_obj = np.einsum("cij,cj->ci", C, F)
-    arms = np.stack([c.position for c in grasp.contacts]) - grasp.center_of_mass
-    net_force = F_obj.sum(0)
-    net_torque = np.cross(arms, F_obj).sum(0)
+    relative to the largest force (times the largest lever arm for the torque).
+
+    C (2, 3, 3) and positions (2, 3) m fixed; com (..., 3) m, F (..., 2, 3) N in C_i; every
+    entry of the result has the leading shape (...)."""
+    F_obj = np.einsum("cij,...cj->...ci", C, F)
+    arms = positions - np.asarray(com)[..., None, :]
+    net_force = F_obj.sum(-2)
+    net_torque = np.cross(arms, F_obj).sum(-2)
     U, sigma, _ = np.linalg.svd(C[:, :, 2].T)  # columns z1, z2
-    normals = U[:, :int(np.sum(sigma > 1e-9 * sigma[0]))]  # basis of span(z1, z2)
-    residual = net_torque - normals @ (normals.T @ net_torque)
-    f_scale = float(np.max(tol.norm(F)))
-    t_scale = f_scale * max(float(np.max(tol.norm(arms))), 1e-300)
-    f_res, t_res = float(tol.norm(net_force)), float(tol.norm(residual))
+    normals = U[:, :int(np.sum(sigma > 1e-9 * sigma[0]))]  # basis of span(z1, z2): friction takes it
+    residual = net_torque - (net_torque @ normals) @ normals.T
+    f_scale = np.max(tol.norm(F), axis=-1)
+    t_scale = f_scale * np.maximum(np.max(tol.norm(arms), axis=-1), 1e-300)
+    f_res, t_res = tol.norm(net_force), tol.norm(residual)
     with np.errstate(divide="ignore", invalid="ignore"):
         force_rel, torque_rel = f_res / f_scale, t_res / t_scale
     return {"net_force": net_force, "net_torque": net_torque, "torque_residual": residual,
             "force_rel": force_rel, "torque_rel": torque_rel,
-            "balanced": bool(tol.within(f_res, f_scale, rtol) and tol.within(t_res, t_scale, rtol))}
+            "balanced": tol.within(f_res, f_scale, rtol) & tol.within(t_res, t_scale, rtol)}
+
+
+def inseparable_message(residual: float, geometry_rtol: float) -> str:
+    """Why the structural zeros could not be removed (``residual`` from :func:`invariance_residual`)."""
+    return (f"the structural zero eigenvalues could not be separated exactly (invariance residual "
+            f"{residual:.3g}); contacts that are only nearly opposed need a smaller analyses.{NAME}.geometry_rtol "
+            f"(now {geometry_rtol:g})")
+
+
+def equilibrium_check(rej: Rejections, path: str, equilibrium: dict, rtol: float) -> Rejections:
+    """The forces must be in equilibrium (``equilibrium`` from :func:`equilibrium_residual`, on
+    the stack of ``rej``'s points): the message gives the residual force and torque."""
+    f, t = equilibrium["net_force"], equilibrium["torque_residual"]
+    rej.check(equilibrium["balanced"], path, lambda i: (
+        f"the contact forces are not in equilibrium: net force ({f[i, 0]:.4g}, {f[i, 1]:.4g}, {f[i, 2]:.4g}) N and "
+        f"net torque not taken by friction about the normals ({t[i, 0]:.4g}, {t[i, 1]:.4g}, {t[i, 2]:.4g}) N·m "
+        f"(object frame; tolerance {rtol:g} relative); adjust the forces or set "
+        f"analyses.contact-dynamics.allow_unbalanced: true"))
+    return rej
 
 
 def special_class(grasp, C, r, F, kappa, K_r, M11, R22, k: int, opts: dict) -> dict | None:
@@ -627,46 +647,20 @@ def batched_grasp(spec, overrides: dict) -> BatchedGrasp | None:
     return _SweptSection(spec, leaves).grasp()
 
 
-def symmetric_positive_definite(M: np.ndarray, rtol: float):
-    """(½(M + Mᵀ), symmetric within rtol·max|M|, positive definite), batched over (...): the
-    builder's check of an inertia, kg·m²."""
-    scale = np.max(np.abs(M), axis=(-2, -1))
-    Mt = np.swapaxes(M, -1, -2)
-    symmetric = np.all(np.abs(M - Mt) <= rtol * scale[..., None, None], axis=(-2, -1))
-    Ms = 0.5 * (M + Mt)
-    return Ms, symmetric, np.linalg.eigvalsh(Ms)[..., 0] > 0
-
-
-def equilibrium_balanced(C: np.ndarray, positions: np.ndarray, com: np.ndarray, F: np.ndarray,
-                         rtol: float) -> np.ndarray:
-    """Whether the forces are in equilibrium (see :func:`equilibrium_residual`), batched over the
-    points: C (2, 3, 3), positions (2, 3) m fixed; com (..., 3) m, F (..., 2, 3) N in C_i."""
-    F_obj = np.einsum("cij,...cj->...ci", C, F)
-    arms = positions - com[..., None, :]
-    net_force = F_obj.sum(-2)
-    net_torque = np.cross(arms, F_obj).sum(-2)
-    U, sigma, _ = np.linalg.svd(C[:, :, 2].T)
-    normals = U[:, :int(np.sum(sigma > 1e-9 * sigma[0]))]  # basis of span(z1, z2): friction takes it
-    residual = net_torque - (net_torque @ normals) @ normals.T
-    f_scale = np.max(tol.norm(F), axis=-1)
-    t_scale = f_scale * np.maximum(np.max(tol.norm(arms), axis=-1), 1e-300)
-    return tol.within(tol.norm(net_force), f_scale, rtol) & tol.within(tol.norm(residual), t_scale, rtol)
-
-
 def _eigenvalues_rows(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvalues of each matrix of the stack X (P, n, n) and whether they converged; a stack
-    with one failure is redone row by row so that only that point fails."""
+    """Eigenvalues of each matrix of the stack X (P, n, n) and why they did not converge (""
+    where they did); a stack with one failure is redone row by row so that only that point fails."""
     try:
-        return np.linalg.eigvals(X), np.ones(len(X), dtype=bool)
+        return np.linalg.eigvals(X), np.full(len(X), "", dtype=object)
     except np.linalg.LinAlgError:
         lam = np.full(X.shape[:-1], np.nan, dtype=complex)
-        ok = np.zeros(len(X), dtype=bool)
+        why = np.full(len(X), "", dtype=object)
         for p in range(len(X)):
             try:
-                lam[p], ok[p] = np.linalg.eigvals(X[p]), True
-            except np.linalg.LinAlgError:
-                pass
-        return lam, ok
+                lam[p] = np.linalg.eigvals(X[p])
+            except np.linalg.LinAlgError as exc:
+                why[p] = str(exc)
+        return lam, why
 
 
 def batched_figures(g: BatchedGrasp, opts: dict) -> dict:
@@ -688,11 +682,14 @@ def batched_figures(g: BatchedGrasp, opts: dict) -> dict:
     messages = g.messages.copy()
     invalid = messages != ""
     failed = ~invalid & ~np.all(np.isfinite(A), axis=(-2, -1))
-    messages[failed] = "the dynamics matrix A has non-finite entries"
+    messages[failed] = "the dynamics matrix A has non-finite entries"  # without analyze's prefix: a test pins it
     if not opts["allow_unbalanced"]:
-        unbalanced = ~invalid & ~failed & ~equilibrium_balanced(C, pos, g.center_of_mass, F, opts["equilibrium_rtol"])
-        messages[unbalanced] = (f"{SECTION}.contacts: the contact forces are not in equilibrium; adjust the "
-                                f"forces or set analyses.{NAME}.allow_unbalanced: true")
+        rtol = opts["equilibrium_rtol"]
+        equilibrium = equilibrium_residual(C, pos, g.center_of_mass, F, rtol)
+        equilibrium["balanced"] |= invalid | failed  # judged already
+        rej = equilibrium_check(Rejections(len(A)), f"{SECTION}.contacts", equilibrium, rtol)
+        unbalanced = ~rej.valid
+        messages[unbalanced] = rej.text()[unbalanced]
         invalid |= unbalanced
     A = np.where((invalid | failed)[:, None, None], 0.0, A)  # keep the stacked linear algebra finite
 
@@ -701,8 +698,10 @@ def batched_figures(g: BatchedGrasp, opts: dict) -> dict:
     # coupled: S = blkdiag(E, E) is the same at every point; local: it depends on A's D blocks
     S = structural_complement(rigid_rotation_basis(R0, k), W, A if dissipation == "local" else A[0], dissipation)
     A_red = restrict(A, S)
-    inseparable = ~invalid & ~failed & ~(invariance_residual(A, S) <= INVARIANCE_LIMIT)
-    messages[inseparable] = "the structural zero eigenvalues could not be separated exactly"
+    residual = invariance_residual(A, S)
+    inseparable = ~invalid & ~failed & ~(residual <= INVARIANCE_LIMIT)
+    for p in np.flatnonzero(inseparable):  # rare: formatted one by one
+        messages[p] = f"{NAME}: {inseparable_message(residual[p], opts['geometry_rtol'])}"
     failed |= inseparable
 
     ok = ~invalid & ~failed
@@ -710,12 +709,12 @@ def batched_figures(g: BatchedGrasp, opts: dict) -> dict:
     lam_all = np.full((n, 8), np.nan, dtype=complex)
     lam = np.full((n, A_red.shape[-1]), np.nan, dtype=complex)
     if np.any(ok):
-        red_ok, conv_red = _eigenvalues_rows(A_red[ok])
+        red_ok, why = _eigenvalues_rows(A_red[ok])
         lam[ok] = sorted_spectrum(red_ok)
         lam_all[ok] = full_spectrum(lam[ok], 8)
-        diverged = np.flatnonzero(ok)[~conv_red]
+        diverged = np.flatnonzero(ok)[why != ""]
         failed[diverged] = True
-        messages[diverged] = "eigenvalues of A did not converge"
+        messages[diverged] = [f"{NAME}: eigenvalues of A did not converge: {w}" for w in why[why != ""]]
         ok = ~invalid & ~failed
     lam_all[~ok] = np.nan
     max_re = np.max(lam.real, axis=-1)
@@ -733,7 +732,8 @@ def _field_path(parts: tuple) -> str:
 
 class _SweptSection:
     """The raw section data of a spec with some leaves replaced by (P,) arrays, turned into a
-    :class:`BatchedGrasp` with the checks of :mod:`graspcli.spec.contact_dynamics`."""
+    :class:`BatchedGrasp` with the checks of :mod:`graspcli.spec.contact_dynamics`, in its
+    builder's order: the same field paths and messages at every point."""
 
     def __init__(self, spec, leaves: dict):
         from graspcli.spec.build import Builder
@@ -747,7 +747,7 @@ class _SweptSection:
         self.leaves = leaves
         self.used: set = set()
         self.n = len(next(iter(leaves.values())))
-        self.messages = np.full(self.n, "", dtype=object)
+        self.rej = Rejections(self.n)
 
     # -- leaves ---------------------------------------------------------------------------
 
@@ -760,7 +760,8 @@ class _SweptSection:
         if parts in self.leaves:
             self.used.add(parts)
             v = self.leaves[parts]
-            finite = self.require(np.isfinite(v), f"{_field_path(parts)}: expected a finite number")
+            finite = np.isfinite(v)
+            self.rej.check(finite, _field_path(parts), lambda i: f"expected a finite number, got {float(v[i])!r}")
             return np.where(finite, v, 1.0)
         node = self.raw
         try:
@@ -770,41 +771,45 @@ class _SweptSection:
             return np.full(self.n, float(default))
         return np.full(self.n, self.builder.number(node, _field_path(parts), kind))
 
-    def require(self, ok: np.ndarray, why: str) -> np.ndarray:
-        """Mark the points where ``ok`` is False invalid (the first reason of each is kept)."""
-        self.messages[~ok & (self.messages == "")] = why
-        return ok
+    def values(self, parts: tuple, k: int, kind: str | None = None, default: float | None = None) -> np.ndarray:
+        """(P, k) values of the vector leaf at ``parts``."""
+        return np.stack([self.value(parts + (j,), kind, default) for j in range(k)], -1)
 
-    def keep(self, ok: np.ndarray, why: str, values: np.ndarray, model: np.ndarray) -> np.ndarray:
-        """``values`` where ``ok``, the spec's own value elsewhere (those points are invalid)."""
-        self.require(ok, why)
-        return np.where(ok.reshape(ok.shape + (1,) * (values.ndim - 1)), values, model)
+    def fit(self, values: np.ndarray, model) -> np.ndarray:
+        """``values`` at the points valid so far, the spec's own value elsewhere, so that every
+        kernel stays defined on the whole stack."""
+        ok = self.rej.valid
+        return np.where(ok.reshape(ok.shape + (1,) * (np.ndim(values) - 1)), values, model)
 
     # -- the grasp, in the builder's order ------------------------------------------------
 
     def grasp(self) -> BatchedGrasp | None:
+        from graspcli.spec import contact_dynamics as sec
+
         m = self.model
         n = self.n
         inertia = self.inertia()
-        com = (np.stack([self.value(("center_of_mass", j), "length") for j in range(3)], -1)
-               if self.touched(("center_of_mass",)) else np.broadcast_to(m.center_of_mass, (n, 3)))
+        com = (self.values(("center_of_mass",), 3, "length") if self.touched(("center_of_mass",))
+               else np.broadcast_to(m.center_of_mass, (n, 3)))
         K_o, K_f, F, kappa = [], [], [], []
         for i, c in enumerate(m.contacts):
             Ko = self.curvature(i, "object_curvature", c.K_object)
             Kf = self.curvature(i, "finger_curvature", c.K_finger)
-            ok = np.linalg.eigvalsh(Ko + Kf)[..., 0] > 0
-            why = (f"{_field_path(('contacts', i, 'finger_curvature'))}: the relative curvature K_r = K_object "
-                   "+ K_finger must be positive definite for a single point of contact")
-            K_o.append(self.keep(ok, why, Ko, c.K_object))
-            K_f.append(self.keep(ok, why, Kf, c.K_finger))
+            if self.touched(("contacts", i)):
+                sec.relative_curvature_check(self.rej, _field_path(("contacts", i, "finger_curvature")),
+                                             self.fit(Ko + Kf, c.K_r))
+            K_o.append(Ko)
+            K_f.append(Kf)
             F.append(self.force(i, c.force))
             kappa.append(self.rolling_resistance(i, c.rolling_resistance))
         if inertia is None or self.used != set(self.leaves):
             return None
         C = np.stack([c.frame for c in m.contacts])
         pos = np.stack([c.position for c in m.contacts])
-        return BatchedGrasp(C, pos, np.stack(K_o, 1), np.stack(K_f, 1), np.stack(F, 1), np.stack(kappa, 1),
-                            com, inertia, self.messages)
+        fit = lambda v, attr: self.fit(np.stack(v, 1), np.stack([getattr(c, attr) for c in m.contacts]))  # noqa: E731
+        return BatchedGrasp(C, pos, fit(K_o, "K_object"), fit(K_f, "K_finger"), fit(F, "force"),
+                            fit(kappa, "rolling_resistance"), self.fit(com, m.center_of_mass),
+                            self.fit(inertia, m.inertia), self.rej.text().astype(object))
 
     def curvature(self, i: int, which: str, model: np.ndarray) -> np.ndarray:
         """(P, 2, 2) curvature of contact i's object or finger surface, 1/m."""
@@ -819,108 +824,72 @@ class _SweptSection:
         where = _field_path(key + (form,))
         if form in ("sphere", "cylinder"):
             R = v(form, kind="length")
-            ok, why = R != 0, f"{where}: the radius must be nonzero (use 'flat' for a plane)"
-            R = np.where(ok, R, 1.0)
-            K = (np.eye(2) / R[:, None, None] if form == "sphere"
-                 else sec.principal_curvature_matrix(0.0, 1.0 / R, v("axis", kind="angle", default=0.0)))
-        elif form == "principal":
-            ok, why = np.ones(self.n, dtype=bool), ""
-            K = sec.principal_curvature_matrix(v("principal", 0), v("principal", 1),
-                                               v("direction", kind="angle", default=0.0))
-        elif form == "matrix":
-            K = np.stack([np.stack([v("matrix", a, b) for b in range(2)], -1) for a in range(2)], -2)
-            scale = np.maximum(np.max(np.abs(K), axis=(-2, -1)), 1e-300)
-            ok = np.abs(K[:, 0, 1] - K[:, 1, 0]) <= sec.SYMMETRY_RTOL * scale
-            why = f"{where}: a curvature matrix is symmetric"
-            K = 0.5 * (K + np.swapaxes(K, -1, -2))
-        elif form == "ellipsoid":
-            K, ok = self.ellipsoid_curvature(i, key)
-            why = ""  # ellipsoid_curvature gave the reasons
-        else:  # {flat: true} has no numeric leaf
-            return np.broadcast_to(model, (self.n, 2, 2))
-        return self.keep(ok, why, K, model)
-
-    def ellipsoid_curvature(self, i: int, key: tuple) -> tuple[np.ndarray, np.ndarray]:
-        """The ellipsoid form with the builder's checks: semi-axes > 0, the position on the
-        surface and the normal its outward normal (within GEOMETRY_TOL)."""
-        from graspcli.spec import contact_dynamics as sec
-
-        c = self.model.contacts[i]
-        where = _field_path(key + ("ellipsoid",))
-        axes = np.stack([self.value(key + ("ellipsoid", j), "length") for j in range(3)], -1)
-        center = np.stack([self.value(key + ("center", j), "length", default=0.0) for j in range(3)], -1)
-        ok = self.require(np.all(axes > 0, axis=-1), f"{where}: the semi-axes must be > 0")
-        axes = np.where(ok[:, None], axes, 1.0)
-        q = c.position - center
-        level = np.sqrt(np.sum((q / axes) ** 2, axis=-1))
-        ok &= self.require(np.abs(level - 1.0) <= sec.GEOMETRY_TOL,
-                           f"{where}: the contact position is not on the ellipsoid")
-        grad = q / axes ** 2
-        normal = grad / np.linalg.norm(grad, axis=-1, keepdims=True)
-        ok &= self.require(np.linalg.norm(normal - c.frame[:, 2], axis=-1) <= sec.GEOMETRY_TOL,
-                           f"{_field_path(('contacts', i, 'normal'))}: the contact's normal is not the "
-                           "ellipsoid's outward normal at the position")
-        return sec.ellipsoid_curvature(axes, center, c.position, c.frame), ok
+            sec.radius_check(self.rej, where, R)
+            R = np.where(R != 0, R, 1.0)
+            return (np.eye(2) / R[:, None, None] if form == "sphere"
+                    else sec.principal_curvature_matrix(0.0, 1.0 / R, v("axis", kind="angle", default=0.0)))
+        if form == "principal":
+            return sec.principal_curvature_matrix(v("principal", 0), v("principal", 1),
+                                                  v("direction", kind="angle", default=0.0))
+        if form == "matrix":
+            K = np.stack([self.values(key + ("matrix", a), 2) for a in range(2)], -2)
+            return sec.curvature_symmetry_check(self.rej, where, K)
+        if form == "ellipsoid":
+            c = self.model.contacts[i]
+            axes = self.values(key + ("ellipsoid",), 3, "length")
+            center = self.values(key + ("center",), 3, "length", default=0.0)
+            sec.ellipsoid_checks(self.rej, where, _field_path(key + ("ellipsoid",)),
+                                 _field_path(("contacts", i, "normal")), axes, center, c.position, c.frame[:, 2])
+            axes = np.where(np.all(axes > 0, axis=-1)[:, None], axes, 1.0)
+            return sec.ellipsoid_curvature(axes, center, c.position, c.frame)
+        return np.broadcast_to(model, (self.n, 2, 2))  # {flat: true} has no numeric leaf
 
     def force(self, i: int, model: np.ndarray) -> np.ndarray:
         """(P, 3) force of finger i on the object in C_i, N: F_z < 0 (or F_n > 0)."""
+        from graspcli.spec import contact_dynamics as sec
+
         key = ("contacts", i)
         c = self.raw["contacts"][i]
         if not self.touched(key + ("force",), key + ("normal_force",), key + ("tangential_force",)):
             return np.broadcast_to(model, (self.n, 3))
         if "force" in c:  # a swept normal_force beside it is invalid everywhere: left unused
-            F = np.stack([self.value(key + ("force", j)) for j in range(3)], -1)
-            return self.keep(F[:, 2] < 0, f"{_field_path(key + ('force', 2))}: F_z must be < 0 (the finger pushes)",
-                             F, model)
+            F = self.values(key + ("force",), 3)
+            sec.push_check(self.rej, _field_path(key), "force", F)
+            return F
         Fn = self.value(key + ("normal_force",))
-        zero = np.zeros(self.n)
-        Ft = [self.value(key + ("tangential_force", j)) if "tangential_force" in c else zero for j in range(2)]
-        return self.keep(Fn > 0, f"{_field_path(key + ('normal_force',))}: must be > 0",
-                         np.stack([Ft[0], Ft[1], -Fn], -1), model)
+        sec.positive_checks(self.rej, _field_path(key + ("normal_force",)), Fn[:, None], False)
+        Ft = (self.values(key + ("tangential_force",), 2) if "tangential_force" in c else np.zeros((self.n, 2)))
+        return np.concatenate([Ft, -Fn[:, None]], -1)
 
     def rolling_resistance(self, i: int, model: float) -> np.ndarray:
-        """(P,) κ_f of contact i, m·s (>= 0): its own, else the section's."""
+        """(P,) κ_f of contact i, m·s: its own, else the section's (the schema bounds it >= 0)."""
         own = ("contacts", i, "rolling_resistance")
         shared = ("rolling_resistance",)
-        if shared in self.leaves:  # the schema bounds it even where no contact uses it
-            self.require(self.value(shared) >= 0, f"{_field_path(shared)}: must be >= 0")
+        if shared in self.leaves:
+            self.value(shared)  # the schema bounds it even where no contact uses it
         key = own if own in self.leaves or "rolling_resistance" in self.raw["contacts"][i] else shared
-        if key not in self.leaves:
-            return np.full(self.n, model)
-        kappa = self.value(key)
-        return self.keep(kappa >= 0, f"{_field_path(key)}: must be >= 0", kappa, np.full(self.n, model))
+        return self.value(key) if key in self.leaves else np.full(self.n, model)
 
     def inertia(self) -> np.ndarray | None:
-        """(P, 3, 3) inertia about the centre of mass, kg·m², symmetric positive definite; None
-        for a swept leaf the given form does not have."""
+        """(P, 3, 3) inertia about the centre of mass, kg·m², symmetric positive definite."""
         from graspcli.spec import contact_dynamics as sec
 
-        model = self.model.inertia
         if not self.touched(("inertia",)):
-            return np.broadcast_to(model, (self.n, 3, 3))
+            return np.broadcast_to(self.model.inertia, (self.n, 3, 3))
         spec = self.raw["inertia"]
         key = ("inertia",)
         where = _field_path(key)
         if isinstance(spec, list) and not any(isinstance(r, list) for r in spec):  # the diagonal
-            M = np.zeros((self.n, 3, 3))
-            for j in range(3):
-                M[:, j, j] = self.value(key + (j,))
+            M = self.values(key, 3)[:, :, None] * np.eye(3)
         elif isinstance(spec, list):
-            M = np.stack([np.stack([self.value(key + (a, b)) for b in range(3)], -1) for a in range(3)], -2)
+            M = np.stack([self.values(key + (a,), 3) for a in range(3)], -2)
         else:
             form = next(f for f in ("principal", "ellipsoid", "box") if f in spec)
-            M = np.zeros((self.n, 3, 3))
-            if form == "principal":
-                for j in range(3):
-                    M[:, j, j] = self.value(key + (form, j))
-            else:
-                dims = np.stack([self.value(key + (form, j), "length") for j in range(3)], -1)
+            d = self.values(key + (form,), 3, None if form == "principal" else "length")
+            if form != "principal":
+                sec.positive_checks(self.rej, f"{where}.{form}", d)
                 mass = self.value(key + ("mass",), default=self.body.mass)
-                self.require(np.all(dims > 0, axis=-1), f"{where}.{form}: the dimensions must be > 0")
-                self.require(mass > 0, f"{where}.mass: must be > 0")
-                a2 = dims ** 2
-                s = a2.sum(-1, keepdims=True) - a2  # b²+c², a²+c², a²+b²
-                M[:, range(3), range(3)] = mass[:, None] * s / (5.0 if form == "ellipsoid" else 12.0)
-        Ms, symmetric, definite = symmetric_positive_definite(M, sec.SYMMETRY_RTOL)
-        self.require(symmetric, f"{where}: the inertia matrix must be symmetric")
-        return self.keep(definite, f"{where}: the inertia matrix must be positive definite", Ms, model)
+                a2 = d ** 2
+                d = mass[:, None] * (a2.sum(-1, keepdims=True) - a2) / (5.0 if form == "ellipsoid" else 12.0)
+            M = d[:, :, None] * np.eye(3)
+        return sec.inertia_checks(self.rej, where, self.fit(M, self.model.inertia))

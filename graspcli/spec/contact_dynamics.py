@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from graspcli.spec.checks import Rejections, bound_message
 from graspcli.spec.fields import ANGLE, LENGTH, matrix, obj, quantity, square_or_diagonal, vector
 from graspcli.spec.load import join_path
 
@@ -287,8 +288,8 @@ class _Section:
                 raise self.error("'mass' goes with ellipsoid or box, not with principal moments", join_path(path, "mass"))
             values = [self.number(v, join_path(join_path(path, form), i)) for i, v in enumerate(spec[form])]
             return np.diag(values)
-        dims = [self.number(v, join_path(join_path(path, form), i), "length", gt=0.0)
-                for i, v in enumerate(spec[form])]
+        dims = self.b.vector(spec[form], join_path(path, form), "length")
+        self.checked(positive_checks, join_path(path, form), dims[None])
         if "mass" in spec:
             mass = self.number(spec["mass"], join_path(path, "mass"), gt=0.0)
         elif self.body.mass > 0:
@@ -298,16 +299,15 @@ class _Section:
         return inertia_of_solid(form, dims, mass)
 
     def check_spd(self, M: np.ndarray, path: str) -> np.ndarray:
-        scale = np.max(np.abs(M))
-        if not np.all(np.abs(M - M.T) <= SYMMETRY_RTOL * scale):
-            i, j = np.unravel_index(np.argmax(np.abs(M - M.T)), M.shape)
-            raise self.error(f"the inertia matrix must be symmetric: entry [{i}][{j}] = {M[i, j]:g} but "
-                             f"[{j}][{i}] = {M[j, i]:g} kg·m²", path)
-        lam = np.linalg.eigvalsh(0.5 * (M + M.T))
-        if not lam[0] > 0:
-            raise self.error("the inertia matrix must be positive definite (kg·m² about the centre of mass), "
-                             f"its eigenvalues are {', '.join(f'{v:.4g}' for v in lam)}", path)
-        return 0.5 * (M + M.T)
+        return self.checked(inertia_checks, path, M[None])[0]
+
+    def checked(self, check, *args):
+        """Run a section check on a stack of one; raise its rejection, else return its value."""
+        rej = Rejections(1)
+        value = check(rej, *args)
+        if rej.first():
+            raise self.error(rej.first()[1], rej.first()[0])
+        return value
 
     def center_of_mass(self, data: dict, path: str) -> np.ndarray:
         if "center_of_mass" in data:
@@ -330,14 +330,7 @@ class _Section:
             raise self.error("missing 'object_curvature' (the object's surface at the contact): give it here, or "
                              "the object's shape once as contact_dynamics.shape", path)
         K_f = self.curvature(c["finger_curvature"], join_path(path, "finger_curvature"), position, frame, False)
-        K_r = K_o + K_f
-        lam = np.linalg.eigvalsh(K_r)
-        if not lam[0] > 0:
-            raise self.error(
-                "the relative curvature K_r = K_object + K_finger must be positive definite for a single point "
-                f"of contact; its eigenvalues are {lam[0]:.4g} and {lam[1]:.4g} 1/m (the fingertip must be "
-                "more curved than a concave object surface, and a flat finger cannot hold a flat face at a point)",
-                join_path(path, "finger_curvature"))
+        self.checked(relative_curvature_check, join_path(path, "finger_curvature"), (K_o + K_f)[None])
         force = self.force(c, path)
         if "rolling_resistance" in c:
             kappa = self.number(c["rolling_resistance"], join_path(path, "rolling_resistance"), ge=0.0)
@@ -382,8 +375,7 @@ class _Section:
             return np.zeros((2, 2))
         if form in ("sphere", "cylinder"):
             R = self.number(spec[form], fpath, "length")
-            if R == 0:
-                raise self.error("the radius must be nonzero (use 'flat' for a plane)", fpath)
+            self.checked(radius_check, fpath, np.array([R]))
             if form == "sphere":
                 return np.eye(2) / R
             axis = self.number(spec.get("axis", 0.0), join_path(path, "axis"), "angle")
@@ -393,30 +385,17 @@ class _Section:
             direction = self.number(spec.get("direction", 0.0), join_path(path, "direction"), "angle")
             return principal_curvature_matrix(k[0], k[1], direction)
         if form == "matrix":
-            K = self.b.matrix(spec[form], fpath)
-            scale = max(np.max(np.abs(K)), 1e-300)
-            if abs(K[0, 1] - K[1, 0]) > SYMMETRY_RTOL * scale:
-                raise self.error(f"a curvature matrix is symmetric: [0][1] = {K[0, 1]:g} but [1][0] = {K[1, 0]:g} "
-                                 "1/m", fpath)
-            return 0.5 * (K + K.T)
+            return self.checked(curvature_symmetry_check, fpath, self.b.matrix(spec[form], fpath)[None])[0]
         # ellipsoid
         if not is_object:
             raise self.error("the ellipsoid form describes the object's surface (its axes are in the object "
                              "frame); give the fingertip as sphere, cylinder, principal or matrix", fpath)
-        axes = np.array([self.number(v, join_path(fpath, i), "length", gt=0.0) for i, v in enumerate(spec[form])])
+        axes = self.b.vector(spec[form], fpath, "length")
         center = (self.b.vector(spec["center"], join_path(path, "center"), "length") if "center" in spec
                   else np.zeros(3))
-        q = position - center
-        level = np.sqrt(np.sum((q / axes) ** 2))
-        if abs(level - 1.0) > GEOMETRY_TOL:
-            raise self.error(f"the contact position is not on the ellipsoid: Σ (x_i/a_i)² = {level ** 2:.9g}, "
-                             "expected 1", fpath if contact_path is None else join_path(contact_path, "position"))
-        g = q / axes ** 2
-        n = g / np.linalg.norm(g)
-        if np.linalg.norm(n - frame[:, 2]) > GEOMETRY_TOL:
-            raise self.error("the contact's normal is not the ellipsoid's outward normal at the position: "
-                             f"expected [{', '.join(f'{v:.9g}' for v in n)}]",
-                             join_path(contact_path or path.rsplit(".", 1)[0], "normal"))
+        self.checked(ellipsoid_checks, fpath, fpath if contact_path is None else join_path(contact_path, "position"),
+                     join_path(contact_path or path.rsplit(".", 1)[0], "normal"), axes[None], center[None],
+                     position, frame[:, 2])
         return ellipsoid_curvature(axes, center, position, frame)
 
     def shape_curvature(self, shape: dict, spath: str, position: np.ndarray, frame: np.ndarray,
@@ -458,15 +437,100 @@ class _Section:
             F = self.b.vector(c[key], join_path(path, key))
             if key == "force_object":
                 F = self.frame(c, path).T @ F  # object-frame components onto (x_i, y_i, z_i)
-                if not F[2] < 0:
-                    raise self.error(f"the force must push: its component along the outward normal must be < 0 "
-                                     f"(got {F[2]:g} N; >= 0 would pull)", join_path(path, key))
-                return F
-            if not F[2] < 0:
-                raise self.error(f"F_z must be < 0: the finger pushes on the object along the inward normal "
-                                 f"(got F_z = {F[2]:g} N; F_z >= 0 would pull)", join_path(join_path(path, "force"), 2))
+            self.checked(push_check, path, key, F[None])
             return F
-        Fn = self.number(c["normal_force"], join_path(path, "normal_force"), gt=0.0)
+        Fn = self.number(c["normal_force"], join_path(path, "normal_force"))
+        self.checked(positive_checks, join_path(path, "normal_force"), np.array([[Fn]]), False)
         Ft = (self.b.vector(c["tangential_force"], join_path(path, "tangential_force"))
               if "tangential_force" in c else np.zeros(2))
         return np.array([Ft[0], Ft[1], -Fn])
+
+
+# --- the section's checks on stacks (the builder is a stack of one; the sweep hook uses them) ---
+#
+# Each takes a Rejections of P points and the values at them (leading axis P), records the
+# points that fail with the builder's field path and words (the value included), and returns
+# what the builder goes on with.
+
+
+def positive_checks(rej: Rejections, path: str, values, indexed: bool = True) -> None:
+    """Every entry of ``values`` (P, k) must be > 0: ``path[j]`` (or ``path`` itself when not
+    ``indexed``), as the builder's number(gt=0) words it (semi-axes, solid dimensions, F_n)."""
+    values = np.asarray(values, float)
+    for j in range(values.shape[-1]):
+        rej.check(values[:, j] > 0, join_path(path, j) if indexed else path, bound_message(values[:, j], gt=0))
+
+
+def radius_check(rej: Rejections, path: str, R) -> None:
+    """A sphere's or cylinder's radius R (P,) m must be nonzero (a plane is 'flat')."""
+    rej.check(np.asarray(R, float) != 0, path, "the radius must be nonzero (use 'flat' for a plane)")
+
+
+def curvature_symmetry_check(rej: Rejections, path: str, K) -> np.ndarray:
+    """A curvature matrix K (P, 2, 2) 1/m is symmetric within SYMMETRY_RTOL of its largest
+    entry; returns ½(K + Kᵀ)."""
+    K = np.asarray(K, float)
+    scale = np.maximum(np.max(np.abs(K), axis=(-2, -1)), 1e-300)
+    rej.check(~(np.abs(K[:, 0, 1] - K[:, 1, 0]) > SYMMETRY_RTOL * scale), path,
+              lambda i: f"a curvature matrix is symmetric: [0][1] = {K[i, 0, 1]:g} but [1][0] = {K[i, 1, 0]:g} 1/m")
+    return 0.5 * (K + np.swapaxes(K, -1, -2))
+
+
+def ellipsoid_checks(rej: Rejections, path: str, position_path: str, normal_path: str, axes, center, position,
+                     normal) -> None:
+    """The ellipsoid form at a contact: semi-axes (P, 3) m > 0, the position (3,) m on the
+    surface about ``center`` (P, 3) m, and the contact's unit normal (3,) its outward normal
+    (both within GEOMETRY_TOL)."""
+    axes, center = np.asarray(axes, float), np.asarray(center, float)
+    positive_checks(rej, path, axes)
+    with np.errstate(divide="ignore", invalid="ignore"):  # at points already rejected
+        q = position - center
+        level = np.sqrt(np.sum((q / axes) ** 2, axis=-1))
+        rej.check(~(np.abs(level - 1.0) > GEOMETRY_TOL), position_path,
+                  lambda i: f"the contact position is not on the ellipsoid: Σ (x_i/a_i)² = {level[i] ** 2:.9g}, "
+                            "expected 1")
+        g = q / axes ** 2
+        n = g / np.linalg.norm(g, axis=-1, keepdims=True)
+        rej.check(~(np.linalg.norm(n - normal, axis=-1) > GEOMETRY_TOL), normal_path,
+                  lambda i: "the contact's normal is not the ellipsoid's outward normal at the position: "
+                            f"expected [{', '.join(f'{v:.9g}' for v in n[i])}]")
+
+
+def relative_curvature_check(rej: Rejections, path: str, K_r) -> None:
+    """K_r = K_object + K_finger (P, 2, 2) 1/m must be positive definite: one point of contact."""
+    lam = np.linalg.eigvalsh(np.asarray(K_r, float))
+    rej.check(lam[:, 0] > 0, path, lambda i: (
+        "the relative curvature K_r = K_object + K_finger must be positive definite for a single point "
+        f"of contact; its eigenvalues are {lam[i, 0]:.4g} and {lam[i, 1]:.4g} 1/m (the fingertip must be "
+        "more curved than a concave object surface, and a flat finger cannot hold a flat face at a point)"))
+
+
+def push_check(rej: Rejections, path: str, key: str, F) -> None:
+    """The finger pushes: F_z < 0 of F (P, 3) N in C_i, given as ``key`` ('force' or
+    'force_object') of the contact at ``path``."""
+    Fz = np.asarray(F, float)[:, 2]
+    if key == "force_object":
+        rej.check(Fz < 0, join_path(path, key), lambda i: "the force must push: its component along the outward "
+                                                          f"normal must be < 0 (got {Fz[i]:g} N; >= 0 would pull)")
+    else:
+        rej.check(Fz < 0, join_path(join_path(path, "force"), 2), lambda i: (
+            "F_z must be < 0: the finger pushes on the object along the inward normal "
+            f"(got F_z = {Fz[i]:g} N; F_z >= 0 would pull)"))
+
+
+def inertia_checks(rej: Rejections, path: str, M) -> np.ndarray:
+    """The inertia (P, 3, 3) kg·m² about the centre of mass: symmetric within SYMMETRY_RTOL of
+    its largest entry, then positive definite; returns ½(M + Mᵀ)."""
+    M = np.asarray(M, float)
+    asym = np.abs(M - np.swapaxes(M, -1, -2))
+    scale = np.max(np.abs(M), axis=(-2, -1))
+    def unsymmetric(i):
+        a, b = np.unravel_index(np.argmax(asym[i]), (3, 3))
+        return (f"the inertia matrix must be symmetric: entry [{a}][{b}] = {M[i, a, b]:g} but "
+                f"[{b}][{a}] = {M[i, b, a]:g} kg·m²")
+    rej.check(np.all(asym <= SYMMETRY_RTOL * scale[:, None, None], axis=(-2, -1)), path, unsymmetric)
+    Ms = 0.5 * (M + np.swapaxes(M, -1, -2))
+    lam = np.linalg.eigvalsh(Ms)
+    rej.check(lam[:, 0] > 0, path, lambda i: "the inertia matrix must be positive definite (kg·m² about the centre "
+                                             f"of mass), its eigenvalues are {', '.join(f'{v:.4g}' for v in lam[i])}")
+    return Ms

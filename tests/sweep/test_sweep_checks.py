@@ -94,3 +94,114 @@ def test_a_value_the_schema_refuses_reads_the_same_in_every_hook_and_point_by_po
     assert list(fast.verdict[1:]) == list(slow.verdict[1:]) == ["invalid"]
     assert fast.messages[1] == slow.messages[1] and ", got -1" in fast.messages[1]
     assert fast.verdict[0] == slow.verdict[0] != "invalid"
+
+
+# --- contact dynamics: every check of the section, stacked in the hook and raised by the builder ---
+
+def _contact_dynamics_spec(example: str = "example5_ellipsoid", contact0: dict | None = None, drop: str = "",
+                           **section) -> str:
+    """An example spec with contact 0's entries (``drop``: one removed) and the section's entries replaced."""
+    import yaml
+
+    data = yaml.safe_load((SPECS / f"contact_dynamics_{example}.yaml").read_text())
+    sec = data["contact_dynamics"]
+    sec.update(section)
+    sec["contacts"][0].update(contact0 or {})
+    sec["contacts"][0].pop(drop, None)
+    data["analyses"] = {"contact-dynamics": {}}
+    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+
+
+_A = float(0.03 / np.sqrt(1 - (0.004 / 0.04) ** 2))  # semi-axis a that keeps (30 mm, 0, 0) on an ellipsoid moved by 4 mm in y
+CD_CASES = {
+    # spec, {field: (valid value, value that breaks the check)}
+    "semi-axis > 0": (_contact_dynamics_spec(), {"contacts[0].object_curvature.ellipsoid[0]": (0.03, -0.03)}),
+    "position on the ellipsoid": (_contact_dynamics_spec(), {"contacts[0].object_curvature.ellipsoid[0]": (0.03, 0.031)}),
+    "normal of the ellipsoid": (
+        _contact_dynamics_spec(contact0={"object_curvature": {"ellipsoid": [0.03, 0.04, 0.05], "center": [0, 0, 0]}}),
+        {"contacts[0].object_curvature.ellipsoid[0]": (0.03, _A), "contacts[0].object_curvature.center[1]": (0.0, 0.004)}),
+    "sphere radius nonzero": (_contact_dynamics_spec(contact0={"finger_curvature": {"sphere": 0.02}}),
+                              {"contacts[0].finger_curvature.sphere": (0.02, 0.0)}),
+    "cylinder radius nonzero": (_contact_dynamics_spec(contact0={"finger_curvature": {"cylinder": 0.02}}),
+                                {"contacts[0].finger_curvature.cylinder": (0.02, 0.0)}),
+    "curvature matrix symmetric": (_contact_dynamics_spec(contact0={"finger_curvature": {"matrix": [[10, 0], [0, 10]]}}),
+                                   {"contacts[0].finger_curvature.matrix[0][1]": (0.0, 1.0)}),
+    "relative curvature positive definite": (_contact_dynamics_spec(contact0={"finger_curvature": {"sphere": 0.02}}),
+                                             {"contacts[0].finger_curvature.sphere": (0.02, -0.01)}),
+    "principal curvatures, K_r definite": (
+        _contact_dynamics_spec(contact0={"finger_curvature": {"principal": [5, 5], "direction": 0.3}}),
+        {"contacts[0].finger_curvature.principal[1]": (5.0, -20.0)}),
+    "force pushes": (_contact_dynamics_spec(contact0={"force": [0, 0, -5]}, drop="normal_force"),
+                     {"contacts[0].force[2]": (-5.0, 1.0)}),
+    "normal force > 0": (_contact_dynamics_spec(), {"contacts[0].normal_force": (5.0, -1.0)}),
+    "normal force finite": (_contact_dynamics_spec(), {"contacts[0].normal_force": (5.0, np.inf)}),
+    "equilibrium (forces)": (_contact_dynamics_spec(), {"contacts[0].normal_force": (5.0, 6.0)}),
+    "equilibrium (tangential force)": (_contact_dynamics_spec(contact0={"tangential_force": [0, 0]}),
+                                       {"contacts[0].tangential_force[1]": (0.0, 0.5)}),
+    "solid inertia dimension > 0": (_contact_dynamics_spec(), {"inertia.ellipsoid[1]": (0.04, -0.04)}),
+    "box inertia dimension > 0": (_contact_dynamics_spec("example6_cube"), {"inertia.box[2]": (0.05, 0.0)}),
+    "inertia symmetric": (_contact_dynamics_spec(inertia=[[1e-4, 0, 0], [0, 1e-4, 0], [0, 0, 1e-4]]),
+                          {"inertia[0][1]": (0.0, 1e-5)}),
+    "inertia positive definite (full)": (_contact_dynamics_spec(inertia=[[1e-4, 0, 0], [0, 1e-4, 0], [0, 0, 1e-4]]),
+                                         {"inertia[0][1]": (0.0, 2e-4), "inertia[1][0]": (0.0, 2e-4)}),
+    "inertia positive definite (diagonal)": (_contact_dynamics_spec(inertia=[1e-4, 1e-4, 1e-4]),
+                                             {"inertia[2]": (1e-4, -1e-4)}),
+    "inertia positive definite (principal)": (_contact_dynamics_spec(inertia={"principal": [1e-4, 1e-4, 1e-4]}),
+                                              {"inertia.principal[0]": (1e-4, 0.0)}),
+}
+
+
+def _cd_figures(text: str, fields: dict, vectorized: bool, monkeypatch):
+    from graspcli.analyzers import ANALYZERS
+
+    spec = load_spec("case.yaml", text)
+    # the axes name the fields; the points (which may hold what --values cannot spell, inf) are given
+    axes = sweep.make_axes(spec, (), tuple(f"contact_dynamics.{f}={float(v[0])!r}" for f, v in fields.items()))
+    pts = np.array([[v[0] for v in fields.values()], [v[1] for v in fields.values()]])
+    with monkeypatch.context() as m:
+        if not vectorized:
+            m.delattr(ANALYZERS["contact-dynamics"], "sweep")
+        figs, was = sweep.evaluate(spec, sweep.parse_yaml(spec.text, spec.source), "contact-dynamics", axes, pts)
+    assert was == vectorized
+    return figs
+
+
+def _cd_single_spec_message(text: str, fields: dict) -> str:
+    from graspcli.analyzers import contact_dynamics
+    from graspcli.spec.build import spec_from_document
+    from graspcli.spec.load import parse_yaml
+
+    doc = parse_yaml(text, "case.yaml")
+    for field, (_, bad) in fields.items():
+        sweep.set_value(doc.data, f"contact_dynamics.{field}", bad)
+    try:
+        spec = spec_from_document(doc, "case.yaml", text)
+        contact_dynamics.analyze(spec, dict(spec.analyses.get("contact-dynamics", {})))
+    except SpecError as exc:
+        return f"{exc.path}: {exc.message}"
+    raise AssertionError("the spec was accepted")
+
+
+@pytest.mark.parametrize("case", CD_CASES)
+def test_every_contact_dynamics_check_reads_the_same_in_the_hook_and_in_analyze(case, monkeypatch):
+    text, fields = CD_CASES[case]
+    fast = _cd_figures(text, fields, True, monkeypatch)
+    slow = _cd_figures(text, fields, False, monkeypatch)
+    expected = _cd_single_spec_message(text, fields)
+    assert list(fast.verdict) == list(slow.verdict)
+    assert fast.verdict[0] != "invalid" and fast.verdict[1] == "invalid"
+    assert fast.messages[1] == slow.messages[1] == expected
+    assert fast.messages[0] == slow.messages[0] == ""
+    np.testing.assert_allclose(fast.margin, slow.margin, rtol=1e-9, equal_nan=True)
+
+
+def test_contact_dynamics_messages_carry_the_point_s_own_value():
+    """Two broken points, two different values in their messages (not the first point's)."""
+    text, _ = CD_CASES["relative curvature positive definite"]
+    spec = load_spec("case.yaml", text)
+    axes = sweep.make_axes(spec, (), ("contact_dynamics.contacts[0].finger_curvature.sphere=-0.01,-0.02",))
+    figs, was = sweep.evaluate(spec, sweep.parse_yaml(spec.text, spec.source), "contact-dynamics", axes,
+                               axes[0].values[:, None])
+    assert was
+    assert [f"eigenvalues are {12 - 100:.4g} and {18.75 - 100:.4g}" in figs.messages[0],
+            f"eigenvalues are {12 - 50:.4g} and {18.75 - 50:.4g}" in figs.messages[1]] == [True, True]
