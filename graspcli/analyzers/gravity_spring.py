@@ -372,7 +372,14 @@ def analyze(spec, options: dict) -> Group:
         delta[:, 2] = vertical_equilibrium_delta_z(r, alpha, k, delta, p_g, m, g)
     forces = finger_forces(alpha, k, delta)
     residual = equilibrium_residual(p_c, forces, p_g, m, g)
-    balanced, f_tol, m_tol = _check_equilibrium(spec, grasp, opts, forces, residual)
+    eq_rtol = float(opts["equilibrium_rtol"])
+    f_tol, m_tol = (float(v) for v in equilibrium_tolerances(forces, r, r_g, m, g, eq_rtol))
+    balanced = bool(balanced_states(forces, residual, r, r_g, m, g, eq_rtol))
+    if not opts.get("allow_unbalanced", False):
+        rej = equilibrium_check(Rejections(1), f"{grasp.path}.fingers", forces[None], residual[None], r[None],
+                                r_g, m, g, eq_rtol, grasp.solve_delta_z)
+        if rej.first():
+            raise SpecError(rej.first()[1], file=spec.source, path=rej.first()[0])
 
     sums = stiffness_sums(r, alpha, k, delta)
     M = float(gravity_effect(r_g, m, g))
@@ -504,29 +511,6 @@ def analyze(spec, options: dict) -> Group:
 MARGIN_NAME = "smallest eigenvalue of ∇²U(0) where stable, else clipped to ≤ 0"
 
 
-def _check_equilibrium(spec, grasp, opts, forces, residual) -> tuple[bool, float, float]:
-    """Is the state balanced within tolerance? SpecError (exit 2) when not, unless allowed."""
-    rtol = float(opts["equilibrium_rtol"])
-    mg = grasp.mass * grasp.g
-    f_scale = max(mg, float(np.max(tol.norm(forces))))
-    reach = max(float(np.max(grasp.r)), grasp.cog_r)
-    f_tol, m_tol = max(rtol * f_scale, tol.FLOOR), max(rtol * f_scale * reach, tol.FLOOR)
-    balanced = bool(tol.norm(residual[:3]) <= f_tol and tol.norm(residual[3:]) <= m_tol)
-    if not balanced and not opts.get("allow_unbalanced", False):
-        F, Mo = residual[:3], residual[3:]
-        in_plane = math.hypot(F[0], F[1]) > f_tol or abs(Mo[2]) > m_tol
-        if grasp.solve_delta_z or in_plane:
-            hint = ("δ_z cannot balance F_x, F_y, M_z: adjust the in-plane displacements or forces"
-                    if in_plane else "adjust the displacements or forces")
-        else:
-            hint = "set gravity_spring.solve_delta_z: true to solve δ_z for equilibrium at the given COG"
-        raise SpecError(
-            f"the grasp is not in equilibrium (eqs. 5–6): Σf + mg = ({F[0]:.4g}, {F[1]:.4g}, {F[2]:.4g}) N, moment "
-            f"({Mo[0]:.4g}, {Mo[1]:.4g}, {Mo[2]:.4g}) N·m (tolerance {f_tol:.3g} N, {m_tol:.3g} N·m); {hint}, or set "
-            f"analyses.{NAME}.allow_unbalanced: true", file=spec.source, path=f"{grasp.path}.fingers")
-    return balanced, f_tol, m_tol
-
-
 def _theorem1_verdict(params, tilde, e2: float, x: float, rtol: float) -> tuple[str, str]:
     """Theorem 1 at the given COG with margins: c̃ and ẽ2 − x, each zero within rtol of its scale."""
     at, bt, ct, dt = (float(v) for v in tilde)
@@ -620,6 +604,7 @@ _SWEPT_FIELD = re.compile(
     r"|contact\.(?:(?P<polar>r|alpha)|point\[(?P<pj>\d+)\]))"
     r"|cog\.(?:(?P<cog>r|alpha|beta)|point\[(?P<cj>\d+)\]))$")
 MASS_FIELD = "object.mass"
+#: How the equilibrium rejection begins (:func:`equilibrium_check` gives the residual after it).
 NOT_BALANCED = f"{SECTION}.fingers: the grasp is not in equilibrium (eqs. 5–6)"
 NOT_FINITE = "the Hessian or the Schur complement is not finite"
 
@@ -805,17 +790,44 @@ def swept_grasp(grasp, data: dict, overrides: dict[str, np.ndarray]) -> SweptGra
                       cog_beta=cog_beta, g=grasp.g, message=message)
 
 
-def balanced_states(forces, residual, r, cog_r, mass, g, rtol: float) -> np.ndarray:
-    """Is each state in equilibrium within tolerance (the test of ``_check_equilibrium``, batched)?
-
-    ‖Σf + mg‖ ≤ rtol F_s and ‖moment‖ ≤ rtol F_s L with F_s = max(m g, max |f_i|) (N) and
-    L = max(max r_i, r_g) (m); ``forces`` (..., n, 3) N, ``residual`` (..., 6) N and N·m,
-    ``r`` (..., n) m, ``cog_r``, ``mass`` (...) m, kg, ``g`` m/s²; bool (...).
-    """
+def equilibrium_tolerances(forces, r, cog_r, mass, g, rtol: float) -> tuple[np.ndarray, np.ndarray]:
+    """The tolerances of eqs. (5)–(6): max(rtol F_s, FLOOR) N and max(rtol F_s L, FLOOR) N·m with
+    F_s = max(m g, max |f_i|) (N) and L = max(max r_i, r_g) (m); ``forces`` (..., n, 3) N,
+    ``r`` (..., n) m, ``cog_r``, ``mass`` (...) m, kg, ``g`` m/s²."""
     f_scale = np.maximum(np.asarray(mass, float) * g, np.max(tol.norm(forces), axis=-1))
     reach = np.maximum(np.max(r, axis=-1), cog_r)
-    return tol.within(tol.norm(residual[..., :3]), f_scale, rtol) & tol.within(tol.norm(residual[..., 3:]),
-                                                                                f_scale * reach, rtol)
+    return np.maximum(rtol * f_scale, tol.FLOOR), np.maximum(rtol * f_scale * reach, tol.FLOOR)
+
+
+def balanced_states(forces, residual, r, cog_r, mass, g, rtol: float) -> np.ndarray:
+    """Is each state in equilibrium within tolerance: ‖Σf + mg‖ and ‖moment‖ (``residual``
+    (..., 6) N and N·m) within :func:`equilibrium_tolerances`; bool (...)."""
+    f_tol, m_tol = equilibrium_tolerances(forces, r, cog_r, mass, g, rtol)
+    return (tol.norm(residual[..., :3]) <= f_tol) & (tol.norm(residual[..., 3:]) <= m_tol)
+
+
+def equilibrium_check(rej: Rejections, path: str, forces, residual, r, cog_r, mass, g, rtol: float,
+                      solve_delta_z: bool) -> Rejections:
+    """The state must be in equilibrium (:func:`balanced_states`, on the stack of ``rej``'s
+    points, arrays (P, ...)): the message gives the residual force and moment, the tolerances
+    and what would balance it."""
+    balanced = balanced_states(forces, residual, r, cog_r, mass, g, rtol)
+    f_tol, m_tol = (np.broadcast_to(v, balanced.shape) for v in equilibrium_tolerances(forces, r, cog_r, mass, g, rtol))
+
+    def message(i: int) -> str:
+        F, Mo = residual[i, :3], residual[i, 3:]
+        in_plane = math.hypot(F[0], F[1]) > f_tol[i] or abs(Mo[2]) > m_tol[i]
+        if solve_delta_z or in_plane:
+            hint = ("δ_z cannot balance F_x, F_y, M_z: adjust the in-plane displacements or forces"
+                    if in_plane else "adjust the displacements or forces")
+        else:
+            hint = "set gravity_spring.solve_delta_z: true to solve δ_z for equilibrium at the given COG"
+        return (f"the grasp is not in equilibrium (eqs. 5–6): Σf + mg = ({F[0]:.4g}, {F[1]:.4g}, {F[2]:.4g}) N, "
+                f"moment ({Mo[0]:.4g}, {Mo[1]:.4g}, {Mo[2]:.4g}) N·m (tolerance {f_tol[i]:.3g} N, {m_tol[i]:.3g} "
+                f"N·m); {hint}, or set analyses.{NAME}.allow_unbalanced: true")
+
+    rej.check(balanced, path, message)
+    return rej
 
 
 def theorem1_verdicts(params, tilde, x, rtol: float) -> np.ndarray:
@@ -873,9 +885,14 @@ def swept_verdicts(sg: SweptGrasp, solve: bool, opts: dict) -> tuple[np.ndarray,
     p_c, p_g = contact_points(sg.r, sg.alpha), cog_point(sg.cog_r, sg.cog_alpha, sg.cog_beta)
     forces = finger_forces(sg.alpha, sg.k, delta)
     residual = equilibrium_residual(p_c, forces, p_g, sg.mass, sg.g)
-    balanced = balanced_states(forces, residual, sg.r, sg.cog_r, sg.mass, sg.g, float(opts["equilibrium_rtol"]))
-    rejected = ~balanced & (not opts.get("allow_unbalanced", False))  # the analyzer checks this first
-    verdict[rejected], message[rejected] = "invalid", NOT_BALANCED
+    eq_rtol = float(opts["equilibrium_rtol"])
+    balanced = balanced_states(forces, residual, sg.r, sg.cog_r, sg.mass, sg.g, eq_rtol)
+    rejected = np.zeros(n_pts, dtype=bool)
+    if not opts.get("allow_unbalanced", False):  # the analyzer checks this first
+        rej = equilibrium_check(Rejections(n_pts), f"{SECTION}.fingers", forces, residual, sg.r, sg.cog_r,
+                                sg.mass, sg.g, eq_rtol, solve)
+        rejected = ~rej.valid
+        verdict[rejected], message[rejected] = "invalid", rej.text()[rejected]
     M = gravity_effect(sg.cog_r, sg.mass, sg.g)
     params = normalised_parameters(stiffness_sums(sg.r, sg.alpha, sg.k, delta), M)
     x = np.cos(sg.cog_beta)

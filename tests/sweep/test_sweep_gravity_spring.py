@@ -79,10 +79,9 @@ def _assert_same(hooked, single):
     np.testing.assert_array_equal(hooked.verdict, single.verdict)
     np.testing.assert_array_equal(hooked.stable, single.stable)
     # a reason exactly where the point-by-point path has one, in its words (the equilibrium
-    # message is still the hook's own: without the residual and the hint)
+    # message too: with the point's residual, tolerances and hint)
     np.testing.assert_array_equal(hooked.messages != "", single.messages != "")
-    worded = ~np.char.startswith(hooked.messages.astype(str), gs.NOT_BALANCED)
-    np.testing.assert_array_equal(hooked.messages[worded], single.messages[worded])
+    np.testing.assert_array_equal(hooked.messages, single.messages)
     np.testing.assert_array_equal(np.isnan(hooked.margin), np.isnan(single.margin))
     if single.eigenvalues is None:  # no point analyzed: the hook still gives its (P, 6) array, all nan
         assert hooked.eigenvalues.shape == (len(single.verdict), 6)
@@ -165,7 +164,9 @@ def test_an_in_plane_force_off_balance_is_invalid_unless_allowed(monkeypatch):
     hooked, single, _ = _both(spec, fields, monkeypatch)
     _assert_same(hooked, single)
     assert list(hooked.verdict) == ["invalid"] * 2 + ["stable", "invalid"]
-    assert hooked.messages[0] == "gravity_spring.fingers: the grasp is not in equilibrium (eqs. 5–6)"
+    assert hooked.messages[0].startswith("gravity_spring.fingers: the grasp is not in equilibrium (eqs. 5–6)")
+    assert hooked.messages[0] == single.messages[0] and "Σf + mg = (" in hooked.messages[0]
+    assert hooked.messages[0] != hooked.messages[1]  # each point's own residual
     assert np.isnan(hooked.margin[[0, 1, 3]]).all()
     # with allow_unbalanced the same points are analyzed: "not an equilibrium", with eigenvalues
     hooked, single, _ = _both(_allowing_unbalanced(CONE), fields, monkeypatch)
