@@ -295,8 +295,7 @@ def reduce_finger(fi: FingerInputs, contact: str, strict: bool = True) -> Finger
     n_t = Utt.shape[-1]
     bad = np.zeros(U.shape[:-2], dtype=bool)
     if n_t:
-        cond = np.linalg.cond(Utt)
-        bad = ~np.isfinite(cond) | (cond > 1e14)
+        bad = ~(condition_1(Utt) <= SINGULAR_COND)  # NaN or inf: singular too
         if strict and np.any(bad):
             raise NumericalError(
                 f"finger {fi.name!r}: the internal {contact} stiffness U_tt (eq. 33b / 45b) is singular")
@@ -335,19 +334,49 @@ def stability_conditions(red: FingerReduction) -> dict[str, np.ndarray]:
     return {"U_aa": Uaa, "schur": np.where(singular[..., None, None], np.nan, schur)}
 
 
+#: A finger's U_tt is singular beyond this condition number (1-norm).
+SINGULAR_COND = 1e14
+
+
+def condition_1(M: np.ndarray) -> np.ndarray:
+    """The 1-norm condition number ‖M‖₁ ‖M⁻¹‖₁ of (..., n, n), inf where M is singular.
+
+    In closed form for n ≤ 3 (from the adjugate: no per-matrix LAPACK call, which in a sweep
+    costs more than all the arithmetic of the reduction); it is within a factor n of the
+    2-norm condition number, and serves only to tell a singular U_tt from a regular one."""
+    n = M.shape[-1]
+    if n > 3:
+        return np.linalg.cond(M, 1)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        adj, det = _adjugate(M)
+        norm_1 = lambda X: np.max(np.sum(np.abs(X), axis=-2), axis=-1)  # noqa: E731 — the largest column sum
+        cond = norm_1(M) * norm_1(adj) / np.abs(det)
+    return np.where(det == 0, np.inf, cond)
+
+
+def _adjugate(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Adjugate and determinant of (..., n, n) with n ≤ 3 in closed form (M⁻¹ = adj / det)."""
+    n = M.shape[-1]
+    if n == 1:
+        return np.ones_like(M), M[..., 0, 0]
+    if n == 2:
+        a, b, c, d = M[..., 0, 0], M[..., 0, 1], M[..., 1, 0], M[..., 1, 1]
+        return np.stack([np.stack([d, -b], -1), np.stack([-c, a], -1)], -2), a * d - b * c
+    (a, b, c), (d, e, f), (g, h, i) = [[M[..., r, k] for k in range(3)] for r in range(3)]
+    co = [[e * i - f * h, f * g - d * i, d * h - e * g],
+          [c * h - b * i, a * i - c * g, b * g - a * h],
+          [b * f - c * e, c * d - a * f, a * e - b * d]]  # cofactors C_rk
+    adj = np.stack([np.stack([co[k][r] for k in range(3)], -1) for r in range(3)], -2)  # adj = Cᵀ
+    return adj, a * co[0][0] + b * co[0][1] + c * co[0][2]
+
+
 def _small_inverse(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Inverse and determinant of (..., n, n) with n = 1 or 2 in closed form (the contact block
     U_αα: LAPACK's per-matrix cost would dominate a sweep); NaN/inf where singular."""
-    n = M.shape[-1]
-    if n == 1:
-        det = M[..., 0, 0]
-        return 1.0 / det[..., None, None], det
-    if n == 2:
-        a, b, c, d = M[..., 0, 0], M[..., 0, 1], M[..., 1, 0], M[..., 1, 1]
-        det = a * d - b * c
-        adj = np.stack([np.stack([d, -b], -1), np.stack([-c, a], -1)], -2)
-        return adj / det[..., None, None], det
-    return np.linalg.inv(M), np.linalg.det(M)
+    if M.shape[-1] > 2:
+        return np.linalg.inv(M), np.linalg.det(M)
+    adj, det = _adjugate(M)
+    return adj / det[..., None, None], det
 
 
 # --------------------------------------------------------------------------------------------
