@@ -16,6 +16,7 @@ Sign conventions (reconstructed, see README "Conventions"):
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -275,9 +276,16 @@ class FingerReduction:
     Q: np.ndarray  # (..., 3, n_t) = [∂t/∂εᵀ] (eq. 37 / 51)
     H: np.ndarray  # (..., 3, 3) finger stiffness
     G: np.ndarray  # (..., 3) finger wrench on the object centre
-    dx_de: np.ndarray  # (..., 5+N, 3) total derivative of x = (ε, α_o, α_f, q_d) along the reduced motion
     n_alpha: int  # number of contact coordinates in t (2 sliding, 1 rolling)
     info: dict  # E_q, C, D when N ≥ 3
+
+    @functools.cached_property
+    def dx_de(self) -> np.ndarray:
+        """(..., 5+N, 3) total derivative of x = (ε, α_o, α_f, q_d) along the reduced motion,
+        T [I; ∂t/∂ε] (computed when asked: a sweep's verdicts do not need it)."""
+        Q = self.Q
+        return self.T @ np.concatenate([np.broadcast_to(np.eye(3), Q.shape[:-2] + (3, 3)), np.swapaxes(Q, -1, -2)],
+                                       axis=-2)
 
 
 def reduce_finger(fi: FingerInputs, contact: str, strict: bool = True) -> FingerReduction:
@@ -307,9 +315,7 @@ def reduce_finger(fi: FingerInputs, contact: str, strict: bool = True) -> Finger
     H = U[..., :3, :3] + Q @ np.swapaxes(Uet, -1, -2)
     H = 0.5 * (H + np.swapaxes(H, -1, -2))
     G = np.einsum("...ji,...j->...i", fi.B, fi.w)
-    eye_q = np.concatenate([np.broadcast_to(np.eye(3), Q.shape[:-2] + (3, 3)), np.swapaxes(Q, -1, -2)], axis=-2)
-    dx = T @ eye_q
-    return FingerReduction(T=T, U=U, Q=Q, H=H, G=G, dx_de=dx, n_alpha=2 if contact == "sliding" else 1, info=info)
+    return FingerReduction(T=T, U=U, Q=Q, H=H, G=G, n_alpha=2 if contact == "sliding" else 1, info=info)
 
 
 def stability_conditions(red: FingerReduction) -> dict[str, np.ndarray]:
@@ -347,36 +353,39 @@ def condition_1(M: np.ndarray) -> np.ndarray:
     n = M.shape[-1]
     if n > 3:
         return np.linalg.cond(M, 1)
+    # the entries as contiguous (...) arrays: the closed form reads each entry of every matrix
+    m = np.ascontiguousarray(np.moveaxis(M, (-2, -1), (0, 1)))
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        adj, det = _adjugate(M)
-        norm_1 = lambda X: np.max(np.sum(np.abs(X), axis=-2), axis=-1)  # noqa: E731 — the largest column sum
-        cond = norm_1(M) * norm_1(adj) / np.abs(det)
+        adj, det = _adjugate_entries(m)
+        norm_1 = lambda X: np.max([sum(np.abs(X[r][k]) for r in range(n)) for k in range(n)], axis=0)  # noqa: E731
+        cond = norm_1(m) * norm_1(adj) / np.abs(det)
     return np.where(det == 0, np.inf, cond)
 
 
-def _adjugate(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Adjugate and determinant of (..., n, n) with n ≤ 3 in closed form (M⁻¹ = adj / det)."""
-    n = M.shape[-1]
+def _adjugate_entries(m) -> tuple[list, np.ndarray]:
+    """Adjugate and determinant of the n × n matrices (n ≤ 3) with entries m[r][k] (each an
+    array over the stack), in closed form (M⁻¹ = adj / det); adj as nested lists of entries."""
+    n = len(m)
     if n == 1:
-        return np.ones_like(M), M[..., 0, 0]
+        return [[np.ones_like(m[0][0])]], m[0][0]
     if n == 2:
-        a, b, c, d = M[..., 0, 0], M[..., 0, 1], M[..., 1, 0], M[..., 1, 1]
-        return np.stack([np.stack([d, -b], -1), np.stack([-c, a], -1)], -2), a * d - b * c
-    (a, b, c), (d, e, f), (g, h, i) = [[M[..., r, k] for k in range(3)] for r in range(3)]
+        (a, b), (c, d) = m
+        return [[d, -b], [-c, a]], a * d - b * c
+    (a, b, c), (d, e, f), (g, h, i) = m
     co = [[e * i - f * h, f * g - d * i, d * h - e * g],
           [c * h - b * i, a * i - c * g, b * g - a * h],
           [b * f - c * e, c * d - a * f, a * e - b * d]]  # cofactors C_rk
-    adj = np.stack([np.stack([co[k][r] for k in range(3)], -1) for r in range(3)], -2)  # adj = Cᵀ
-    return adj, a * co[0][0] + b * co[0][1] + c * co[0][2]
+    return [[co[k][r] for k in range(3)] for r in range(3)], a * co[0][0] + b * co[0][1] + c * co[0][2]  # adj = Cᵀ
 
 
 def _small_inverse(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Inverse and determinant of (..., n, n) with n = 1 or 2 in closed form (the contact block
     U_αα: LAPACK's per-matrix cost would dominate a sweep); NaN/inf where singular."""
-    if M.shape[-1] > 2:
+    n = M.shape[-1]
+    if n > 2:
         return np.linalg.inv(M), np.linalg.det(M)
-    adj, det = _adjugate(M)
-    return adj / det[..., None, None], det
+    adj, det = _adjugate_entries([[M[..., r, k] for k in range(n)] for r in range(n)])
+    return np.stack([np.stack(row, -1) for row in adj], -2) / det[..., None, None], det
 
 
 # --------------------------------------------------------------------------------------------
