@@ -226,17 +226,14 @@ def full_spectrum(remaining: np.ndarray, size: int) -> np.ndarray:
     return sorted_spectrum(np.concatenate([zeros, remaining], axis=-1))
 
 
-def stability_verdict(eigenvalues: np.ndarray, rtol: float) -> tuple[str, float, float]:
-    """(verdict, tolerance 1/s, max Re λ 1/s) of one spectrum: borderline when the largest real
-    part is within rtol·max|λ| of zero, else stable (< 0) or unstable (> 0)."""
+def stability_verdict(eigenvalues: np.ndarray, rtol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(verdict, tolerance 1/s, max Re λ 1/s) of each spectrum of a stack (..., k) → (...):
+    borderline when the largest real part is within rtol·max|λ| of zero, else stable (< 0) or
+    unstable (> 0)."""
     lam = np.asarray(eigenvalues, dtype=complex)
-    max_re = float(np.max(lam.real))
-    tol = float(rtol * np.max(np.abs(lam)))
-    if max_re > tol:
-        return "unstable", tol, max_re
-    if max_re < -tol:
-        return "stable", tol, max_re
-    return "borderline", tol, max_re
+    max_re = np.max(lam.real, axis=-1)
+    tol = rtol * np.max(np.abs(lam), axis=-1)
+    return np.where(max_re > tol, "unstable", np.where(max_re < -tol, "stable", "borderline")), tol, max_re
 
 
 # --- kernels: the special class of Sec. 4.4 ----------------------------------------------
@@ -332,7 +329,7 @@ def analyze(spec, options: dict) -> Group:
         lam_all = full_spectrum(lam, A.shape[-1])
     except np.linalg.LinAlgError as exc:
         raise NumericalError(f"eigenvalues of A did not converge: {exc}", path=NAME) from None
-    verdict, tol, max_re = stability_verdict(lam, opts["stability_rtol"])
+    verdict, tol, max_re = (f(v) for f, v in zip((str, float, float), stability_verdict(lam, opts["stability_rtol"])))
 
     root = Group(description="contact stability of a two-fingered grasp: the linear dynamics of the points "
                              "of contact (paper Sec. 4)")
@@ -717,9 +714,7 @@ def batched_figures(g: BatchedGrasp, opts: dict) -> dict:
         messages[diverged] = [f"{NAME}: eigenvalues of A did not converge: {w}" for w in why[why != ""]]
         ok = ~invalid & ~failed
     lam_all[~ok] = np.nan
-    max_re = np.max(lam.real, axis=-1)
-    tol = opts["stability_rtol"] * np.max(np.abs(lam), axis=-1)
-    verdict = np.where(max_re > tol, "unstable", np.where(max_re < -tol, "stable", "borderline"))
+    verdict, _, max_re = stability_verdict(lam, opts["stability_rtol"])
     verdict = np.where(invalid, "invalid", np.where(failed, "failed", verdict)).astype(str)
     return {"verdict": verdict, "stable": verdict == "stable",
             "margin": np.where(ok, signed_margin(-max_re, verdict == "stable"), np.nan),

@@ -16,23 +16,22 @@ def sorted_eigh(H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return lam, V * sign
 
 
-def definiteness_verdict(eigenvalues: np.ndarray, rtol: float) -> tuple[str, float]:
-    """"stable" (all > tol), "unstable" (any < −tol) or "not guaranteed" (a zero within tol).
-
-    tol = rtol · max |λ| (and at least the smallest positive normal float). One matrix only.
-    """
+def definiteness_tolerance(eigenvalues: np.ndarray, rtol: float) -> np.ndarray:
+    """tol = rtol · max |λ|, at least the smallest positive normal float, of each eigenvalue
+    vector of a stack (..., k) → (...)."""
     lam = np.asarray(eigenvalues, float)
-    tol = max(rtol * float(np.max(np.abs(lam))) if lam.size else 0.0, np.finfo(float).tiny)
-    if np.all(lam > tol):
-        return "stable", tol
-    if np.any(lam < -tol):
-        return "unstable", tol
-    return "not guaranteed", tol
+    return np.maximum(rtol * np.max(np.abs(lam), axis=-1, initial=0.0), np.finfo(float).tiny)
 
 
 def definiteness_verdicts(eigenvalues: np.ndarray, rtol: float) -> np.ndarray:
-    """:func:`definiteness_verdict` for a stack of eigenvalue vectors (..., k) → (...) str."""
+    """"stable" (all > tol), "unstable" (any < −tol) or "not guaranteed" (a zero within tol) of
+    each eigenvalue vector of a stack (..., k) → (...) str; tol from :func:`definiteness_tolerance`."""
     lam = np.asarray(eigenvalues, float)
-    tol = np.maximum(rtol * np.max(np.abs(lam), axis=-1), np.finfo(float).tiny)[..., None]
+    tol = definiteness_tolerance(lam, rtol)[..., None]
     return np.where(np.all(lam > tol, axis=-1), "stable",
                     np.where(np.any(lam < -tol, axis=-1), "unstable", "not guaranteed"))
+
+
+def definiteness_verdict(eigenvalues: np.ndarray, rtol: float) -> tuple[str, float]:
+    """(verdict, tol) of one eigenvalue vector: :func:`definiteness_verdicts` of a stack of one."""
+    return str(definiteness_verdicts(eigenvalues, rtol)), float(definiteness_tolerance(eigenvalues, rtol))

@@ -24,7 +24,7 @@ from functools import lru_cache
 import numpy as np
 
 from graspcli.analyzers import tolerance as tol
-from graspcli.analyzers.eigen import definiteness_verdict, sorted_eigh
+from graspcli.analyzers.eigen import definiteness_tolerance, definiteness_verdicts, sorted_eigh
 from graspcli.figures import SweepFigures
 from graspcli.errors import NumericalError, SpecError
 from graspcli.spec import gravity_spring as sec
@@ -333,19 +333,21 @@ def sign_change(beta, values) -> float:
     return float(beta[i] + (beta[i + 1] - beta[i]) * v[i] / (v[i] - v[i + 1]))
 
 
-def scaled_definiteness(H: np.ndarray, rtol: float) -> tuple[str, float]:
-    """Definiteness verdict of one 6×6 Hessian over (m, rad), decided on D H D with
-    D = diag(s_p^(−1/2) I₃, s_φ^(−1/2) I₃): s_p = tr K_pp / 3 (N/m), s_φ = max |K_φφ entry| (N·m/rad).
+def scaled_definiteness(H: np.ndarray, rtol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Definiteness verdict and tolerance of each 6×6 Hessian (..., 6, 6) over (m, rad), decided
+    on D H D with D = diag(s_p^(−1/2) I₃, s_φ^(−1/2) I₃): s_p = tr K_pp / 3 (N/m), s_φ = max |K_φφ
+    entry| (N·m/rad).
 
     The congruence keeps the signs of the eigenvalues (Sylvester's law of inertia) and makes the
     tolerance rtol·max|λ| independent of the length unit; block scales rather than per-entry
     diagonals, because a diagonal entry of K_φφ may itself be zero up to round-off.
     """
     tiny = np.finfo(float).tiny
-    s_p = max(float(np.trace(H[:3, :3])) / 3, tiny)
-    s_phi = max(float(np.max(np.abs(H[3:, 3:]))), tiny)
-    D = np.array([s_p ** -0.5] * 3 + [s_phi ** -0.5] * 3)
-    return definiteness_verdict(np.linalg.eigvalsh(D[:, None] * H * D[None, :]), rtol)
+    s_p = np.maximum(np.trace(H[..., :3, :3], axis1=-2, axis2=-1) / 3, tiny)
+    s_phi = np.maximum(np.max(np.abs(H[..., 3:, 3:]), axis=(-2, -1)), tiny)
+    D = np.concatenate([np.repeat(s_p[..., None] ** -0.5, 3, -1), np.repeat(s_phi[..., None] ** -0.5, 3, -1)], -1)
+    lam = np.linalg.eigvalsh(D[..., :, None] * H * D[..., None, :])
+    return definiteness_verdicts(lam, rtol), definiteness_tolerance(lam, rtol)
 
 
 # --- the analyzer -------------------------------------------------------------------------------
@@ -393,7 +395,7 @@ def analyze(spec, options: dict) -> Group:
         raise NumericalError(NOT_FINITE, path=NAME)
 
     verdict, reason = _theorem1_verdict(params, tilde, e2, x, rtol)
-    hverdict, eig_tol = scaled_definiteness(H, rtol)
+    hverdict, eig_tol = (f(v) for f, v in zip((str, float), scaled_definiteness(H, rtol)))
     if {verdict, hverdict} == {"stable", "unstable"}:
         raise NumericalError(ill_conditioned(verdict, hverdict), path=NAME)
     region = region_kind(ct, e2)
@@ -512,17 +514,11 @@ MARGIN_NAME = "smallest eigenvalue of ∇²U(0) where stable, else clipped to �
 
 
 def _theorem1_verdict(params, tilde, e2: float, x: float, rtol: float) -> tuple[str, str]:
-    """Theorem 1 at the given COG with margins: c̃ and ẽ2 − x, each zero within rtol of its scale."""
-    at, bt, ct, dt = (float(v) for v in tilde)
-    c_scale = max(abs(float(params[2])), abs(float(coupling_term(params))), np.finfo(float).tiny)
-    x_scale = max(1.0, abs(at), abs(bt), abs(dt))
-    mc, mx = ct, e2 - x
-    cond = f"c̃ = {ct:.6g}, cos β_g = {x:.6g}, ẽ2 = {e2:.6g} (Theorem 1: stable iff c̃ > 0 and cos β_g < ẽ2)"
-    if mc > rtol * c_scale and mx > rtol * x_scale:
-        return "stable", cond
-    if mc < -rtol * c_scale or mx < -rtol * x_scale:
-        return "unstable", cond
-    return "marginal", cond + "; a margin is zero within eigen_rtol"
+    """Theorem 1 at the given COG (:func:`theorem1_verdicts` of one grasp) and its reason."""
+    verdict = str(theorem1_verdicts(params, tilde, x, rtol, e2))
+    cond = (f"c̃ = {float(tilde[2]):.6g}, cos β_g = {x:.6g}, ẽ2 = {e2:.6g} (Theorem 1: stable iff c̃ > 0 and "
+            "cos β_g < ẽ2)")
+    return verdict, cond + ("; a margin is zero within eigen_rtol" if verdict == "marginal" else "")
 
 
 def _cone_text(region: str, ct: float, e2: float, beta_star: float, r_g: float) -> str:
@@ -830,15 +826,17 @@ def equilibrium_check(rej: Rejections, path: str, forces, residual, r, cog_r, ma
     return rej
 
 
-def theorem1_verdicts(params, tilde, x, rtol: float) -> np.ndarray:
+def theorem1_verdicts(params, tilde, x, rtol: float, e2=None) -> np.ndarray:
     """Theorem 1 (eqs. 28–29) with margins, batched: "stable" (c̃ > rtol·c_scale and ẽ2 − x >
     rtol·x_scale), "unstable" (either below minus its tolerance) or "marginal"; (...) str.
 
     c_scale = max(|c|, |ηᵀK̃⁻¹η|), x_scale = max(1, |ã|, |b̃|, |d̃|), as the per-point verdict;
-    ``params`` a … s (..., 12), ``tilde`` (ã, b̃, c̃, d̃) (..., 4), ``x`` = cos β_g (...), all 1.
+    ``params`` a … s (..., 12), ``tilde`` (ã, b̃, c̃, d̃) (..., 4), ``x`` = cos β_g (...), all 1; ``e2``
+    (ẽ2, (...)) when already computed.
     """
     params, tilde = np.asarray(params, float), np.asarray(tilde, float)
-    e2 = quadratic_roots(tilde[..., 0], tilde[..., 1], tilde[..., 3])[..., 0]
+    if e2 is None:
+        e2 = quadratic_roots(tilde[..., 0], tilde[..., 1], tilde[..., 3])[..., 0]
     c_scale = np.maximum(np.maximum(np.abs(params[..., 2]), np.abs(coupling_term(params))), np.finfo(float).tiny)
     x_scale = np.maximum(1.0, np.max(np.abs(tilde[..., [0, 1, 3]]), axis=-1))
     mc, mx = tilde[..., 2], e2 - np.asarray(x, float)
@@ -848,16 +846,8 @@ def theorem1_verdicts(params, tilde, x, rtol: float) -> np.ndarray:
 
 
 def scaled_definiteness_verdicts(H, rtol: float) -> np.ndarray:
-    """:func:`scaled_definiteness`'s verdict on a stack of 6×6 Hessians (..., 6, 6) over (m, rad):
-    "stable", "unstable" or "not guaranteed" (...)."""
-    tiny = np.finfo(float).tiny
-    s_p = np.maximum(np.trace(H[..., :3, :3], axis1=-2, axis2=-1) / 3, tiny)
-    s_phi = np.maximum(np.max(np.abs(H[..., 3:, 3:]), axis=(-2, -1)), tiny)
-    D = np.concatenate([np.repeat(s_p[..., None] ** -0.5, 3, -1), np.repeat(s_phi[..., None] ** -0.5, 3, -1)], -1)
-    lam = np.linalg.eigvalsh(D[..., :, None] * H * D[..., None, :])
-    tol = np.maximum(rtol * np.max(np.abs(lam), axis=-1), tiny)[..., None]
-    return np.where(np.all(lam > tol, axis=-1), "stable",
-                    np.where(np.any(lam < -tol, axis=-1), "unstable", "not guaranteed"))
+    """The verdicts of :func:`scaled_definiteness` alone, (...) str."""
+    return scaled_definiteness(H, rtol)[0]
 
 
 def swept_delta(sg: SweptGrasp, solve: bool) -> np.ndarray:

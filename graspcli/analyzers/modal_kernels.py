@@ -4,9 +4,11 @@ I q̈ + C q̇ + K q = 0, their pairing, classification and the free response.
 Paper: Zhen Lu, "The analysis of asymptotical stability of robotic hand grasping", Mech. Mach.
 Theory 29(5), 1994 (docs/modal.md). Roots λ of det(I λ² + C λ + K) = 0 (eq. 49); per root
 s = −Re λ (1/s), ω_d = |Im λ| (rad/s), ω_n = |λ| (rad/s), ζ = −Re λ / |λ|, τ = 1/s (s).
-Kernels are pure numpy on stacks (leading batch shape ``(...)``); classification, root pairing
-and the response work on one system (n ≤ 6), with stacked counterparts
-(:func:`pair_roots_batched`, :func:`classify_batched`, :func:`sweep_figures`) for sweeps.
+Kernels are pure numpy on stacks (leading batch shape ``(...)``). Root pairing, classification
+and the energy check are stated once on stacks of systems (:func:`pair_roots_batched`,
+:func:`classify_batched`, :func:`energy_check_batched`; :func:`sweep_figures` for sweeps), and
+the one-system names (:func:`pair_roots`, :func:`classify`, :func:`energy_check`) are stacks of
+one; the free response works on one system (n ≤ 6).
 """
 
 from __future__ import annotations
@@ -318,41 +320,12 @@ def root_parameters(lam) -> dict[str, np.ndarray]:
 
 
 def pair_roots(lam, Y) -> np.ndarray:
-    """Indices (n, 2) pairing the 2n roots of one system as eq. (56) does.
-
-    A complex root is paired with its conjugate (numpy's eig of a real matrix returns them
-    exactly conjugate). Real roots are paired greedily by the alignment |y_aᴴ y_b| of their
-    mass-normalised shapes (a mode's two overdamped roots share one shape under proportional
-    damping). Pairs are ordered by ascending √|λ_a λ_b| (the natural frequency of a mode);
-    within a pair the root with Im λ > 0 — or, for real pairs, the slower one — comes first.
-    """
-    lam = np.asarray(lam, complex)
-    m = lam.size
-    free = set(range(m))
-    pairs = []
-    for a in sorted(range(m), key=lambda i: (-lam[i].imag, lam[i].real)):
-        if a not in free or lam[a].imag <= 0:
-            continue
-        cands = [b for b in free if b != a and lam[b].imag < 0]
-        b = min(cands, key=lambda i: abs(lam[i] - np.conj(lam[a])))
-        pairs.append((a, b))
-        free -= {a, b}
-    real = sorted(free, key=lambda i: -lam[i].real)
-    if len(real) % 2:
+    """Indices (n, 2) pairing the 2n roots of one system as eq. (56) does: :func:`pair_roots_batched`
+    of a stack of one; NumericalError where the roots do not pair up."""
+    pairs, ok = pair_roots_batched(np.asarray(lam, complex)[None], np.asarray(Y)[None])
+    if not ok[0]:
         raise NumericalError("the roots of eq. (49) do not pair up (an odd number of real roots)")
-    if real:
-        Yr = np.asarray(Y)[:, real]
-        align = np.abs(Yr.conj().T @ Yr)
-        np.fill_diagonal(align, -1.0)
-        left = list(range(len(real)))
-        while left:
-            sub = align[np.ix_(left, left)]
-            i, j = np.unravel_index(np.argmax(sub), sub.shape)
-            a, b = left[i], left[j]
-            pairs.append(tuple(sorted((real[a], real[b]), key=lambda r: -lam[r].real)))
-            left = [x for x in left if x not in (a, b)]
-    pairs.sort(key=lambda ab: (np.sqrt(abs(lam[ab[0]] * lam[ab[1]])), -(lam[ab[0]] + lam[ab[1]]).real))
-    return np.array(pairs, dtype=int).reshape(-1, 2)
+    return pairs[0]
 
 
 def pair_parameters(lam_pairs) -> dict[str, np.ndarray]:
@@ -374,9 +347,11 @@ def objective(s_pairs, weights) -> np.ndarray:
 
 
 def classify(lam, I, C, K, rtol: float = DEFAULT_ROOT_RTOL) -> tuple[str, str]:
-    """Classification of one system and the reason: "asymptotically stable" (every Re λ < 0),
-    "stable" (roots on the imaginary axis, all semisimple) or "unstable" (a root with Re λ > 0
-    or a defective root on the axis, whose response grows like a power of t).
+    """Classification of one system and the reason (:func:`classify_batched` of a stack of one):
+    "asymptotically stable" (every Re λ < 0), "stable" (roots on the imaginary axis, all
+    semisimple) or "unstable" (a root with Re λ > 0 or a defective root on the axis, whose
+    response grows like a power of t).
+
 
     A root is on the axis when |Re λ| ≤ rtol · |λ| (damping ratio below rtol) or when it is
     zero to within rtol · max|λ|; defective roots split by about √ε_machine, so rtol must stay
@@ -386,39 +361,12 @@ def classify(lam, I, C, K, rtol: float = DEFAULT_ROOT_RTOL) -> tuple[str, str]:
     10 ρ (2|μ| + ‖C̃‖ + ρ) plus round-off.
     """
     lam = np.asarray(lam, complex)
-    scale = float(np.max(np.abs(lam))) if lam.size else 0.0
-    zero_tol = max(rtol * scale, np.finfo(float).tiny)
-    axis_mask = (np.abs(lam.real) <= rtol * np.abs(lam)) | (np.abs(lam) <= zero_tol)
-    growing = np.flatnonzero((lam.real > 0) & ~axis_mask)
-    if growing.size:
-        return "unstable", _growing_reason(lam[growing[np.argmax(lam.real[growing])]])
-    axis = np.flatnonzero(axis_mask)
-    if axis.size == 0:
-        slow = lam[np.argmax(lam.real)]
-        return "asymptotically stable", (f"every root has Re λ < 0; slowest decay rate "
-                                         f"s = {-slow.real:.4g} 1/s (τ = {-1.0 / slow.real:.4g} s)")
-    _, Ct, Kt = mass_normalised(I, C, K)
-    n = Kt.shape[-1]
-    c_norm, k_norm = np.linalg.norm(Ct, 2), np.linalg.norm(Kt, 2)
-    zero = [int(i) for i in axis if abs(lam[i]) <= zero_tol]
-    clusters: list[tuple[list[int], float]] = [(zero, zero_tol)] if zero else []
-    for i in sorted((int(i) for i in axis if abs(lam[i]) > zero_tol), key=lambda i: lam[i].imag):
-        last = clusters[-1] if clusters and clusters[-1][0] is not zero else None
-        if last and abs(lam[i] - lam[last[0][-1]]) <= 10 * rtol * abs(lam[i]):
-            last[0].append(i)
-        else:
-            clusters.append(([i], 10 * rtol * abs(lam[i])))
-    for cl, rho in clusters:
-        mu = 1j * float(np.mean(lam[cl].imag)) if cl is not zero else 0j
-        Q = mu * mu * np.eye(n) + mu * Ct + Kt
-        sv = np.linalg.svd(Q, compute_uv=False)
-        null_tol = (10 * rho * (2 * abs(mu) + c_norm + rho)
-                    + 100 * np.finfo(float).eps * (abs(mu) ** 2 + abs(mu) * c_norm + k_norm))
-        geometric = int(np.sum(sv <= null_tol))
-        if geometric < len(cl):
-            return "unstable", _defective_reason(mu, len(cl), geometric, cl is zero)
-    count = sum(len(cl) for cl, _ in clusters)
-    return "stable", _semisimple_reason(count - len(zero), len(zero))
+    kind, said = (str(v[0]) for v in classify_batched(lam[None], np.asarray(I)[None], np.asarray(C)[None],
+                                                       np.asarray(K)[None], rtol))
+    if kind != "asymptotically stable":
+        return kind, said[len(kind) + 2:]
+    slow = lam[np.argmax(lam.real)]
+    return kind, f"every root has Re λ < 0; slowest decay rate s = {-slow.real:.4g} 1/s (τ = {-1.0 / slow.real:.4g} s)"
 
 
 def stiffness_sign(K, rtol: float = DEFAULT_EIGEN_RTOL) -> np.ndarray:
@@ -436,18 +384,18 @@ _POSITIVE_K = ("K ≻ 0 and C ⪰ 0 bound the energy, so no response can grow; t
 
 
 def energy_check(classification: str, reason: str, sign) -> tuple[str, str]:
-    """The energy argument settles what roots within ``root_rtol`` of zero cannot: for
-    I ≻ 0, C ⪰ 0 and no gyroscopic terms, K with a negative direction is unstable and K ≻ 0
-    is never unstable (``sign`` from :func:`stiffness_sign`)."""
-    if int(sign) < 0 and classification != "unstable":
-        return "unstable", _NEGATIVE_K
-    if int(sign) > 0 and classification == "unstable":
-        return "stable", _POSITIVE_K
-    return classification, reason
+    """:func:`energy_check_batched` of one system's (classification, reason)."""
+    said = classification if classification == "asymptotically stable" else f"{classification}: {reason}"
+    kind, said = (str(v[0]) for v in energy_check_batched(np.array([classification]), np.array([said]),
+                                                           np.atleast_1d(sign)))
+    return kind, (reason if kind == classification else said[len(kind) + 2:])
 
 
 def energy_check_batched(kind: np.ndarray, said: np.ndarray, sign: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`energy_check` on stacks of (classification, verdict string)."""
+    """The energy argument settles what roots within ``root_rtol`` of zero cannot: for I ≻ 0,
+    C ⪰ 0 and no gyroscopic terms, K with a negative direction is unstable and K ≻ 0 is never
+    unstable (``sign`` from :func:`stiffness_sign`). On stacks of (classification, verdict
+    string as :func:`classify_batched` gives it)."""
     kind, said = np.asarray(kind, dtype=object).copy(), np.asarray(said, dtype=object).copy()
     up = (sign < 0) & (kind != "unstable")
     down = (sign > 0) & (kind == "unstable")
@@ -456,7 +404,7 @@ def energy_check_batched(kind: np.ndarray, said: np.ndarray, sign: np.ndarray) -
     return kind.astype(str), said.astype(str)
 
 
-# the reasons classify() gives, shared with classify_batched()
+# the reasons classify_batched() gives
 def _growing_reason(z) -> str:
     return (f"a root with positive real part, λ = {_fmt_root(z)} 1/s "
             f"(the disturbance grows as e^{z.real:.4g} t)")
@@ -529,12 +477,17 @@ def free_response(I, C, K, q0, qd0, t, lam=None, P=None) -> tuple[np.ndarray, np
 # The same on stacks of systems (graspcli sweep): analyze()'s figures at P points
 
 def pair_roots_batched(lam, Y) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`pair_roots` on a stack of systems: the same pairs in the same order.
+    """The pairs of eq. (56) of each of a stack of systems.
+
+    A complex root is paired with its conjugate (numpy's eig of a real matrix returns them
+    exactly conjugate). Real roots are paired greedily by the alignment |y_aᴴ y_b| of their
+    mass-normalised shapes (a mode's two overdamped roots share one shape under proportional
+    damping). Pairs are ordered by ascending √|λ_a λ_b| (the natural frequency of a mode);
+    within a pair the root with Im λ > 0 — or, for real pairs, the slower one — comes first.
 
     ``lam`` (B, 2n), ``Y`` (B, n, 2n) as from :func:`quadratic_eigen`. Returns the pair indices
     (B, n, 2) and a mask (B,) of the systems whose roots pair up (where it is False,
-    :func:`pair_roots` raises NumericalError). Ties are broken as there: by position after a
-    stable sort on the same keys.
+    :func:`pair_roots` raises NumericalError). Ties are broken by position after a stable sort.
     """
     lam = np.asarray(lam, complex)
     B, m = lam.shape
@@ -593,8 +546,9 @@ def pair_roots_batched(lam, Y) -> tuple[np.ndarray, np.ndarray]:
 
 
 def classify_batched(lam, I, C, K, rtol: float = DEFAULT_ROOT_RTOL) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`classify` on a stack of systems: (B,) classifications and the verdicts analyze()
-    gives ("asymptotically stable", or "<classification>: <reason>" with classify's reason).
+    """Classification of each of a stack of systems (:func:`classify` has the conventions):
+    (B,) classifications and the verdicts analyze() gives ("asymptotically stable", or
+    "<classification>: <reason>").
 
     ``lam`` (B, 2n) the roots (in analyze's pair order: the reasons name the first root of
     the kind found), I, C, K (B, n, n). Roots on the imaginary axis are grouped and tested as

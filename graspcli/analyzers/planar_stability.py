@@ -88,7 +88,7 @@ def _part(label: str, units: str, M: np.ndarray, rtol: float, lam: np.ndarray | 
             lam[finite] = symmetric_eigenvalues(M[finite])
     verdict = np.where(finite, eigen.definiteness_verdicts(np.where(finite[..., None], lam, 0.0), rtol),
                        "not guaranteed")
-    tol = np.maximum(rtol * np.max(np.abs(np.where(finite[..., None], lam, 0.0)), axis=-1), np.finfo(float).tiny)
+    tol = eigen.definiteness_tolerance(np.where(finite[..., None], lam, 0.0), rtol)
     return Part(label=label, matrix=M, units=units, eigenvalues=lam, verdict=np.asarray(verdict, dtype="U14"),
                 tolerance=tol)
 
