@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from graspcli.analyzers import small_matrix as small
 from graspcli.errors import NumericalError
 from graspcli.verdict import signed_margin
 from graspcli.spatial import contact_blocks
@@ -48,24 +49,10 @@ def congruence(A, M) -> np.ndarray:
     return 0.5 * (out + np.swapaxes(out, -1, -2))
 
 
-def _inv3(S: np.ndarray) -> np.ndarray:
-    """Inverse of 3 × 3 matrices by cofactors, elementwise over a stack (cheaper than LAPACK's
-    per-matrix loop on large stacks of tiny matrices)."""
-    a, b, c = S[..., 0, 0], S[..., 0, 1], S[..., 0, 2]
-    d, e, f = S[..., 1, 0], S[..., 1, 1], S[..., 1, 2]
-    g, h, i = S[..., 2, 0], S[..., 2, 1], S[..., 2, 2]
-    A, B, C = e * i - f * h, f * g - d * i, d * h - e * g
-    out = np.empty_like(S)
-    out[..., 0, 0], out[..., 1, 0], out[..., 2, 0] = A, B, C
-    out[..., 0, 1], out[..., 1, 1], out[..., 2, 1] = c * h - b * i, a * i - c * g, b * g - a * h
-    out[..., 0, 2], out[..., 1, 2], out[..., 2, 2] = b * f - c * e, c * d - a * f, a * e - b * d
-    return out / (a * A + b * B + c * C)[..., None, None]
-
-
 def _inv_small(S: np.ndarray) -> np.ndarray:
     # below ~100 matrices the call overhead of the cofactor formula's ~40 ufuncs dominates
     if S.shape[-1] == 3 and S.size >= 900:
-        return _inv3(S)
+        return small.inverse(S)[0]
     return np.linalg.inv(S)
 
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from graspcli import kinematics as kin
+from graspcli.analyzers import small_matrix as small
 from graspcli.analyzers import tolerance as tol
 from graspcli.errors import NumericalError
 
@@ -303,7 +304,7 @@ def reduce_finger(fi: FingerInputs, contact: str, strict: bool = True) -> Finger
     n_t = Utt.shape[-1]
     bad = np.zeros(U.shape[:-2], dtype=bool)
     if n_t:
-        bad = ~(condition_1(Utt) <= SINGULAR_COND)  # NaN or inf: singular too
+        bad = ~(small.condition_1(Utt) <= SINGULAR_COND)  # NaN or inf: singular too
         if strict and np.any(bad):
             raise NumericalError(
                 f"finger {fi.name!r}: the internal {contact} stiffness U_tt (eq. 33b / 45b) is singular")
@@ -332,7 +333,7 @@ def stability_conditions(red: FingerReduction) -> dict[str, np.ndarray]:
     na = red.n_alpha
     Uaa, Uab, Ubb = Utt[..., :na, :na], Utt[..., :na, na:], Utt[..., na:, na:]
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # judged singular below, not warned
-        inv, det = _small_inverse(Uaa)
+        inv, det = small.inverse(Uaa)
         scale = np.max(np.abs(Uaa), axis=(-1, -2)) ** na
         singular = ~np.isfinite(det) | (np.abs(det) <= 1e-14 * scale)
         inv = np.where(singular[..., None, None], 0.0, inv)
@@ -342,50 +343,6 @@ def stability_conditions(red: FingerReduction) -> dict[str, np.ndarray]:
 
 #: A finger's U_tt is singular beyond this condition number (1-norm).
 SINGULAR_COND = 1e14
-
-
-def condition_1(M: np.ndarray) -> np.ndarray:
-    """The 1-norm condition number ‖M‖₁ ‖M⁻¹‖₁ of (..., n, n), inf where M is singular.
-
-    In closed form for n ≤ 3 (from the adjugate: no per-matrix LAPACK call, which in a sweep
-    costs more than all the arithmetic of the reduction); it is within a factor n of the
-    2-norm condition number, and serves only to tell a singular U_tt from a regular one."""
-    n = M.shape[-1]
-    if n > 3:
-        return np.linalg.cond(M, 1)
-    # the entries as contiguous (...) arrays: the closed form reads each entry of every matrix
-    m = np.ascontiguousarray(np.moveaxis(M, (-2, -1), (0, 1)))
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        adj, det = _adjugate_entries(m)
-        norm_1 = lambda X: np.max([sum(np.abs(X[r][k]) for r in range(n)) for k in range(n)], axis=0)  # noqa: E731
-        cond = norm_1(m) * norm_1(adj) / np.abs(det)
-    return np.where(det == 0, np.inf, cond)
-
-
-def _adjugate_entries(m) -> tuple[list, np.ndarray]:
-    """Adjugate and determinant of the n × n matrices (n ≤ 3) with entries m[r][k] (each an
-    array over the stack), in closed form (M⁻¹ = adj / det); adj as nested lists of entries."""
-    n = len(m)
-    if n == 1:
-        return [[np.ones_like(m[0][0])]], m[0][0]
-    if n == 2:
-        (a, b), (c, d) = m
-        return [[d, -b], [-c, a]], a * d - b * c
-    (a, b, c), (d, e, f), (g, h, i) = m
-    co = [[e * i - f * h, f * g - d * i, d * h - e * g],
-          [c * h - b * i, a * i - c * g, b * g - a * h],
-          [b * f - c * e, c * d - a * f, a * e - b * d]]  # cofactors C_rk
-    return [[co[k][r] for k in range(3)] for r in range(3)], a * co[0][0] + b * co[0][1] + c * co[0][2]  # adj = Cᵀ
-
-
-def _small_inverse(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Inverse and determinant of (..., n, n) with n = 1 or 2 in closed form (the contact block
-    U_αα: LAPACK's per-matrix cost would dominate a sweep); NaN/inf where singular."""
-    n = M.shape[-1]
-    if n > 2:
-        return np.linalg.inv(M), np.linalg.det(M)
-    adj, det = _adjugate_entries([[M[..., r, k] for k in range(n)] for r in range(n)])
-    return np.stack([np.stack(row, -1) for row in adj], -2) / det[..., None, None], det
 
 
 # --------------------------------------------------------------------------------------------
