@@ -55,7 +55,11 @@ def condition_1(M: np.ndarray) -> np.ndarray:
     n = M.shape[-1]
     if n > 3:
         return np.linalg.cond(M, 1)
-    m = _entries(M)
+    # scaled by the largest entry (the condition number is scale-free): the cofactors of
+    # entries of 1e±150 would over- or underflow
+    scale = np.max(np.abs(M), axis=(-2, -1))
+    scale = np.where((scale > 0) & np.isfinite(scale), scale, 1.0)
+    m = _entries(M / scale[..., None, None])
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         adj, det = adjugate(m)
         norm_1 = lambda X: np.max([sum(np.abs(X[r][k]) for r in range(n)) for k in range(n)], axis=0)  # noqa: E731
