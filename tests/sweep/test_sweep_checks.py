@@ -151,32 +151,36 @@ CD_CASES = {
 }
 
 
-def _cd_figures(text: str, fields: dict, vectorized: bool, monkeypatch):
+def _cd_figures(text: str, fields: dict, vectorized: bool, monkeypatch, analyzer: str = "contact-dynamics"):
+    """The two points of ``fields`` (field below the analyzer's section → (valid, broken) value),
+    by the hook or point by point."""
     from graspcli.analyzers import ANALYZERS
 
     spec = load_spec("case.yaml", text)
+    section = ANALYZERS[analyzer].SECTION
     # the axes name the fields; the points (which may hold what --values cannot spell, inf) are given
-    axes = sweep.make_axes(spec, (), tuple(f"contact_dynamics.{f}={float(v[0])!r}" for f, v in fields.items()))
+    axes = sweep.make_axes(spec, (), tuple(f"{section}.{f}={float(v[0])!r}" for f, v in fields.items()))
     pts = np.array([[v[0] for v in fields.values()], [v[1] for v in fields.values()]])
     with monkeypatch.context() as m:
         if not vectorized:
-            m.delattr(ANALYZERS["contact-dynamics"], "sweep")
-        figs, was = sweep.evaluate(spec, sweep.parse_yaml(spec.text, spec.source), "contact-dynamics", axes, pts)
+            m.delattr(ANALYZERS[analyzer], "sweep")
+        figs, was = sweep.evaluate(spec, sweep.parse_yaml(spec.text, spec.source), analyzer, axes, pts)
     assert was == vectorized
     return figs
 
 
-def _cd_single_spec_message(text: str, fields: dict) -> str:
-    from graspcli.analyzers import contact_dynamics
+def _cd_single_spec_message(text: str, fields: dict, analyzer: str = "contact-dynamics") -> str:
+    """What analyze says of the spec with the broken values: "<field path>: <message>"."""
+    from graspcli.analyzers import ANALYZERS
     from graspcli.spec.build import spec_from_document
     from graspcli.spec.load import parse_yaml
 
     doc = parse_yaml(text, "case.yaml")
     for field, (_, bad) in fields.items():
-        sweep.set_value(doc.data, f"contact_dynamics.{field}", bad)
+        sweep.set_value(doc.data, f"{ANALYZERS[analyzer].SECTION}.{field}", bad)
     try:
         spec = spec_from_document(doc, "case.yaml", text)
-        contact_dynamics.analyze(spec, dict(spec.analyses.get("contact-dynamics", {})))
+        ANALYZERS[analyzer].analyze(spec, dict(spec.analyses.get(analyzer, {})))
     except SpecError as exc:
         return f"{exc.path}: {exc.message}"
     raise AssertionError("the spec was accepted")
@@ -205,3 +209,22 @@ def test_contact_dynamics_messages_carry_the_point_s_own_value():
     assert was
     assert [f"eigenvalues are {12 - 100:.4g} and {18.75 - 100:.4g}" in figs.messages[0],
             f"eigenvalues are {12 - 50:.4g} and {18.75 - 50:.4g}" in figs.messages[1]] == [True, True]
+
+
+GS_CASES = {
+    # the gravity-spring hook's own checks: β_g, the equilibrium (with its residual)
+    "cog polar angle": {"cog.beta": (2.0, 4.0)},
+    "equilibrium": {"fingers[0].force[0]": (-5 * 2 ** 0.5, -7.5 * 2 ** 0.5)},
+}
+
+
+@pytest.mark.parametrize("case", GS_CASES)
+def test_gravity_spring_checks_read_the_same_in_the_hook_and_in_analyze(case, monkeypatch):
+    text = (SPECS / "gravity_spring_cone.yaml").read_text()
+    fields = GS_CASES[case]
+    fast = _cd_figures(text, fields, True, monkeypatch, "gravity-spring")
+    slow = _cd_figures(text, fields, False, monkeypatch, "gravity-spring")
+    expected = _cd_single_spec_message(text, fields, "gravity-spring")
+    assert fast.verdict[0] == slow.verdict[0] != "invalid" and fast.verdict[1] == slow.verdict[1] == "invalid"
+    assert fast.messages[1] == slow.messages[1] == expected
+    assert fast.messages[0] == slow.messages[0] == ""
