@@ -16,11 +16,13 @@ Sign conventions (reconstructed, see README "Conventions"):
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
 from graspcli import kinematics as kin
+from graspcli.analyzers import small_matrix as small
 from graspcli.analyzers import tolerance as tol
 from graspcli.errors import NumericalError
 
@@ -275,9 +277,16 @@ class FingerReduction:
     Q: np.ndarray  # (..., 3, n_t) = [∂t/∂εᵀ] (eq. 37 / 51)
     H: np.ndarray  # (..., 3, 3) finger stiffness
     G: np.ndarray  # (..., 3) finger wrench on the object centre
-    dx_de: np.ndarray  # (..., 5+N, 3) total derivative of x = (ε, α_o, α_f, q_d) along the reduced motion
     n_alpha: int  # number of contact coordinates in t (2 sliding, 1 rolling)
     info: dict  # E_q, C, D when N ≥ 3
+
+    @functools.cached_property
+    def dx_de(self) -> np.ndarray:
+        """(..., 5+N, 3) total derivative of x = (ε, α_o, α_f, q_d) along the reduced motion,
+        T [I; ∂t/∂ε] (computed when asked: a sweep's verdicts do not need it)."""
+        Q = self.Q
+        return self.T @ np.concatenate([np.broadcast_to(np.eye(3), Q.shape[:-2] + (3, 3)), np.swapaxes(Q, -1, -2)],
+                                       axis=-2)
 
 
 def reduce_finger(fi: FingerInputs, contact: str, strict: bool = True) -> FingerReduction:
@@ -295,8 +304,7 @@ def reduce_finger(fi: FingerInputs, contact: str, strict: bool = True) -> Finger
     n_t = Utt.shape[-1]
     bad = np.zeros(U.shape[:-2], dtype=bool)
     if n_t:
-        cond = np.linalg.cond(Utt)
-        bad = ~np.isfinite(cond) | (cond > 1e14)
+        bad = ~(small.condition_1(Utt) <= SINGULAR_COND)  # NaN or inf: singular too
         if strict and np.any(bad):
             raise NumericalError(
                 f"finger {fi.name!r}: the internal {contact} stiffness U_tt (eq. 33b / 45b) is singular")
@@ -308,9 +316,7 @@ def reduce_finger(fi: FingerInputs, contact: str, strict: bool = True) -> Finger
     H = U[..., :3, :3] + Q @ np.swapaxes(Uet, -1, -2)
     H = 0.5 * (H + np.swapaxes(H, -1, -2))
     G = np.einsum("...ji,...j->...i", fi.B, fi.w)
-    eye_q = np.concatenate([np.broadcast_to(np.eye(3), Q.shape[:-2] + (3, 3)), np.swapaxes(Q, -1, -2)], axis=-2)
-    dx = T @ eye_q
-    return FingerReduction(T=T, U=U, Q=Q, H=H, G=G, dx_de=dx, n_alpha=2 if contact == "sliding" else 1, info=info)
+    return FingerReduction(T=T, U=U, Q=Q, H=H, G=G, n_alpha=2 if contact == "sliding" else 1, info=info)
 
 
 def stability_conditions(red: FingerReduction) -> dict[str, np.ndarray]:
@@ -327,7 +333,7 @@ def stability_conditions(red: FingerReduction) -> dict[str, np.ndarray]:
     na = red.n_alpha
     Uaa, Uab, Ubb = Utt[..., :na, :na], Utt[..., :na, na:], Utt[..., na:, na:]
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # judged singular below, not warned
-        inv, det = _small_inverse(Uaa)
+        inv, det = small.inverse(Uaa)
         scale = np.max(np.abs(Uaa), axis=(-1, -2)) ** na
         singular = ~np.isfinite(det) | (np.abs(det) <= 1e-14 * scale)
         inv = np.where(singular[..., None, None], 0.0, inv)
@@ -335,19 +341,8 @@ def stability_conditions(red: FingerReduction) -> dict[str, np.ndarray]:
     return {"U_aa": Uaa, "schur": np.where(singular[..., None, None], np.nan, schur)}
 
 
-def _small_inverse(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Inverse and determinant of (..., n, n) with n = 1 or 2 in closed form (the contact block
-    U_αα: LAPACK's per-matrix cost would dominate a sweep); NaN/inf where singular."""
-    n = M.shape[-1]
-    if n == 1:
-        det = M[..., 0, 0]
-        return 1.0 / det[..., None, None], det
-    if n == 2:
-        a, b, c, d = M[..., 0, 0], M[..., 0, 1], M[..., 1, 0], M[..., 1, 1]
-        det = a * d - b * c
-        adj = np.stack([np.stack([d, -b], -1), np.stack([-c, a], -1)], -2)
-        return adj / det[..., None, None], det
-    return np.linalg.inv(M), np.linalg.det(M)
+#: A finger's U_tt is singular beyond this condition number (1-norm).
+SINGULAR_COND = 1e14
 
 
 # --------------------------------------------------------------------------------------------
