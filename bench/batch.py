@@ -71,6 +71,50 @@ def variants(n: int) -> list[tuple[str, str]]:
     return out
 
 
+def stage_profile(texts: list[tuple[str, str]]) -> dict[str, float]:
+    """Seconds per spec of each stage a worker goes through, in this process (one core)."""
+    sys.path.insert(0, str(ROOT))
+    from graspcli import pipeline
+    from graspcli.batch import summary_rows
+    from graspcli.io import batchfile
+    from graspcli.spec.build import Builder
+    from graspcli.spec.load import parse_yaml
+    from graspcli.spec.schema import validate_document
+
+    stages = dict.fromkeys(["YAML with positions", "schema", "model", "analyzers", "provenance + summary row",
+                            "stacking", "results.h5 (write)"], 0.0)
+    named = []
+    for k in range(2):  # the first pass pays the imports and the schema compilation
+        stages = dict.fromkeys(stages, 0.0)
+        named = []
+        for name, text in texts:
+            t0 = time.perf_counter()
+            doc = parse_yaml(text, name)
+            t1 = time.perf_counter()
+            validate_document(doc, name)
+            t2 = time.perf_counter()
+            spec = Builder(doc, name).spec(text)
+            t3 = time.perf_counter()
+            root = pipeline.analyze(spec)
+            t4 = time.perf_counter()
+            root.children["provenance"] = pipeline.provenance(spec, ["bench"])
+            summary_rows(root)
+            t5 = time.perf_counter()
+            named.append((name, root))
+            for stage, dt in zip(stages, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)):
+                stages[stage] += dt
+    t0 = time.perf_counter()
+    stacks = batchfile.stacks_of(named)
+    t1 = time.perf_counter()
+    batchfile.batch_image([], stacks, {})
+    t2 = time.perf_counter()
+    stages["stacking"] += t1 - t0
+    stages["results.h5 (write)"] += t2 - t1
+    # the file's cost is mostly per structure (one HDF5 object per array): say how many there were
+    stages[f"results.h5 (write; {len(stacks)} structures)"] = stages.pop("results.h5 (write)")
+    return {stage: total / len(texts) for stage, total in stages.items()}
+
+
 def timed(cmd: list[str], env: dict) -> float:
     start = time.perf_counter()
     proc = subprocess.run(cmd, env=env, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -87,6 +131,9 @@ def main(n: int = 200) -> None:
         tmp = Path(tmp_name)
         specs = tmp / "specs"
         specs.mkdir()
+        import shutil
+
+        shutil.copytree(ROOT / "specs" / "hands", specs / "hands")  # the URDF specs' hands
         for name, text in variants(n):
             (specs / name).write_text(text)
         print(f"{n} specs: the {len(list((ROOT / 'specs').glob('*.yaml')))} example specs with numbers varied, "
@@ -136,6 +183,16 @@ def main(n: int = 200) -> None:
               f"{len(sample)} files)")
         for name, rate in rates.items():
             print(f"  batch {name:<10} / analyze per file: {rate / per_file:5.1f}x")
+
+        sample = [(str(specs / name), text) for name, text in variants(min(n, 440))]
+        profile = stage_profile(sample)
+        total = sum(profile.values())
+        print(f"where a spec's time goes (one process, {len(sample)} of the specs; ms per spec):")
+        for stage, seconds in profile.items():
+            print(f"  {stage:<38} {seconds * 1e3:7.2f}  {seconds / total:5.1%}")
+        print(f"  {'total':<38} {total * 1e3:7.2f}  -> at most {2 / total:.0f} specs/s on 2 cores; 500 specs/s needs "
+              f"{2 / 500 * 1e3:.1f} ms a spec a core ({total / (2 / 500):.1f}x less): every stage above is per-spec "
+              f"Python work, so the rest needs analyzers and section builders on stacks of specs (issue 11)")
 
         for other in ["jobs2", "dask-warm", "per-spec"]:
             if (tmp / other).exists():
