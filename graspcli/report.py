@@ -27,7 +27,6 @@ import math
 from typing import Union
 
 import numpy as np
-from rich import box
 from rich.cells import cell_len
 from rich.console import Console, RenderableType
 from rich.console import Group as Stack
