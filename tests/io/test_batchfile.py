@@ -53,7 +53,9 @@ def test_every_example_tree_comes_back_exactly_as_written(tmp_path, example_tree
             else:
                 assert list(a.attrs) == list(b.attrs) and a.description == b.description
                 np.testing.assert_equal(a.attrs, b.attrs)  # NaN equals NaN here
-                assert [type(v) for v in a.attrs.values()] == [type(v) for v in b.attrs.values()]
+                # as from a per-spec file: numpy scalars come back as Python ones
+                plain = [type(v.item() if isinstance(v, np.generic) else v) for v in a.attrs.values()]
+                assert plain == [type(v) for v in b.attrs.values()]
 
 
 def test_specs_of_one_structure_share_one_group_along_the_result_axis(tmp_path):
