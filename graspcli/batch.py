@@ -788,7 +788,7 @@ class _Coordinator:
             self._record(Outcome(i, "invalid", error=str(exc)))
             return None
         if self.resume:
-            done = (_up_to_date(self.outdir / spec.output, _sha256(text), i) if self.per_spec
+            done = (_up_to_date(self.outdir / spec.output, _sha256(text), i, spec.source) if self.per_spec
                     else self._carry(spec, _sha256(text), i))
             if done is not None:
                 self._record(done)
@@ -806,7 +806,7 @@ class _Coordinator:
             return None
         root = self.previous.tree(entry)
         spec_group = root.children.get("spec")
-        if not _read_files_unchanged(spec_group.attrs if isinstance(spec_group, Group) else {}):
+        if not _read_files_unchanged(spec_group.attrs if isinstance(spec_group, Group) else {}, spec.source):
             return None  # a file the spec reads (its URDF) changed or is gone
         wall = root.children["provenance"].attrs.get("wall_time_s", math.nan) \
             if isinstance(root.children.get("provenance"), Group) else math.nan
@@ -893,7 +893,7 @@ def _previous_batch(outdir: Path) -> "batchfile.BatchFile | None":
     return previous if previous.attrs.get("graspcli_version") == __version__ else None
 
 
-def _up_to_date(path: Path, sha256: str, index: int) -> Outcome | None:
+def _up_to_date(path: Path, sha256: str, index: int, source: str = "") -> Outcome | None:
     """The outcome recorded in an existing result file, if it is of this spec text and version."""
     if not path.is_file():
         return None
@@ -904,7 +904,7 @@ def _up_to_date(path: Path, sha256: str, index: int) -> Outcome | None:
             if (attrs["spec_sha256"] != sha256 or attrs["graspcli_version"] != __version__
                     or attrs["format_version"] != FORMAT_VERSION):
                 return None
-            if not _files_unchanged(f):
+            if not _files_unchanged(f, source):
                 return None
             wall = math.nan
             if isinstance(f.get("provenance"), h5py.Group):
@@ -915,13 +915,14 @@ def _up_to_date(path: Path, sha256: str, index: int) -> Outcome | None:
         return None  # unreadable: analyze again
 
 
-def _files_unchanged(f) -> bool:
-    """Whether the other files a result's spec read (its hand.urdf) still have the recorded sha256."""
+def _files_unchanged(f, source: str) -> bool:
+    """Whether the other files a result's spec read (its hand.urdf) still have the recorded
+    sha256; ``urdf_file`` is recorded relative to the spec file ``source``."""
     spec = f.get("spec")
-    return _read_files_unchanged(dict(spec.attrs) if isinstance(spec, h5py.Group) else {})
+    return _read_files_unchanged(dict(spec.attrs) if isinstance(spec, h5py.Group) else {}, source)
 
 
-def _read_files_unchanged(spec_attrs: dict) -> bool:
+def _read_files_unchanged(spec_attrs: dict, source: str) -> bool:
     """:func:`_files_unchanged` from the attrs of a result's ``spec`` group."""
     import hashlib
 
@@ -931,8 +932,9 @@ def _read_files_unchanged(spec_attrs: dict) -> bool:
     name = spec_attrs.get("urdf_file", "")
     name = name.decode() if isinstance(name, bytes) else str(name)
     recorded = recorded.decode() if isinstance(recorded, bytes) else str(recorded)
+    path = Path(source).parent / name if source and source != "-" else Path(name)
     try:
-        return hashlib.sha256(Path(name).read_bytes()).hexdigest() == recorded
+        return hashlib.sha256(path.read_bytes()).hexdigest() == recorded
     except OSError:
         return False  # moved or unreadable: analyze again
 

@@ -8,8 +8,10 @@ only part that changes from run to run: time, host, input path, command line).
 from __future__ import annotations
 
 import datetime as _dt
+import os
 import platform
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -47,8 +49,10 @@ def analyze(spec: GraspSpec, names: tuple[str, ...] = ()) -> Group:
         root.attrs["notes"] = "; ".join(spec.notes)
     root.group("spec", "the spec as read", sha256=spec.sha256).add("text", np.array(spec.text), "", "YAML text")
     for path, sha, text in spec.files:  # the URDF of hand.urdf: the result holds everything it came from
-        root.group("spec").attrs.update(urdf_file=path, urdf_sha256=sha)
-        root.group("spec").add("urdf", np.array(text), "", f"the URDF file hand.urdf named ({path})")
+        # relative to the spec file, as hand.urdf is: the same result whichever way the spec was reached
+        relative = os.path.relpath(path, os.path.dirname(spec.source) if spec.source not in ("", "-", "<stdin>") else ".")
+        root.group("spec").attrs.update(urdf_file=Path(relative).as_posix(), urdf_sha256=sha)
+        root.group("spec").add("urdf", np.array(text), "", "the URDF file hand.urdf named (urdf_file, relative to the spec)")
     for name, options in selected_analyses(spec, names).items():
         try:
             root.children[name] = ANALYZERS[name].analyze(spec, options)

@@ -230,7 +230,7 @@ def test_resume_redoes_a_spec_whose_urdf_changed_and_the_result_keeps_the_urdf(t
     urdf = (specs / "hands" / "example1_two_fingers.urdf").read_text()
     tree = read_result(out / "e.h5") if layout else batch_results(out)["e.h5"]
     assert str(tree["spec/urdf"].data[()]) == urdf
-    assert tree["spec"].attrs["urdf_file"] == str(specs / "hands" / "example1_two_fingers.urdf")
+    assert tree["spec"].attrs["urdf_file"] == "hands/example1_two_fingers.urdf"  # as hand.urdf: relative
     urdf_path = specs / "hands" / "example1_two_fingers.urdf"
     urdf_path.write_text(urdf.replace('<origin xyz="0.025 0 0" rpy="0 0 0"/>', '<origin xyz="0.026 0 0" rpy="0 0 0"/>'))
     code, _, stderr = call(str(specs), "-o", str(out), "--resume", *layout)
@@ -327,7 +327,13 @@ def test_key_figure_is_the_named_dataset_or_number_else_the_first_eigenvalues_re
 
 
 def test_baselines_do_not_depend_on_how_the_spec_folder_is_written(tmp_path, monkeypatch):
+    import shutil
+
+    from conftest import SPECS
+
     write_variants(tmp_path / "specs", 2)
+    shutil.copytree(SPECS / "hands", tmp_path / "specs" / "hands")  # a spec that reads a URDF too
+    shutil.copy(SPECS / "example1_urdf.yaml", tmp_path / "specs" / "u.yaml")
     monkeypatch.chdir(tmp_path)
     assert call("specs", "-o", str(tmp_path / "relative"))[0] == 0
     assert call(str(tmp_path / "specs"), "-o", str(tmp_path / "absolute"))[0] == 0
