@@ -125,6 +125,7 @@ class HandModel:
     notes: tuple[str, ...] = ()
     path: str = KEY
     extra: dict = field(default_factory=dict)
+    urdf: str = ""  # hand.urdf as written (relative to the spec file): what results and notes name
 
     def finger(self, name: str) -> HandFinger | None:
         return next((f for f in self.fingers if f.name == name), None)
@@ -146,7 +147,10 @@ def build(b, data: dict, path: str = KEY) -> HandModel:
     """The validated hand; ``b`` is the spec's Builder."""
     file, shown = urdf_path(b.file, data["urdf"])
     robot = read_urdf(file, shown)
-    notes = list(robot.notes)
+    written = str(data["urdf"])
+    # results and notes name the file as the spec does, so they do not depend on where the
+    # spec was reached from (errors name the path as reached, to be found from here)
+    notes = [n.replace(shown, written) for n in robot.notes]
     values = _joint_values(b, robot, data.get("joint_values", {}), join_path(path, "joint_values"),
                            bool(data.get("strict_limits", False)), notes)
     X = np.eye(4)
@@ -173,9 +177,9 @@ def build(b, data: dict, path: str = KEY) -> HandModel:
                       f"{', '.join(missing[1:4])}{', …' if len(missing) > 4 else ''})" if len(missing) > 1 else "")
                       + " (require_all is set)", join_path(path, "joint_values") if "joint_values" in data else path)
     if missing:
-        notes.append(f"{shown}: joints without a value in hand.joint_values are at 0: {', '.join(missing)}")
+        notes.append(f"{written}: joints without a value in hand.joint_values are at 0: {', '.join(missing)}")
     return HandModel(file=shown, robot=robot, object_pose=X, fingers=tuple(fingers), values=values,
-                     notes=tuple(notes), path=path)
+                     notes=tuple(notes), path=path, urdf=written)
 
 
 def _path_joints(robot: Robot, link: str) -> list[str]:

@@ -447,7 +447,7 @@ class _Modal:
                     if n in used and dmp is not None and dmp[1] == ""]
             inertial = kw["finger_inertia"] and any(c.finger is not None and c.finger.frames is not None
                                                     and c.finger.link_masses is not None for c in contacts)
-            extra["hand"] = (f"fingers from {self.hand.file}" + (
+            extra["hand"] = (f"fingers from {self.hand.urdf or self.hand.file}" + (
                 f"; joint damping from its <dynamics damping> for {', '.join(urdf)}" if urdf else "") + (
                 "; finger link inertia (eq. 37) from its <inertial> elements" if inertial else ""))
         return ModalModel(extra=extra, contacts=contacts, grasp_matrix=W, jacobian=J,

@@ -334,6 +334,7 @@ def test_baselines_do_not_depend_on_how_the_spec_folder_is_written(tmp_path, mon
     write_variants(tmp_path / "specs", 2)
     shutil.copytree(SPECS / "hands", tmp_path / "specs" / "hands")  # a spec that reads a URDF too
     shutil.copy(SPECS / "example1_urdf.yaml", tmp_path / "specs" / "u.yaml")
+    shutil.copy(SPECS / "modal_urdf_three_finger_cylinder.yaml", tmp_path / "specs" / "m.yaml")
     monkeypatch.chdir(tmp_path)
     assert call("specs", "-o", str(tmp_path / "relative"))[0] == 0
     assert call(str(tmp_path / "specs"), "-o", str(tmp_path / "absolute"))[0] == 0
