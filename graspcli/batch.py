@@ -686,6 +686,8 @@ def run_batch(specs: Sequence[SpecFile], outdir: Path, backend, *, resume: bool 
                              stop.signum, stopped)
         # inside the handlers: a signal now cannot leave a temporary file behind
         write_summary(report, command, None if per_spec else coordinator.result_stacks())
+        if not per_spec:
+            coordinator.remove_parts()
     if fatal is not None:
         raise fatal
     return report
@@ -705,6 +707,12 @@ def _check_writable_folder(outdir: Path) -> None:
 #: Most specs handed to a worker in one task: enough to pay for the round trip and let the
 #: worker stack them, few enough that a lost worker costs little and progress stays smooth.
 MAX_CHUNK = 32
+#: Seconds between checkpoints: the results that arrived since the last one are written to a
+#: part file in OUTDIR/.results.parts, so a coordinator killed outright (kill -9, the OOM
+#: killer) loses at most this much work; --resume reads the parts, a complete results.h5
+#: replaces them.
+CHECKPOINT_S = 10.0
+PARTS_FOLDER = ".results.parts"
 
 
 class _Coordinator:
@@ -723,8 +731,11 @@ class _Coordinator:
         self.stacks: list[batchfile.Stack] = []  # results of this run (and the resumed ones)
         self.stopped = ""
         self.stop = _Stop()
-        self.previous = _previous_batch(outdir) if resume and not per_spec else None
-        self.carried: dict[int, list[int]] = {}  # rows kept from the previous results.h5, by structure
+        self.previous = _previous_batches(outdir) if resume and not per_spec else []
+        # rows kept from the previous results.h5 or its parts: (file, structure) → rows
+        self.carried: dict[tuple[int, int], list[int]] = {}
+        self.checkpointed = 0  # self.stacks[:checkpointed] are in part files
+        self.last_checkpoint = time.monotonic()
 
     def run(self, stop: _Stop) -> None:
         self.stop = stop
@@ -741,6 +752,8 @@ class _Coordinator:
                     self._collect(fut, inflight.pop(fut), queue, stopping=False)
                 if done:
                     idle_since = time.monotonic()
+                    if not self.per_spec and idle_since - self.last_checkpoint >= CHECKPOINT_S:
+                        self.checkpoint()
                 elif time.monotonic() - idle_since > 30 and self.backend.capacity() == 0:
                     self.on_notice(f"no worker connected to {self.backend.describe()}; waiting")
                     idle_since = time.monotonic()
@@ -798,19 +811,23 @@ class _Coordinator:
         return task
 
     def _carry(self, spec: SpecFile, sha256: str, index: int) -> Outcome | None:
-        """The outcome of a spec whose result the previous results.h5 holds, if up to date."""
-        if self.previous is None:
+        """The outcome of a spec whose result the previous results.h5 (or a part file of a run
+        killed since) holds, if up to date; the newest file that has it decides."""
+        name = result_name(spec)
+        found = next(((k, bf.by_name[name]) for k, bf in reversed(list(enumerate(self.previous)))
+                      if name in bf.by_name and bf.by_name[name].status == "ok"), None)
+        if found is None:
             return None
-        entry = self.previous.by_name.get(result_name(spec))
-        if entry is None or entry.status != "ok" or entry.spec_sha256 != sha256 or entry.structure < 0:
+        k, entry = found
+        if entry.spec_sha256 != sha256 or entry.structure < 0:
             return None
-        root = self.previous.tree(entry)
+        root = self.previous[k].tree(entry)
         spec_group = root.children.get("spec")
         if not _read_files_unchanged(spec_group.attrs if isinstance(spec_group, Group) else {}, spec.source):
             return None  # a file the spec reads (its URDF) changed or is gone
         wall = root.children["provenance"].attrs.get("wall_time_s", math.nan) \
             if isinstance(root.children.get("provenance"), Group) else math.nan
-        self.carried.setdefault(entry.structure, []).append(entry.row)
+        self.carried.setdefault((k, entry.structure), []).append(entry.row)
         return Outcome(index, "ok", summary_rows(root), wall_time_s=float(wall), sha256=sha256,
                        version=__version__, resumed=True)
 
@@ -868,9 +885,36 @@ class _Coordinator:
         self.executor = self.backend.restart()
         self.generation += 1
 
+    def checkpoint(self) -> None:
+        """Write the results that arrived since the last checkpoint to a part file (atomically;
+        a part that cannot be written is skipped: the final results.h5 does not need it)."""
+        self.last_checkpoint = time.monotonic()
+        new = self.stacks[self.checkpointed:]
+        if not new:
+            return
+        names = {str(n) for st in new for n in st.names}
+        entries = [batchfile.Entry(result_name(spec), spec.output, o.sha256, "ok")
+                   for spec, o in ((self.specs[i], o) for i, o in self.outcomes.items())
+                   if o.status == "ok" and not o.resumed and result_name(spec) in names]
+        folder = self.outdir / PARTS_FOLDER
+        try:
+            folder.mkdir(exist_ok=True)
+            part = folder / f"part-{os.getpid()}-{time.time_ns()}.h5"
+            batchfile.write_batch(part, entries, batchfile.merge_stacks(new), {"graspcli_version": __version__})
+        except OSError as exc:
+            self.on_notice(f"checkpoint skipped: {describe_os_error(exc)}")
+            return
+        self.checkpointed = len(self.stacks)
+
+    def remove_parts(self) -> None:
+        """The part files, once a complete results.h5 holds everything they did."""
+        import shutil
+
+        shutil.rmtree(self.outdir / PARTS_FOLDER, ignore_errors=True)
+
     def result_stacks(self) -> list[batchfile.Stack]:
         """Every result of the batch stacked by structure, rows in discovery order."""
-        kept = [self.previous.stacks[k].take(rows) for k, rows in self.carried.items()] if self.previous else []
+        kept = [self.previous[f].stacks[k].take(rows) for (f, k), rows in self.carried.items()]
         order = {result_name(s): i for i, s in enumerate(self.specs)}
         merged = batchfile.merge_stacks(kept + self.stacks)
         return [m.take(np.argsort([order[str(n)] for n in m.names], kind="stable")) for m in merged]
@@ -881,16 +925,24 @@ def result_name(spec: SpecFile) -> str:
     return spec.output.removesuffix(".h5")
 
 
-def _previous_batch(outdir: Path) -> "batchfile.BatchFile | None":
-    """The batch file a previous run left in ``outdir``, if it is readable and of this version."""
-    path = outdir / batchfile.BATCH_FILE
-    if not path.is_file():
-        return None
-    try:
-        previous = batchfile.BatchFile(path)
-    except ResultFileError:
-        return None  # unreadable or of another format: everything is analyzed again
-    return previous if previous.attrs.get("graspcli_version") == __version__ else None
+def _previous_batches(outdir: Path) -> "list[batchfile.BatchFile]":
+    """What previous runs left in ``outdir``, oldest first: results.h5, then the part files of a
+    run killed before it wrote its own; the unreadable ones and those of another version left out."""
+    paths = [outdir / batchfile.BATCH_FILE]
+    parts = outdir / PARTS_FOLDER
+    if parts.is_dir():
+        paths += sorted(parts.glob("part-*.h5"), key=lambda p: p.stat().st_mtime_ns)
+    found = []
+    for path in paths:
+        if not path.is_file():
+            continue
+        try:
+            previous = batchfile.BatchFile(path)
+        except ResultFileError:
+            continue  # unreadable or of another format: its specs are analyzed again
+        if previous.attrs.get("graspcli_version") == __version__:
+            found.append(previous)
+    return found
 
 
 def _up_to_date(path: Path, sha256: str, index: int, source: str = "") -> Outcome | None:

@@ -355,3 +355,33 @@ def test_a_finger_condition_that_fails_makes_the_batch_row_unstable_with_a_negat
     assert rolling["verdict"] == "unstable" and float(rolling["key_figure"]) == pytest.approx(-0.924, rel=1e-3)
     group = batch_results(tmp_path / "out")["repro.h5"]["rolling"]
     assert group.attrs["stiffness_verdict"] == "stable" and group.attrs["deciding"] == "right.schur"
+
+
+def test_a_coordinator_killed_before_results_h5_loses_only_what_came_after_its_last_checkpoint(tmp_path, monkeypatch):
+    specs, out = tmp_path / "specs", tmp_path / "out"
+    write_variants(specs, 12)
+    monkeypatch.setattr(batching, "CHECKPOINT_S", 0.0)  # a part file after every completed task
+
+    def killed(*args, **kwargs):  # the coordinator dies where it would write results.h5
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(batching, "write_summary", killed)
+    with pytest.raises(KeyboardInterrupt):
+        batching.run_batch(batching.discover([str(specs)]), out, batching.LocalBackend(1))
+    parts = sorted((out / batching.PARTS_FOLDER).glob("part-*.h5"))
+    assert parts and not (out / "results.h5").exists()
+    from graspcli.io.batchfile import BatchFile
+
+    checkpointed = {e.result for p in parts for e in BatchFile(p).entries}
+    assert 0 < len(checkpointed) <= 12
+    monkeypatch.undo()
+    code, stdout, stderr = call(str(specs), "-o", str(out), "--resume")
+    assert code == 0, stderr
+    skipped = {os.path.basename(line.split("skipped", 1)[1].split()[0])[:-5]
+               for line in stderr.splitlines() if " skipped " in line}
+    assert skipped == checkpointed
+    assert not (out / batching.PARTS_FOLDER).exists()  # merged into the complete results.h5
+    fresh = tmp_path / "fresh"
+    assert call(str(specs), "-o", str(fresh))[0] == 0
+    result = diff_paths(out, fresh)
+    assert result.same, result.differences[:3]
