@@ -126,6 +126,8 @@ def timed(cmd: list[str], env: dict) -> float:
 
 def main(n: int = 200) -> None:
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])))
+    # as an installed graspcli runs: with its compiled modules cached, not recompiled per process
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     graspcli = [sys.executable, "-m", "graspcli"]
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
@@ -175,7 +177,8 @@ def main(n: int = 200) -> None:
                     print(f"graspcli batch --scheduler ({run})  {n / t:7.1f} specs/s  ({t:.2f} s; local cluster, "
                           f"2 workers x 1 thread)")
 
-        sample = sorted(specs.iterdir())[:min(ANALYZE_SAMPLE, n)]
+        files = sorted(p for p in specs.iterdir() if p.suffix == ".yaml")
+        sample = files[::max(1, len(files) // ANALYZE_SAMPLE)][:ANALYZE_SAMPLE]  # every kind of spec
         (tmp / "single").mkdir()
         t = sum(timed([*graspcli, "analyze", str(p), "-o", str(tmp / "single" / f"{p.stem}.h5")], env) for p in sample)
         per_file = len(sample) / t
@@ -196,9 +199,14 @@ def main(n: int = 200) -> None:
 
         for other in ["jobs2", "dask-warm", "per-spec"]:
             if (tmp / other).exists():
-                same = subprocess.run([*graspcli, "diff", str(tmp / other), str(tmp / "jobs1")], env=env, cwd=ROOT,
-                                      stdout=subprocess.DEVNULL).returncode == 0
-                print(f"results of {other} == jobs1: {same}")
+                proc = subprocess.run([*graspcli, "diff", str(tmp / other), str(tmp / "jobs1"), "--format", "json"],
+                                      env=env, cwd=ROOT, capture_output=True, text=True)
+                found = json.loads(proc.stdout)
+                differences = [(d["file"], d["path"]) for d in found["differences"]]
+                # per-spec files: the summary's output column names them instead of results.h5 entries
+                expected = [("summary.h5", "/summary/output")] if other == "per-spec" else []
+                print(f"results of {other} == jobs1 ({found['files_compared']} compared"
+                      f"{', summary output column aside' if expected else ''}): {differences == expected}")
 
 
 if __name__ == "__main__":
