@@ -104,23 +104,17 @@ def render_summary(root: Group, console: Console) -> None:
         for renderable in _sweep_summary(root["sweep"]):
             console.print(renderable)
         return
-    if root.attrs.get("kind") in ("batch", "batch-summary"):
-        for name, child in root.children.items():
-            if name in SKIPPED or not isinstance(child, Group):
-                continue
-            console.print(Text())
-            for renderable in _section_title(name, child.description, width):
-                console.print(renderable)
-            console.print(_column_table(child))
-        return
+    tables = root.attrs.get("kind") in ("batch", "batch-summary")  # a batch's index and summary: one table each
     for name, child in root.children.items():
         if name in SKIPPED or not isinstance(child, Group):
             continue
         console.print(Text())
         for renderable in _section_title(name, child.description, width):
             console.print(renderable)
-        for renderable in _summary_body(child, width):
+        for renderable in [_column_table(child)] if tables else _summary_body(child, width):
             console.print(renderable)
+    if tables:
+        return
     console.print(Text())
     console.print(Text("More: --detail (every matrix); -o OUT.h5 or --format json (all, with units).",
                        style="dim"))
