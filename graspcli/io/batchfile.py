@@ -35,9 +35,7 @@ selecting rows and rebuilding one spec's tree are array operations on it.
 from __future__ import annotations
 
 import hashlib
-import itertools
 import json
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Sequence, Union
@@ -47,6 +45,7 @@ import numpy as np
 
 from graspcli import FORMAT_VERSION
 from graspcli.errors import ResultFileError
+from graspcli.io.hdf5 import STR, attr_value, memory_image, write_attrs
 from graspcli.results import Array, Group
 
 __all__ = ["BATCH_FILE", "Entry", "Stack", "stacks_of", "write_batch", "batch_image", "BatchFile",
@@ -57,8 +56,6 @@ BATCH_FILE = "results.h5"
 #: Datasets of /specs, in order.
 INDEX_COLUMNS = ("result", "output", "spec_sha256", "status", "message", "structure", "row")
 
-_STR = h5py.string_dtype("utf-8")
-_images = itertools.count()
 _COMPRESS_ABOVE = 4096  # stacked arrays larger than this are gzip-compressed (level 1: speed first)
 
 
@@ -292,18 +289,17 @@ def batch_image(entries: Sequence[Entry], stacks: Sequence[Stack], attrs: dict) 
     for k, s in enumerate(stacks):
         for row, name in enumerate(s.names):
             where[str(name)] = (k, row)
-    name = f"graspcli-batch-{os.getpid()}-{next(_images)}.h5"
-    with h5py.File(name, "w", driver="core", backing_store=False, track_order=True) as f:
-        for key, value in {**attrs, "format_version": FORMAT_VERSION, "kind": "batch"}.items():
-            _write_attr(f, key, value)
+
+    def fill(f: h5py.File) -> None:
+        write_attrs(f, {**attrs, "format_version": FORMAT_VERSION, "kind": "batch"})
         _write_index(f.create_group("specs", track_order=True), entries, where)
         structures = f.create_group("structures", track_order=True)
         structures.attrs.create("description", "result trees stacked by structure (specs alike in "
-                                "groups, arrays and attributes); /specs says which spec is where", dtype=_STR)
+                                "groups, arrays and attributes); /specs says which spec is where", dtype=STR)
         for k, s in enumerate(stacks):
             _write_stack(structures.create_group(str(k), track_order=True), s)
-        f.flush()
-        return f.id.get_file_image()
+
+    return memory_image(fill)
 
 
 def write_batch(path: Union[str, Path], entries: Sequence[Entry], stacks: Sequence[Stack], attrs: dict) -> None:
@@ -316,7 +312,7 @@ def write_batch(path: Union[str, Path], entries: Sequence[Entry], stacks: Sequen
 
 
 def _write_index(g: h5py.Group, entries: Sequence[Entry], where: dict) -> None:
-    g.attrs.create("description", "one entry per spec of the batch, in discovery order", dtype=_STR)
+    g.attrs.create("description", "one entry per spec of the batch, in discovery order", dtype=STR)
     for e in entries:
         e.structure, e.row = where.get(e.result, (-1, -1)) if e.status == "ok" else (-1, -1)
     columns = {
@@ -331,11 +327,11 @@ def _write_index(g: h5py.Group, entries: Sequence[Entry], where: dict) -> None:
     for name, (description, kind) in columns.items():
         values = [getattr(e, name) for e in entries]
         if kind is str:
-            ds = g.create_dataset(name, data=np.array(values, dtype=object).reshape(len(values)), dtype=_STR)
+            ds = g.create_dataset(name, data=np.array(values, dtype=object).reshape(len(values)), dtype=STR)
         else:
             ds = g.create_dataset(name, data=np.array(values, dtype=kind).reshape(len(values)))
-        ds.attrs.create("units", "", dtype=_STR)
-        ds.attrs.create("description", description, dtype=_STR)
+        ds.attrs.create("units", "", dtype=STR)
+        ds.attrs.create("description", description, dtype=STR)
     g["result"].make_scale("result")
     for name in columns:
         if name != "result":
@@ -343,9 +339,9 @@ def _write_index(g: h5py.Group, entries: Sequence[Entry], where: dict) -> None:
 
 
 def _write_stack(g: h5py.Group, stack: Stack) -> None:
-    g.attrs.create("template", json.dumps(stack.template, ensure_ascii=False), dtype=_STR)
+    g.attrs.create("template", json.dumps(stack.template, ensure_ascii=False), dtype=STR)
     g.attrs.create("specs", len(stack))
-    spec = g.create_dataset("result", data=stack.names.astype(object), dtype=_STR)
+    spec = g.create_dataset("result", data=stack.names.astype(object), dtype=STR)
     spec.make_scale("result")
     groups = {"": g}
     for path, node in _walk_template(stack.template):
@@ -363,15 +359,15 @@ def _write_stack(g: h5py.Group, stack: Stack) -> None:
 
 def _write_group_attrs(h5: h5py.Group, node: dict, path: str, stack: Stack, spec: h5py.Dataset) -> None:
     if node["description"]:
-        h5.attrs.create("description", node["description"], dtype=_STR)
+        h5.attrs.create("description", node["description"], dtype=STR)
     for key, kind in node["attrs"]:
         values = stack.attrs[(path, key)]
         first = values[0]
         if all(_same(v, first) for v in values[1:]):
-            _write_attr(h5, key, _scalar(first))
+            write_attrs(h5, {key: _scalar(first)})
         else:
             data = values.astype(object) if kind == "str" else values
-            ds = h5.create_dataset(f"@{key}", data=data, dtype=_STR if kind == "str" else None)
+            ds = h5.create_dataset(f"@{key}", data=data, dtype=STR if kind == "str" else None)
             ds.dims[0].attach_scale(spec)
 
 
@@ -392,7 +388,7 @@ def _axis_scale(root: h5py.Group, scales: dict, labels, length: int, taken: set)
     taken.add(name)
     if name not in scales:
         values = np.array(labels, dtype=object) if labels is not None else np.arange(length)
-        scale = root.create_dataset(name, data=values, dtype=_STR if labels is not None else None)
+        scale = root.create_dataset(name, data=values, dtype=STR if labels is not None else None)
         scale.make_scale(name)
         scales[name] = scale
     return scales[name]
@@ -404,31 +400,22 @@ def _write_stacked_array(parent: h5py.Group, name: str, node: dict, data: np.nda
     if data.size > _COMPRESS_ABOVE:
         options = {"compression": "gzip", "compression_opts": 1, "shuffle": data.dtype.kind != "U"}
     if data.dtype.kind == "U":
-        ds = parent.create_dataset(name, data=data.astype(object), dtype=_STR, **options)
+        ds = parent.create_dataset(name, data=data.astype(object), dtype=STR, **options)
     else:
         ds = parent.create_dataset(name, data=data, **options)
     units = node["units"]
-    ds.attrs.create("units", units if isinstance(units, str) else np.array(units, dtype=object), dtype=_STR)
+    ds.attrs.create("units", units if isinstance(units, str) else np.array(units, dtype=object), dtype=STR)
     if node["description"]:
-        ds.attrs.create("description", node["description"], dtype=_STR)
+        ds.attrs.create("description", node["description"], dtype=STR)
     for axis, names in enumerate(node["labels"] or ()):
         if names is not None:
-            ds.attrs.create(f"labels_{axis}", np.array(names, dtype=object), dtype=_STR)
+            ds.attrs.create(f"labels_{axis}", np.array(names, dtype=object), dtype=STR)
     ds.dims[0].attach_scale(scales["result"])
     taken: set = set()
     for axis in range(1, data.ndim):
         # every axis named, so netCDF readers need no phony dimensions
         labels = (node["labels"] or [None] * (data.ndim - 1))[axis - 1]
         ds.dims[axis].attach_scale(_axis_scale(root, scales, labels, data.shape[axis], taken))
-
-
-def _write_attr(h5obj, key: str, value) -> None:
-    if isinstance(value, str):
-        h5obj.attrs.create(key, value, dtype=_STR)
-    elif isinstance(value, (bool, np.bool_)):
-        h5obj.attrs.create(key, np.bool_(value))
-    else:
-        h5obj.attrs[key] = value
 
 
 # --- reading ---------------------------------------------------------------------------
@@ -457,7 +444,7 @@ class BatchFile:
         self.path = Path(path)
         try:
             with h5py.File(self.path, "r") as f:
-                self.attrs = {k: _attr(v) for k, v in f.attrs.items()}
+                self.attrs = {k: attr_value(v) for k, v in f.attrs.items()}
                 if self.attrs.get("kind") != "batch":
                     raise ResultFileError(f"{self.path}: not a graspcli batch file (no kind = batch attribute)")
                 if self.attrs.get("format_version") != FORMAT_VERSION:
@@ -503,7 +490,7 @@ def _read_index(g: h5py.Group) -> list[Entry]:
 
 
 def _read_stack(g: h5py.Group) -> Stack:
-    template = json.loads(_attr(g.attrs["template"]))
+    template = json.loads(attr_value(g.attrs["template"]))
     names = np.array(g["result"].asstr()[()], dtype=str)
     stack = Stack(template, names)
     n = len(names)
@@ -515,7 +502,7 @@ def _read_stack(g: h5py.Group) -> Stack:
         else:
             for key, kind in node["attrs"]:
                 if key in h5.attrs:
-                    value = _attr(h5.attrs[key])
+                    value = attr_value(h5.attrs[key])
                     stack.attrs[(path, key)] = np.array([value] * n, dtype=_ATTR_DTYPES[kind])
                 else:
                     ds = h5[f"@{key}"]
@@ -524,11 +511,3 @@ def _read_stack(g: h5py.Group) -> Stack:
     return stack
 
 
-def _attr(raw):
-    if isinstance(raw, bytes):
-        return raw.decode("utf-8")
-    if isinstance(raw, np.ndarray) and raw.ndim == 0:
-        raw = raw.item()
-    if isinstance(raw, np.generic):
-        return raw.item()
-    return raw

@@ -36,13 +36,13 @@ from graspcli.errors import ResultFileError
 from graspcli.io.atomic import replacing
 from graspcli.results import Array, Group
 
-__all__ = ["write_result", "read_result", "COMPRESS_ABOVE"]
+__all__ = ["write_result", "read_result", "COMPRESS_ABOVE", "memory_image", "write_attrs", "attr_value", "STR"]
 
 #: Arrays with more elements than this are stored gzip-compressed; smaller ones are not
 #: worth the chunking overhead and stay readable by the simplest HDF5 tools.
 COMPRESS_ABOVE = 1000
 
-_STR = h5py.string_dtype("utf-8")
+STR = _STR = h5py.string_dtype("utf-8")  # variable-length UTF-8, for every string graspcli writes
 _images = itertools.count()
 _DATA_KINDS = "biufcU"  # bool, int, uint, float, complex, unicode str
 
@@ -68,15 +68,22 @@ def write_result(root: Group, path: Union[str, Path]) -> None:
     if version != FORMAT_VERSION or isinstance(version, bool):
         raise ValueError(f"root attr format_version is {version!r}; this graspcli writes {FORMAT_VERSION}")
 
-    # built in memory, then written by one plain write: a full disk is an ordinary OSError
-    # (ENOSPC) and never an HDF5 failure half-way through its own writes and closes
-    name = f"graspcli-{os.getpid()}-{next(_images)}.h5"  # the in-memory file's name, unique per process
-    with h5py.File(name, "w", driver="core", backing_store=False, track_order=True) as f:
-        _write_group_contents(f, root, attrs, "/")
-        f.flush()
-        image = f.id.get_file_image()
+    image = memory_image(lambda f: _write_group_contents(f, root, attrs, "/"))
     with replacing(path) as tmp:
         tmp.write_bytes(image)
+
+
+def memory_image(fill) -> bytes:
+    """The bytes of an HDF5 file that ``fill(h5py.File)`` builds in memory (creation order kept).
+
+    Built in memory, then written by the caller in one plain write: a full disk is an ordinary
+    OSError (ENOSPC) and never an HDF5 failure half-way through its own writes and closes.
+    """
+    name = f"graspcli-{os.getpid()}-{next(_images)}.h5"  # the in-memory file's name, unique per process
+    with h5py.File(name, "w", driver="core", backing_store=False, track_order=True) as f:
+        fill(f)
+        f.flush()
+        return f.id.get_file_image()
 
 
 def read_result(path: Union[str, Path]) -> Group:
@@ -186,6 +193,11 @@ def _write_array(parent: h5py.Group, name: str, array: Array, where: str) -> Non
             ds.attrs.create(f"labels_{axis}", np.array(names, dtype=object), dtype=_STR)
 
 
+def write_attrs(h5obj: Union[h5py.Group, h5py.File], attrs: dict, where: str = "") -> None:
+    """Attributes as the format stores them: str as UTF-8, bool as numpy bool, numbers as-is."""
+    _write_attrs(h5obj, attrs, where)
+
+
 def _write_attrs(h5obj: Union[h5py.Group, h5py.File], attrs: dict, where: str) -> None:
     for key, value in attrs.items():
         if not isinstance(key, str) or not key:
@@ -265,6 +277,11 @@ def _read_array(ds: h5py.Dataset, where: str) -> Array:
         return Array(data, units, description, labels, dims)
     except ValueError as exc:
         raise ResultFileError(f"{where}: {exc}") from None
+
+
+def attr_value(raw: object, where: str = ""):
+    """An attribute as Python data (str, bool, int, float); ResultFileError for array values."""
+    return _attr_value(raw, where)
 
 
 def _attr_value(raw: object, where: str):
