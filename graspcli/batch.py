@@ -294,7 +294,7 @@ def _failed(task: SpecTask, status: str, message: str, start: float) -> Outcome:
                    sha256=_sha256(task.text))
 
 
-_scratch: list[str] = []  # the scratch folder a worker is writing in, for _exit_with_parent
+_scratch: list[str] = []  # the scratch folder a worker is writing in, for exit_with_parent
 
 
 def _result_bytes(root: Group) -> bytes:
@@ -318,10 +318,10 @@ def _init_local_worker() -> None:
     # what stops, so a worker finishes the spec it holds.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    _exit_with_parent()
+    exit_with_parent()
 
 
-def _exit_with_parent() -> None:
+def exit_with_parent() -> None:
     """End this worker as soon as the process that started it is gone (``kill -9`` of the
     coordinator): otherwise it would block for ever writing a result nobody reads, holding
     the batch's stdout and stderr open (a CI job waiting for them would hang).

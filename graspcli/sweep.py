@@ -50,7 +50,7 @@ FIELD_UNITS = {
     "kappa_object": "1/m", "kappa_finger": "1/m", "normal_force": "N", "tangential_force": "N",
     "stiffness": "N·m/rad or N/m", "damping": "N·m·s/rad or N·s/m", "mass": "kg", "tx": "m", "ty": "m",
     "rz": "rad", "r": "m", "r_g": "m", "alpha": "rad", "beta": "rad", "alpha_g": "rad", "beta_g": "rad",
-    "k_x": "N/m", "k_y": "N/m", "k_z": "N/m", "force": "N", "rolling_resistance": "m·s",
+    "k_x": "N/m", "k_y": "N/m", "k_z": "N/m", "force": "N", "rolling_resistance": "m·s", "mu": "1",
 }
 
 
@@ -321,7 +321,10 @@ def evaluate(spec: GraspSpec, doc: Document, analyzer: str, axes: list[Axis], po
     rows = [{t: float(points[i, k]) for k, axis in enumerate(axes) for t in axis.targets}
             for i in range(len(points))]
     if executor is None and jobs > 1 and len(rows) > 1:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
+        from graspcli.batch import exit_with_parent
+
+        # a worker ends itself once this process is gone (kill -9): no orphan computing for nobody
+        with ProcessPoolExecutor(max_workers=jobs, initializer=exit_with_parent) as pool:
             results = _run_chunks(pool, spec, doc, analyzer, rows, jobs)
     elif executor is not None:
         results = _run_chunks(executor, spec, doc, analyzer, rows, jobs)

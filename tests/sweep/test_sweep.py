@@ -184,3 +184,11 @@ def test_joint_stiffness_alone_can_be_swept_as_stacked_arrays(spec, data):
     assert vectorized
     # the paper: s = 1 N·m/rad makes one rolling eigenvalue negative, s = 10 is stable
     assert figs.verdict[0] == "unstable" and figs.verdict[-1] == "stable"
+
+
+def test_every_number_a_sweep_may_vary_has_its_units_and_friction_is_dimensionless():
+    from graspcli.sweep import field_units
+
+    assert field_units("contacts.mu") == "1"
+    assert field_units("planar.fingers[0].contact.kappa_object") == "1/m"
+    assert field_units("contact_dynamics.rolling_resistance") == "m·s"
