@@ -146,20 +146,6 @@ class Stack:
     def __len__(self) -> int:
         return len(self.names)
 
-    @classmethod
-    def from_trees(cls, names: Sequence[str], trees: Sequence[Group]) -> "Stack":
-        """Stack trees that share one template (the caller groups them, :func:`stacks_of`)."""
-        template = template_of(trees[0])
-        stack = cls(template, np.array(list(names), dtype=str))
-        for path, node in _walk_template(template):
-            if _is_array_template(node):
-                stack.arrays[path] = np.stack([np.asarray(_node(t, path).data) for t in trees])
-            else:
-                for key, kind in node["attrs"]:
-                    values = [_node(t, path).attrs[key] for t in trees]
-                    stack.attrs[(path, key)] = np.array(values, dtype=_ATTR_DTYPES[kind])
-        return stack
-
     def take(self, rows: Sequence[int]) -> "Stack":
         rows = np.asarray(rows, dtype=int)
         return Stack(self.template, self.names[rows], {p: a[rows] for p, a in self.arrays.items()},
@@ -199,10 +185,6 @@ _ATTR_DTYPES = {"bool": bool, "int": np.int64, "float": float, "complex": comple
 
 def _scalar(value):
     return value.item() if isinstance(value, np.generic) else value
-
-
-def _node(tree: Group, path: str):
-    return tree[path] if path else tree
 
 
 def _template_key(template: dict) -> str:

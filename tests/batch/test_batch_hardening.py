@@ -14,16 +14,14 @@ import time
 from pathlib import Path
 
 import h5py
-import pytest
 from rich.console import Console
 
 from batch_helpers import EXAMPLE1, INVALID, Lines, batch_results, graspcli_process, ok_lines, write_variants
 from fs_helpers import as_unprivileged, fill, small_tmpfs
+from proc_helpers import children, linux_only, running
 from graspcli import batch as batching
 from graspcli.cli import Environment, run
 from graspcli.io import atomic
-
-linux_only = pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="reads /proc to find the workers")
 
 
 def call(*argv: str):
@@ -31,29 +29,6 @@ def call(*argv: str):
                       stderr=Console(file=io.StringIO(), width=200, color_system=None))
     code = run(list(argv), env)
     return code, env.stdout.file.getvalue(), env.stderr.file.getvalue()
-
-
-def children(pid: int) -> list[int]:
-    out = []
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat") as fh:
-                    fields = fh.read().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid:
-                out.append(int(entry))
-    return out
-
-
-def running(pid: int) -> bool:
-    """Alive and not a zombie (an orphan's zombie waits for whoever adopted it)."""
-    try:
-        with open(f"/proc/{pid}/stat") as fh:
-            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
 
 
 @linux_only
