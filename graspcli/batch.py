@@ -243,13 +243,14 @@ class ChunkResult:
 def analyze_chunk(tasks: Sequence[SpecTask]) -> ChunkResult:
     """Analyze a few specs; never raises for a spec's failure (it is that spec's outcome).
 
-    Runs in a worker process. The results of the successful specs come back stacked by
-    structure (array operations, and far less to pickle than a tree per spec); with
-    ``per_spec`` each outcome carries its HDF5 file's bytes instead.
+    Runs in a worker process. The chunk's specs are loaded one by one and analyzed together
+    (:func:`graspcli.pipeline.analyze_many`: specs of the same structure as one stack). The
+    results of the successful specs come back stacked by structure (array operations, and far
+    less to pickle than a tree per spec); with ``per_spec`` each outcome carries its HDF5 file's
+    bytes instead.
     """
     outcomes, named = [], []
-    for task in tasks:
-        outcome, root = _analyze(task)
+    for outcome, root, task in _analyze_all(tasks):
         if root is not None:
             if task.per_spec:
                 outcome.data = _result_bytes(root)
@@ -261,32 +262,60 @@ def analyze_chunk(tasks: Sequence[SpecTask]) -> ChunkResult:
 
 def analyze_task(task: SpecTask) -> Outcome:
     """Analyze one spec into its HDF5 result file's bytes (the outcome's ``data``)."""
-    outcome, root = _analyze(task)
+    ((outcome, root, _),) = _analyze_all([task])
     if root is not None:
         outcome.data = _result_bytes(root)
     return outcome
 
 
-def _analyze(task: SpecTask) -> tuple[Outcome, Group | None]:
-    """The outcome of one spec and its result tree (None when it failed); never raises."""
+def _analyze_all(tasks: Sequence[SpecTask]) -> list[tuple[Outcome, Group | None, SpecTask]]:
+    """The outcome of each spec and its result tree (None when it failed); never raises.
+
+    A spec's ``wall_time_s`` is its own loading time plus an equal share of the stacked analysis.
+    """
+    loaded, out = [], {}
+    for task in tasks:
+        start = time.perf_counter()
+        try:
+            loaded.append((task, load_spec(task.source, text=task.text), time.perf_counter() - start))
+        except Exception as exc:
+            out[task.index] = (_failed(task, _status(exc), _message(exc), start), None, task)
     start = time.perf_counter()
     try:
-        spec = load_spec(task.source, text=task.text)
-        root = pipeline.analyze(spec)
-        prov = pipeline.provenance(spec, [task.command])
-        elapsed = time.perf_counter() - start
-        prov.attrs["wall_time_s"] = elapsed
-        prov.attrs["pid"] = os.getpid()
-        root.children["provenance"] = prov
-        rows = summary_rows(root)
-    except SpecError as exc:
-        return _failed(task, "invalid", str(exc), start), None
-    except NumericalError as exc:
-        return _failed(task, "numerical", str(exc), start), None
-    except Exception as exc:  # a bug: the batch goes on, the summary says what it was
-        return _failed(task, "error", f"internal error: {type(exc).__name__}: {exc}", start), None
-    return Outcome(task.index, "ok", rows, wall_time_s=elapsed, sha256=spec.sha256,
-                   version=str(root.attrs.get("graspcli_version", ""))), root
+        roots = pipeline.analyze_many([spec for _, spec, _ in loaded])
+    except Exception as exc:  # a bug outside the analyzers: every spec of the chunk says so
+        roots = [exc] * len(loaded)
+    share = (time.perf_counter() - start) / max(len(loaded), 1)
+    for (task, spec, load_s), root in zip(loaded, roots):
+        t0 = time.perf_counter()
+        try:
+            if isinstance(root, Exception):
+                raise root
+            prov = pipeline.provenance(spec, [task.command])
+            elapsed = load_s + share + (time.perf_counter() - t0)
+            prov.attrs["wall_time_s"] = elapsed
+            prov.attrs["pid"] = os.getpid()
+            root.children["provenance"] = prov
+            rows = summary_rows(root)
+        except Exception as exc:
+            outcome = _failed(task, _status(exc), _message(exc), t0)
+            outcome.wall_time_s += load_s + share
+            out[task.index] = (outcome, None, task)
+            continue
+        out[task.index] = (Outcome(task.index, "ok", rows, wall_time_s=elapsed, sha256=spec.sha256,
+                                   version=str(root.attrs.get("graspcli_version", ""))), root, task)
+    return [out[task.index] for task in tasks]
+
+
+def _status(exc: Exception) -> str:
+    return "invalid" if isinstance(exc, SpecError) else "numerical" if isinstance(exc, NumericalError) else "error"
+
+
+def _message(exc: Exception) -> str:
+    """What the summary says of a failure; a bug is named as one (the batch goes on)."""
+    if isinstance(exc, (SpecError, NumericalError)):
+        return str(exc)
+    return f"internal error: {type(exc).__name__}: {exc}"
 
 
 def _failed(task: SpecTask, status: str, message: str, start: float) -> Outcome:

@@ -11,12 +11,13 @@ import datetime as _dt
 import os
 import platform
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from graspcli import FORMAT_VERSION, __version__
-from graspcli.analyzers import ANALYZERS
+from graspcli.analyzers import ANALYZERS, stacked
 from graspcli.errors import NumericalError, SpecError
 from graspcli.results import Group
 from graspcli.spec.model import GraspSpec
@@ -40,7 +41,58 @@ def selected_analyses(spec: GraspSpec, names: tuple[str, ...] = ()) -> dict[str,
 
 
 def analyze(spec: GraspSpec, names: tuple[str, ...] = ()) -> Group:
-    """Run the analyzers on ``spec`` and return the root result tree (without provenance)."""
+    """Run the analyzers on ``spec`` and return the root result tree (without provenance).
+
+    The case P = 1 of :func:`analyze_many`: raises the spec's error (a SpecError located at its
+    line and column, or a NumericalError) instead of returning it.
+    """
+    (out,) = analyze_many([spec], names)
+    if isinstance(out, Exception):
+        raise out
+    return out
+
+
+def analyze_many(specs: Sequence[GraspSpec], names: tuple[str, ...] = ()) -> list[Group | Exception]:
+    """The root result tree of every spec, or the exception analyzing it raises (returned, not
+    raised: a SpecError located at its line and column, a NumericalError, or a bug's exception).
+
+    Each analyzer sees the specs that run it in stacks: those with the same options and the same
+    structure (the analyzer's ``stack_key``) go to its ``analyze_stack`` together, so a batch of
+    similar specs costs array operations (see :mod:`graspcli.analyzers`). A spec's error is that
+    of the first of its analyzers (in the spec's order) that fails, as running them one by one
+    would give; an unexpected exception of a stacked call is isolated by analyzing that stack's
+    specs one by one, so one spec's bug never fails another.
+    """
+    roots: list[Group | Exception] = []
+    plans: list[dict[str, dict]] = []
+    for spec in specs:
+        try:
+            plans.append(selected_analyses(spec, names))
+            roots.append(_root(spec))
+        except SpecError as exc:  # an analyzer the spec has no section for: no line to point at
+            plans.append({})
+            roots.append(exc)
+    results: list[dict[str, Group | Exception]] = [{} for _ in specs]
+    order = list(dict.fromkeys(name for plan in plans for name in plan))
+    for name in order:
+        module = ANALYZERS[name]
+        for members, options in _stacks(module, specs, plans, name):
+            for i, out in zip(members, _run_stack(module, name, [specs[i] for i in members], options)):
+                results[i][name] = locate(out, specs[i]) if isinstance(out, SpecError) else out
+    for i, plan in enumerate(plans):
+        if isinstance(roots[i], Exception):
+            continue
+        failed = next((results[i][n] for n in plan if isinstance(results[i][n], Exception)), None)
+        if failed is not None:
+            roots[i] = failed
+            continue
+        for n in plan:
+            roots[i].children[n] = results[i][n]
+    return roots
+
+
+def _root(spec: GraspSpec) -> Group:
+    """The root of a spec's result tree before the analyzers' groups: version, name, the spec."""
     root = Group(attrs={"graspcli_version": __version__, "format_version": FORMAT_VERSION, "name": spec.name})
     if spec.description:
         root.description = spec.description.strip()
@@ -53,15 +105,51 @@ def analyze(spec: GraspSpec, names: tuple[str, ...] = ()) -> Group:
         relative = os.path.relpath(path, os.path.dirname(spec.source) if spec.source not in ("", "-", "<stdin>") else ".")
         root.group("spec").attrs.update(urdf_file=Path(relative).as_posix(), urdf_sha256=sha)
         root.group("spec").add("urdf", np.array(text), "", "the URDF file hand.urdf named (urdf_file, relative to the spec)")
-    for name, options in selected_analyses(spec, names).items():
-        try:
-            root.children[name] = ANALYZERS[name].analyze(spec, options)
-        except SpecError as exc:
-            raise locate(exc, spec) from None
-        except (np.linalg.LinAlgError, FloatingPointError) as exc:
-            # e.g. an SVD that does not converge on absurd magnitudes: a numerical failure
-            raise NumericalError(f"{name}: {exc} (are the spec's magnitudes sensible?)") from None
     return root
+
+
+def _stacks(module, specs, plans, name) -> list[tuple[list[int], dict]]:
+    """The indices of the specs that run analyzer ``name``, grouped into stacks of the same
+    options and structure (in order of first appearance), each with its options."""
+    key_of = module.stack_key if stacked(module) else None
+    groups: dict[tuple, tuple[list[int], dict]] = {}
+    for i, plan in enumerate(plans):
+        if name not in plan:
+            continue
+        options = plan[name]
+        try:
+            structure = key_of(specs[i]) if key_of is not None else ("spec", i)
+        except Exception:  # a spec the key cannot describe is analyzed on its own (and fails there)
+            structure = ("spec", i)
+        key = (repr(sorted(options.items())), structure)
+        groups.setdefault(key, ([], options))[0].append(i)
+    return list(groups.values())
+
+
+def _run_stack(module, name: str, specs: list[GraspSpec], options: dict) -> list[Group | Exception]:
+    """``module.analyze_stack`` on specs of one structure, or ``analyze`` on each; every spec's
+    failure is its own (a stacked call that breaks is retried spec by spec)."""
+    if len(specs) > 1 and stacked(module):
+        try:
+            return [_numerical(name, out) if isinstance(out, Exception) else out
+                    for out in module.analyze_stack(specs, options)]
+        except Exception:  # isolate: whatever broke the stack is found (and kept) spec by spec
+            pass
+    out = []
+    for spec in specs:
+        try:
+            out.append(module.analyze(spec, options))
+        except Exception as exc:  # the spec's own outcome; analyze() raises it again, batch records it
+            out.append(_numerical(name, exc))
+    return out
+
+
+def _numerical(name: str, exc: Exception) -> Exception:
+    """A numerical breakdown (e.g. an SVD that does not converge on absurd magnitudes) as the
+    NumericalError the user sees; SpecErrors and NumericalErrors pass unchanged."""
+    if isinstance(exc, (np.linalg.LinAlgError, FloatingPointError)):
+        return NumericalError(f"{name}: {exc} (are the spec's magnitudes sensible?)")
+    return exc
 
 
 def locate(exc: SpecError, spec: GraspSpec) -> SpecError:

@@ -8,6 +8,16 @@ optionally ``sweep(spec, options, overrides) -> SweepFigures | None``, the vecto
 evaluation of a sweep (None: evaluate point by point). Analyzers compute; they never print or
 touch files.
 
+Stacks of specs: an analyzer that can analyze many specs as one stack of arrays has
+``stack_key(spec) -> Hashable`` (specs with equal keys have the same structure: finger, joint,
+contact counts and whatever else fixes its arrays' shapes and its result tree's layout) and
+``analyze_stack(specs, options) -> list[Group | Exception]``: for specs of one key and one set of
+options, exactly what ``analyze`` returns for each, or in its place the exception ``analyze``
+raises for it (SpecError with its field path, NumericalError). ``analyze(spec, options)`` is then
+``analyze_stack([spec], options)[0]`` (raised if it is an exception): one code path for one spec
+and for many. :func:`graspcli.pipeline.analyze_many` groups a batch's specs by key and options;
+an analyzer without ``analyze_stack`` is called spec by spec.
+
 The registry imports an analyzer's module the first time it is looked up, not before: a
 command that runs only the planar analyzers never pays for the others' imports (and their
 spec sections' or scipy's), which is most of a short command's start-up time.
@@ -31,6 +41,11 @@ class Analyzer(Protocol):
 
     def analyze(self, spec, options: dict) -> Group:
         """The analyzer's result group for ``spec`` with the given options (SI units)."""
+
+
+def stacked(module) -> bool:
+    """Whether an analyzer module analyzes stacks of specs (``stack_key`` and ``analyze_stack``)."""
+    return callable(getattr(module, "stack_key", None)) and callable(getattr(module, "analyze_stack", None))
 
 
 #: name → module of each analyzer, in registry order (graspcli.ANALYZER_NAMES is the same list)
