@@ -16,6 +16,7 @@ Sign conventions (reconstructed, see README "Conventions"):
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -54,26 +55,40 @@ class FingerInputs:
 
 
 def finger_inputs(finger: PlanarFinger, object_pose: np.ndarray, gravity: np.ndarray) -> FingerInputs:
-    """Evaluate one finger of the model at its initial state (batch shape ``()``)."""
-    fixed = [j.fixed for j in finger.joints]
-    frames = kin.chain_frames(finger.base, fixed)
-    tip_b = frames[-1] @ finger.tip
-    prismatic = np.array([j.kind == "prismatic" for j in finger.joints])
+    """Evaluate one finger of the model at its initial state (batch shape ``()``); the stack of
+    one of :func:`finger_inputs_stack`. ``object_pose`` is not needed (the contact frame is
+    given in the object frame) and kept for the callers' symmetry."""
+    stacked = finger_inputs_stack([finger], np.asarray(gravity, float)[None])
+    return dataclasses.replace(stacked, **{name: getattr(stacked, name)[0] for name in STACKED_INPUTS})
+
+
+#: The fields of :class:`FingerInputs` that carry the stack axis (``prismatic``, ``name`` do not).
+STACKED_INPUTS = ("J", "B", "p_o", "kappa_o", "kappa_f", "w", "stiffness", "tau_g", "S_g", "tip_in_object")
+
+
+def finger_inputs_stack(fingers: list[PlanarFinger], gravity: np.ndarray) -> FingerInputs:
+    """One finger of P grasps of one structure (same joint kinds) at its initial state, as one
+    stack (leading axis P); ``gravity`` (P, 2 or 3) m/s² in the base frame."""
+    P, N = len(fingers), len(fingers[0].joints)
+    fixed = [np.stack([f.joints[j].fixed for f in fingers]) for j in range(N)]
+    frames = kin.chain_frames(np.stack([f.base for f in fingers]), fixed)
+    tip_b = frames[..., -1, :, :] @ np.stack([f.tip for f in fingers])
+    prismatic = np.array([j.kind == "prismatic" for j in fingers[0].joints])
     J = kin.finger_jacobian(frames, tip_b, prismatic)
-    tip_o = finger.contact.fingertip_frame
+    tip_o = np.stack([f.contact.fingertip_frame for f in fingers])
     obj_in_tip = kin.inverse(tip_o)  # A_o^Lf
-    masses = np.array([j.mass for j in finger.joints])
-    coms = np.stack([j.com for j in finger.joints])
-    tau_g, S_g = gravity_joint_terms(frames, masses, coms, np.asarray(gravity, float)[:2], prismatic)
+    masses = np.array([[j.mass for j in f.joints] for f in fingers], float).reshape(P, N)
+    coms = np.array([[j.com for j in f.joints] for f in fingers], float).reshape(P, N, 2)
+    tau_g, S_g = gravity_joint_terms(frames, masses, coms, np.asarray(gravity, float)[..., :2], prismatic)
     return FingerInputs(
-        name=finger.name,
+        name=fingers[0].name,
         J=J,
         B=kin.twist_map(obj_in_tip),
         p_o=obj_in_tip[..., :2, 2],
-        kappa_o=np.asarray(finger.contact.kappa_object, float),
-        kappa_f=np.asarray(finger.contact.kappa_finger, float),
-        w=finger.contact.wrench,
-        stiffness=np.array([j.stiffness for j in finger.joints]),
+        kappa_o=np.array([f.contact.kappa_object for f in fingers], float),
+        kappa_f=np.array([f.contact.kappa_finger for f in fingers], float),
+        w=np.stack([f.contact.wrench for f in fingers]),
+        stiffness=np.array([[j.stiffness for j in f.joints] for f in fingers], float).reshape(P, N),
         prismatic=prismatic,
         tau_g=tau_g,
         S_g=S_g,
@@ -133,25 +148,27 @@ def gravity_joint_terms(frames: np.ndarray, masses: np.ndarray, coms: np.ndarray
 
     τ_g[k] = −Σ_{j≥k} m_j (v_k u1ᵀ g^{ik} + ω_k p_gj^{ik} × g^{ik}),
     S_g[k, l] = ω_min(k,l) c_max(k,l), c_l = Σ_{j≥l} m_j (ω_l p_gj^{il} − v_l u2)ᵀ g^{il},
-    where ``·^{ik}`` is expressed in joint frame ik. ``frames`` (..., N, 3, 3), ``masses`` (N,)
-    kg, ``coms`` (N, 2) m in their own joint frames, ``g_base`` (2,) m/s². Units N·m or N.
+    where ``·^{ik}`` is expressed in joint frame ik. ``frames`` (..., N, 3, 3), ``masses`` (..., N)
+    kg, ``coms`` (..., N, 2) m in their own joint frames, ``g_base`` (..., 2) m/s². Units N·m or N.
     """
     N = frames.shape[-3]
     omega = np.where(np.asarray(prismatic, bool), 0.0, 1.0)
     v = 1.0 - omega
-    com_h = np.concatenate([coms, np.ones((N, 1))], axis=-1)
-    com_b = np.einsum("...nij,nj->...ni", frames, com_h)[..., :2]  # link centres in base
+    coms = np.asarray(coms, float)
+    com_h = np.concatenate([coms, np.ones(coms.shape[:-1] + (1,))], axis=-1)
+    com_b = np.einsum("...nij,...nj->...ni", frames, com_h)[..., :2]  # link centres in base
+    masses, g_base = np.asarray(masses, float), np.asarray(g_base, float)
     tau = np.zeros(frames.shape[:-3] + (N,))
     c = np.zeros(frames.shape[:-3] + (N,))
     for k in range(N):
         Rk = frames[..., k, :2, :2]
         pk = frames[..., k, :2, 2]
-        g_k = np.einsum("...ji,j->...i", Rk, g_base)  # gravity in frame ik
+        g_k = np.einsum("...ji,...j->...i", Rk, g_base)  # gravity in frame ik
         rel = np.einsum("...ji,...nj->...ni", Rk, com_b[..., k:, :] - pk[..., None, :])  # p_gj^{ik}
-        m = masses[k:]
-        tau[..., k] = -np.einsum("n,...n->...", m, v[k] * g_k[..., 0][..., None]
+        m = masses[..., k:]
+        tau[..., k] = -np.einsum("...n,...n->...", m, v[k] * g_k[..., 0][..., None]
                                  + omega[k] * kin.cross2(rel, g_k[..., None, :]))
-        c[..., k] = np.einsum("n,...n->...", m, omega[k] * np.einsum("...ni,...i->...n", rel, g_k)
+        c[..., k] = np.einsum("...n,...n->...", m, omega[k] * np.einsum("...ni,...i->...n", rel, g_k)
                               - v[k] * g_k[..., 1][..., None])
     kk, ll = np.meshgrid(np.arange(N), np.arange(N), indexing="ij")
     S = omega[np.minimum(kk, ll)] * c[..., np.maximum(kk, ll)]
@@ -353,13 +370,14 @@ def object_wrench(mass, object_pose: np.ndarray, gravity: np.ndarray, com=None) 
 
     U_o = −m gᵀ p_c with the centre of mass p_c = p_o + R_o A_t(x, y) R(ζ) c, ``com`` = c (m, object
     frame; default the frame origin). With g_o = R_oᵀ g: G_o = (−m g_o, −m (c × g_o)), the weight's
-    force and moment with the sign of an energy gradient. ``mass`` (kg) may be a stack.
+    force and moment with the sign of an energy gradient. ``mass`` (kg), ``object_pose``,
+    ``gravity`` (m/s²) and ``com`` may be stacks.
 
     >>> object_wrench(0.5, np.eye(3), np.array([0.0, -10.0]), com=np.array([0.01, 0.0])).tolist()
     [-0.0, 5.0, 0.05]
     """
     R = object_pose[..., :2, :2]
-    g_o = np.einsum("...ji,j->...i", R, np.asarray(gravity, float)[:2])
+    g_o = np.einsum("...ji,...j->...i", R, np.asarray(gravity, float)[..., :2])
     c = np.zeros(2) if com is None else np.asarray(com, float)
     m = np.asarray(mass, float)[..., None]
     f = -m * g_o
@@ -371,17 +389,18 @@ def object_stiffness(mass, object_pose: np.ndarray, gravity: np.ndarray, com=Non
     """H_o = ∂²U_o/∂ε² of the object's weight (Appendix B.1): only H_o[ζ, ζ] = m g_oᵀ c (N·m/rad).
 
     Zero when the centre of mass is the object frame's origin (the paper's case); positive when
-    it hangs below the origin along gravity (a pendulum). ``mass`` (kg) may be a stack.
+    it hangs below the origin along gravity (a pendulum). ``mass`` (kg), ``object_pose``,
+    ``gravity`` (m/s²) and ``com`` may be stacks.
 
     >>> float(object_stiffness(0.5, np.eye(3), np.array([0.0, -10.0]), com=np.array([0.0, -0.01]))[2, 2])
     0.05
     """
     R = object_pose[..., :2, :2]
-    g_o = np.einsum("...ji,j->...i", R, np.asarray(gravity, float)[:2])
+    g_o = np.einsum("...ji,...j->...i", R, np.asarray(gravity, float)[..., :2])
     c = np.zeros(2) if com is None else np.asarray(com, float)
     m = np.asarray(mass, float)
-    H = np.zeros(np.broadcast_shapes(m.shape, g_o.shape[:-1]) + (3, 3))
-    H[..., 2, 2] = m * np.einsum("...i,i->...", g_o, c)
+    H = np.zeros(np.broadcast_shapes(m.shape, g_o.shape[:-1], c.shape[:-1]) + (3, 3))
+    H[..., 2, 2] = m * np.einsum("...i,...i->...", g_o, c)
     return H
 
 
@@ -408,8 +427,9 @@ def balanced(G: np.ndarray, fingers: list[FingerInputs], rtol: float) -> np.ndar
     largest contact distance for the moment), with the absolute floor of
     :mod:`graspcli.analyzers.tolerance`, batched over the leading shape."""
     force = np.max(np.stack(np.broadcast_arrays(*[tol.norm(fi.w[..., :2]) for fi in fingers])), axis=0)
-    reach = max(float(np.max(tol.norm(fi.tip_in_object[..., :2, 2]))) for fi in fingers)
-    moment = force * max(reach, 1e-12)
+    # each grasp of a stack judged by its own contacts' reach (a batch stacks different geometries)
+    reach = np.max(np.stack(np.broadcast_arrays(*[tol.norm(fi.tip_in_object[..., :2, 2]) for fi in fingers])), axis=0)
+    moment = force * np.maximum(reach, 1e-12)
     return (np.all(tol.within(np.abs(G[..., :2]), force[..., None], rtol), axis=-1)
             & tol.within(np.abs(G[..., 2]), moment, rtol))
 

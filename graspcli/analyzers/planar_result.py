@@ -8,6 +8,7 @@ and :mod:`graspcli.analyzers.eigen`.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -135,21 +136,79 @@ def planar_setup(spec, options: dict, contact: str, unbalanced_option: str | Non
     Raises SpecError when :func:`contact_model_checks` fail (before the reduction) or
     :func:`equilibrium_check` fails (after it, so that a numerical breakdown is reported first);
     ``unbalanced_option`` is the spec field that allows an unbalanced grasp, named in the message
-    (default ``analyses.<contact>.allow_unbalanced``).
+    (default ``analyses.<contact>.allow_unbalanced``). The stack of one of :func:`setup_stack`.
     """
-    grasp = spec.planar
-    inputs = [pl.finger_inputs(f, grasp.object_pose, spec.gravity) for f in grasp.fingers]
-    rej = Rejections(1)
-    contact_model_checks(rej, spec, inputs, contact)
-    _raise_first(rej, spec)
-    reds = [pl.reduce_finger(fi, contact) for fi in inputs]
-    G_o = pl.object_wrench(spec.object.mass, grasp.object_pose, spec.gravity, grasp.object_com)
+    setup, failures = setup_stack([spec], options, contact, unbalanced_option)
+    if failures[0] is not None:
+        raise failures[0]
+    return take_setup(setup, 0)
+
+
+def stack_key(spec) -> tuple:
+    """What fixes the shapes of a planar grasp's arrays, the layout of its result and the field
+    paths of its checks: each finger's name, contact path and joint kinds (specs with equal keys
+    are analyzed as one stack)."""
+    return (spec.planar.path,) + tuple((f.name, f.contact.path, tuple(j.kind for j in f.joints))
+                                       for f in spec.planar.fingers)
+
+
+def setup_stack(specs, options: dict, contact: str,
+                unbalanced_option: str | None = None) -> tuple[PlanarSetup | None, list | None]:
+    """:class:`PlanarSetup` of P specs of one :func:`stack_key` as one stack (leading axis P),
+    and each spec's failure (a SpecError or NumericalError as :func:`planar_setup` raises it
+    for that spec; None where it has none).
+
+    The checks are the single spec's, in its order: the contact model before the reduction, the
+    equilibrium after it. Where a reduction breaks down (singular J or U_tt) the stack has no
+    common setup: (None, [the error]) for one spec, (None, None) for several — analyze those
+    spec by spec, so every spec keeps its own outcome.
+    """
+    from graspcli.errors import NumericalError, SpecError
+
+    gravity = np.stack([np.asarray(s.gravity, float) for s in specs])
+    first = specs[0]
+    inputs = [pl.finger_inputs_stack([s.planar.fingers[i] for s in specs], gravity) for i in range(len(first.planar.fingers))]
+    rej = Rejections(len(specs))
+    contact_model_checks(rej, first, inputs, contact)
+    try:
+        reds = [pl.reduce_finger(fi, contact) for fi in inputs]
+    except NumericalError as exc:
+        if len(specs) > 1:
+            return None, None
+        found = rej.first()  # the contact model's complaint comes before the breakdown
+        return None, [exc if found is None else SpecError(found[1], file=first.source, path=found[0])]
+    mass = np.array([s.object.mass for s in specs], float)
+    pose = np.stack([s.planar.object_pose for s in specs])
+    com = np.stack([np.zeros(2) if s.planar.object_com is None else np.asarray(s.planar.object_com, float)
+                    for s in specs])
+    G_o = pl.object_wrench(mass, pose, gravity, com)
     G = pl.grasp_wrench(inputs, G_o)
-    balanced = equilibrium_check(rej, spec, inputs, G[None], options, contact, unbalanced_option)
-    _raise_first(rej, spec)
-    H_o = pl.object_stiffness(spec.object.mass, grasp.object_pose, spec.gravity, grasp.object_com)
+    balanced = equilibrium_check(rej, first, inputs, G, options, contact, unbalanced_option)
+    H_o = pl.object_stiffness(mass, pose, gravity, com)
     H = pl.grasp_stiffness(H_o, reds)
-    return PlanarSetup(inputs=inputs, reds=reds, G_o=G_o, H_o=H_o, G=G, H=H, balanced=bool(balanced[0]))
+    failures = [None] * len(specs)
+    for i in np.flatnonzero(~rej.valid):
+        failures[i] = SpecError(str(rej.messages[i]), file=specs[i].source, path=str(rej.paths[i]))
+    return PlanarSetup(inputs=inputs, reds=reds, G_o=G_o, H_o=H_o, G=G, H=H, balanced=balanced), failures
+
+
+def take_setup(setup: PlanarSetup, p: int) -> PlanarSetup:
+    """Grasp ``p`` of a stacked setup (stack shape ``()``), as a single spec's setup has it."""
+    return PlanarSetup(inputs=[take_inputs(fi, p) for fi in setup.inputs], reds=[take_reduction(r, p) for r in setup.reds],
+                       G_o=setup.G_o[p], H_o=setup.H_o[p], G=setup.G[p], H=setup.H[p], balanced=bool(setup.balanced[p]))
+
+
+def take_inputs(fi: pl.FingerInputs, p: int) -> pl.FingerInputs:
+    return dataclasses.replace(fi, **{name: getattr(fi, name)[p] for name in pl.STACKED_INPUTS})
+
+
+def take_reduction(red: pl.FingerReduction, p: int) -> pl.FingerReduction:
+    """Grasp ``p`` of a stacked reduction; ``dx_de`` comes along when it was computed on the stack."""
+    out = dataclasses.replace(red, T=red.T[p], U=red.U[p], Q=red.Q[p], H=red.H[p], G=red.G[p],
+                              info={k: v[p] for k, v in red.info.items()})
+    if "dx_de" in red.__dict__:
+        out.__dict__["dx_de"] = red.__dict__["dx_de"][p]
+    return out
 
 
 def _raise_first(rej: Rejections, spec) -> None:
@@ -187,8 +246,36 @@ def equilibrium_check(rej: Rejections, spec, inputs: list[pl.FingerInputs], G: n
     return balanced
 
 
-def grasp_result(spec, options: dict, contact: str, setup: PlanarSetup) -> Group:
-    """The grasp-level part of ``/sliding`` or ``/rolling``: G, H, eigen-results, fingers, verdict."""
+def analyze_stack(specs, options: dict, contact: str, finish) -> list[Group | Exception]:
+    """``/sliding`` or ``/rolling`` of P specs of one :func:`stack_key`, each spec's group or its
+    failure: the setup and the stability verdict (eqs. 34/46, 56) on the stack, each spec's
+    tree from its slice. ``finish(roots, specs, setup)`` adds the analyzer's own arrays from the
+    stacked setup (``roots[p]`` None where spec p failed)."""
+    setup, failures = setup_stack(specs, options, contact)
+    if setup is None and failures is None:  # a breakdown somewhere: each spec on its own
+        return [out for spec in specs for out in analyze_stack([spec], options, contact, finish)]
+    if setup is None:
+        return failures
+    gs = ps.grasp_stability(setup.H, specs[0].planar.fingers, setup.reds, options.get("eigen_rtol", 1e-9))
+    roots = [None if failures[p] is not None else
+             grasp_result(spec, options, contact, take_setup(setup, p), take_stability(gs, p))
+             for p, spec in enumerate(specs)]
+    finish(roots, specs, setup)
+    return [failures[p] if roots[p] is None else roots[p] for p in range(len(specs))]
+
+
+def take_stability(gs: ps.GraspStability, p: int) -> ps.GraspStability:
+    """Grasp ``p`` of a stacked verdict, with the 0-d arrays a single grasp's verdict has."""
+    parts = [ps.Part(label=q.label, matrix=q.matrix[p], units=q.units, eigenvalues=q.eigenvalues[p],
+                     verdict=q.verdict[p, ...], tolerance=q.tolerance[p, ...]) for q in gs.parts]
+    return ps.GraspStability(verdict=gs.verdict[p, ...], stable=gs.stable[p, ...], margin=gs.margin[p, ...],
+                             deciding=gs.deciding[p, ...], parts=parts)
+
+
+def grasp_result(spec, options: dict, contact: str, setup: PlanarSetup,
+                 gs: ps.GraspStability | None = None) -> Group:
+    """The grasp-level part of ``/sliding`` or ``/rolling``: G, H, eigen-results, fingers, verdict
+    (``gs``: the grasp's stability verdict when already judged on a stack)."""
     rtol = options.get("eigen_rtol", 1e-9)
     root = Group(description=("frictionless sliding contact (paper Sec. 3)" if contact == "sliding"
                               else "pure rolling contact (paper Sec. 4)"))
@@ -208,7 +295,7 @@ def grasp_result(spec, options: dict, contact: str, setup: PlanarSetup) -> Group
         add_eigen(wg, pl.weighted_stiffness(setup.H, options["weights"]), rtol,
                   units_h="J per (unit of ε')²", units_lam="J per (unit of ε')²",
                   units_v="1 (unit vectors over ε' = M⁻¹ ε)")
-    gs = ps.grasp_stability(setup.H, spec.planar.fingers, setup.reds, rtol)
+    gs = gs if gs is not None else ps.grasp_stability(setup.H, spec.planar.fingers, setup.reds, rtol)
     root.attrs.update(equilibrium=setup.balanced, stiffness_verdict=grasp.attrs["verdict"],
                       stiffness_margin=float(gs.parts[0].eigenvalues[-1]),
                       eigen_tolerance=grasp.attrs["eigen_tolerance"], deciding=str(gs.deciding[()]))

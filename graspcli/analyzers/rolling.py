@@ -57,30 +57,51 @@ def difference(fi: pl.FingerInputs, rolling: pl.FingerReduction | None = None) -
 
 
 def analyze(spec, options: dict) -> Group:
-    """Analyze ``spec.planar`` under pure rolling contact; returns the ``/rolling`` group."""
-    setup = pr.planar_setup(spec, options, CONTACT)
-    root = pr.grasp_result(spec, options, CONTACT, setup)
-    H_fd_total = np.zeros((3, 3))
-    for finger, fi, red in zip(spec.planar.fingers, setup.inputs, setup.reds):
-        fg = root["fingers"][finger.name]
-        eff = fg.group("effects", "parameter effects (eqs. 60–61)")
+    """Analyze ``spec.planar`` under pure rolling contact; returns the ``/rolling`` group (the
+    stack of one of :func:`analyze_stack`)."""
+    (out,) = analyze_stack([spec], options)
+    if isinstance(out, Exception):
+        raise out
+    return out
+
+
+stack_key = pr.stack_key
+
+
+def analyze_stack(specs, options: dict) -> list[Group | Exception]:
+    """``/rolling`` of P specs of one :func:`stack_key`: each spec's group, or its failure."""
+    return pr.analyze_stack(specs, options, CONTACT, _add_effects)
+
+
+def _add_effects(roots: list, specs, setup: pr.PlanarSetup) -> None:
+    """Each finger's parameter effects (eqs. 60–61) and sliding/rolling difference (eqs. 62–63),
+    computed on the stack, into each spec's group; Σ_i H_i^fd into the grasp group."""
+    H_fd_total = np.zeros(setup.H.shape)
+    for i, (fi, red) in enumerate(zip(setup.inputs, setup.reds)):
         b = effects(red)
-        fx = fi.w[..., 0]
-        eff.add("b_kappa", b["b_kappa"], np.array(["1", "1", "m/rad"]),
-                labels=(pr.POSE_LABELS,), description="b_κ: ∂H_i/∂κ_o = ∂H_i/∂κ_f = f_x b bᵀ (eq. 60b)")
-        eff.add("b_stiffness", b["b_stiffness"], pr.effect_units(finger, fi.n_joints),
-                labels=(pr.joint_labels(fi), pr.POSE_LABELS), description="row j: b_s,j, ∂H_i/∂s_j = b bᵀ (eq. 61b)")
-        eff.add("dH_dkappa", fx * np.einsum("...i,...j->...ij", b["b_kappa"], b["b_kappa"]),
-                "N (per 1/m): as the stiffness entries × m", "f_x b_κ b_κᵀ")
+        fx = fi.w[..., 0, None, None]
+        dH = fx * np.einsum("...i,...j->...ij", b["b_kappa"], b["b_kappa"])
         d = difference(fi, red)
-        dg = fg.group("difference", "rolling minus sliding (eqs. 62–63), H with f_y = 0")
-        dg.add("wrench", d["G_fd"], WRENCH_UNITS, "G^fd = f_y W u2 (eq. 62)")
-        dg.add("stiffness", d["H_fd"], stiffness_units(), "H^fd = H^fr − H^fs (eq. 63a); ⪰ 0 where the sliding conditions (34) hold")
-        dg.add("c_fd", d["c_fd"], "N/m", "1 / (r_t U_tt⁻¹ r_tᵀ) = det Σ / (zᵀ Σ z) (eq. 63a)")
-        dg.add("b_fd", d["b_fd"], np.array(["1", "1", "m/rad"]), "Q^fs (1, 1, 0…)ᵀ (eq. 63b)")
         H_fd_total = H_fd_total + d["H_fd"]
-    root["grasp"].add("difference", H_fd_total, stiffness_units(), "Σ_i H_i^fd: rolling minus sliding stiffness")
-    return root
+        for p, root in enumerate(roots):
+            if root is None:
+                continue
+            finger = specs[p].planar.fingers[i]
+            fg = root["fingers"][finger.name]
+            eff = fg.group("effects", "parameter effects (eqs. 60–61)")
+            eff.add("b_kappa", b["b_kappa"][p], np.array(["1", "1", "m/rad"]),
+                    labels=(pr.POSE_LABELS,), description="b_κ: ∂H_i/∂κ_o = ∂H_i/∂κ_f = f_x b bᵀ (eq. 60b)")
+            eff.add("b_stiffness", b["b_stiffness"][p], pr.effect_units(finger, fi.n_joints),
+                    labels=(pr.joint_labels(fi), pr.POSE_LABELS), description="row j: b_s,j, ∂H_i/∂s_j = b bᵀ (eq. 61b)")
+            eff.add("dH_dkappa", dH[p], "N (per 1/m): as the stiffness entries × m", "f_x b_κ b_κᵀ")
+            dg = fg.group("difference", "rolling minus sliding (eqs. 62–63), H with f_y = 0")
+            dg.add("wrench", d["G_fd"][p], WRENCH_UNITS, "G^fd = f_y W u2 (eq. 62)")
+            dg.add("stiffness", d["H_fd"][p], stiffness_units(), "H^fd = H^fr − H^fs (eq. 63a); ⪰ 0 where the sliding conditions (34) hold")
+            dg.add("c_fd", d["c_fd"][p], "N/m", "1 / (r_t U_tt⁻¹ r_tᵀ) = det Σ / (zᵀ Σ z) (eq. 63a)")
+            dg.add("b_fd", d["b_fd"][p], np.array(["1", "1", "m/rad"]), "Q^fs (1, 1, 0…)ᵀ (eq. 63b)")
+    for p, root in enumerate(roots):
+        if root is not None:
+            root["grasp"].add("difference", H_fd_total[p], stiffness_units(), "Σ_i H_i^fd: rolling minus sliding stiffness")
 
 
 def sweep(spec, options: dict, overrides: dict):

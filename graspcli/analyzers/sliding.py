@@ -25,24 +25,42 @@ def effects(red) -> dict[str, np.ndarray]:
 
 
 def analyze(spec, options: dict) -> Group:
-    """Analyze ``spec.planar`` under frictionless sliding contact; returns the ``/sliding`` group."""
-    setup = pr.planar_setup(spec, options, CONTACT)
-    root = pr.grasp_result(spec, options, CONTACT, setup)
-    for finger, fi, red in zip(spec.planar.fingers, setup.inputs, setup.reds):
-        eff = root["fingers"][finger.name].group("effects", "parameter effects (eqs. 57–59)")
+    """Analyze ``spec.planar`` under frictionless sliding contact; returns the ``/sliding`` group
+    (the stack of one of :func:`analyze_stack`)."""
+    (out,) = analyze_stack([spec], options)
+    if isinstance(out, Exception):
+        raise out
+    return out
+
+
+stack_key = pr.stack_key
+
+
+def analyze_stack(specs, options: dict) -> list[Group | Exception]:
+    """``/sliding`` of P specs of one :func:`stack_key`: each spec's group, or its failure."""
+    return pr.analyze_stack(specs, options, CONTACT, _add_effects)
+
+
+def _add_effects(roots: list, specs, setup: pr.PlanarSetup) -> None:
+    """Each finger's parameter effects (eqs. 57–59), computed on the stack, into each spec's group."""
+    for i, (fi, red) in enumerate(zip(setup.inputs, setup.reds)):
         b = effects(red)
-        fx = fi.w[..., 0]
-        eff.add("b_kappa_object", b["b_kappa_object"], np.array(["1", "1", "m/rad"]),
-                labels=(pr.POSE_LABELS,), description="b_κo: ∂H_i/∂κ_o = f_x b bᵀ (eq. 58a)")
-        eff.add("b_kappa_finger", b["b_kappa_finger"], np.array(["1", "1", "m/rad"]),
-                labels=(pr.POSE_LABELS,), description="b_κf: ∂H_i/∂κ_f = f_x b bᵀ (eq. 58b)")
-        eff.add("b_stiffness", b["b_stiffness"], pr.effect_units(finger, fi.n_joints),
-                labels=(pr.joint_labels(fi), pr.POSE_LABELS), description="row j: b_s,j, ∂H_i/∂s_j = b bᵀ (eq. 59)")
-        eff.add("dH_dkappa_object", fx * np.einsum("...i,...j->...ij", b["b_kappa_object"], b["b_kappa_object"]),
-                "N (per 1/m): as the stiffness entries × m", "f_x b_κo b_κoᵀ")
-        eff.add("dH_dkappa_finger", fx * np.einsum("...i,...j->...ij", b["b_kappa_finger"], b["b_kappa_finger"]),
-                "N (per 1/m): as the stiffness entries × m", "f_x b_κf b_κfᵀ")
-    return root
+        fx = fi.w[..., 0, None, None]
+        dH_o = fx * np.einsum("...i,...j->...ij", b["b_kappa_object"], b["b_kappa_object"])
+        dH_f = fx * np.einsum("...i,...j->...ij", b["b_kappa_finger"], b["b_kappa_finger"])
+        for p, root in enumerate(roots):
+            if root is None:
+                continue
+            finger = specs[p].planar.fingers[i]
+            eff = root["fingers"][finger.name].group("effects", "parameter effects (eqs. 57–59)")
+            eff.add("b_kappa_object", b["b_kappa_object"][p], np.array(["1", "1", "m/rad"]),
+                    labels=(pr.POSE_LABELS,), description="b_κo: ∂H_i/∂κ_o = f_x b bᵀ (eq. 58a)")
+            eff.add("b_kappa_finger", b["b_kappa_finger"][p], np.array(["1", "1", "m/rad"]),
+                    labels=(pr.POSE_LABELS,), description="b_κf: ∂H_i/∂κ_f = f_x b bᵀ (eq. 58b)")
+            eff.add("b_stiffness", b["b_stiffness"][p], pr.effect_units(finger, fi.n_joints),
+                    labels=(pr.joint_labels(fi), pr.POSE_LABELS), description="row j: b_s,j, ∂H_i/∂s_j = b bᵀ (eq. 59)")
+            eff.add("dH_dkappa_object", dH_o[p], "N (per 1/m): as the stiffness entries × m", "f_x b_κo b_κoᵀ")
+            eff.add("dH_dkappa_finger", dH_f[p], "N (per 1/m): as the stiffness entries × m", "f_x b_κf b_κfᵀ")
 
 
 def sweep(spec, options: dict, overrides: dict):
