@@ -72,37 +72,46 @@ def variants(n: int) -> list[tuple[str, str]]:
 
 
 def stage_profile(texts: list[tuple[str, str]]) -> dict[str, float]:
-    """Seconds per spec of each stage a worker goes through, in this process (one core)."""
+    """Seconds per spec of each stage a worker goes through, in this process (one core): each
+    spec read, validated and built, then chunks of ``MAX_CHUNK`` specs (in the batch's order)
+    analyzed together as the workers do (:func:`graspcli.pipeline.analyze_many`)."""
     sys.path.insert(0, str(ROOT))
     from graspcli import pipeline
-    from graspcli.batch import summary_rows
+    from graspcli.batch import MAX_CHUNK, summary_rows
     from graspcli.io import batchfile
     from graspcli.spec.build import Builder
     from graspcli.spec.load import parse_yaml
     from graspcli.spec.schema import validate_document
 
-    stages = dict.fromkeys(["YAML with positions", "schema", "model", "analyzers", "provenance + summary row",
-                            "stacking", "results.h5 (write)"], 0.0)
+    texts = sorted(texts)  # the batch's discovery order: specs of one kind side by side
+    stages = dict.fromkeys(["YAML with positions", "schema", "model", "analyzers (stacked by chunk)",
+                            "provenance + summary row", "stacking", "results.h5 (write)"], 0.0)
     named = []
     for k in range(2):  # the first pass pays the imports and the schema compilation
         stages = dict.fromkeys(stages, 0.0)
         named = []
-        for name, text in texts:
-            t0 = time.perf_counter()
-            doc = parse_yaml(text, name)
-            t1 = time.perf_counter()
-            validate_document(doc, name)
-            t2 = time.perf_counter()
-            spec = Builder(doc, name).spec(text)
+        for c in range(0, len(texts), MAX_CHUNK):
+            specs = []
+            for name, text in texts[c:c + MAX_CHUNK]:
+                t0 = time.perf_counter()
+                doc = parse_yaml(text, name)
+                t1 = time.perf_counter()
+                validate_document(doc, name)
+                t2 = time.perf_counter()
+                specs.append(Builder(doc, name).spec(text))
+                t3 = time.perf_counter()
+                for stage, dt in zip(stages, (t1 - t0, t2 - t1, t3 - t2)):
+                    stages[stage] += dt
             t3 = time.perf_counter()
-            root = pipeline.analyze(spec)
+            roots = pipeline.analyze_many(specs)
             t4 = time.perf_counter()
-            root.children["provenance"] = pipeline.provenance(spec, ["bench"])
-            summary_rows(root)
+            for spec, root in zip(specs, roots):
+                root.children["provenance"] = pipeline.provenance(spec, ["bench"])
+                summary_rows(root)
+                named.append((spec.source, root))
             t5 = time.perf_counter()
-            named.append((name, root))
-            for stage, dt in zip(stages, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)):
-                stages[stage] += dt
+            stages["analyzers (stacked by chunk)"] += t4 - t3
+            stages["provenance + summary row"] += t5 - t4
     t0 = time.perf_counter()
     stacks = batchfile.stacks_of(named)
     t1 = time.perf_counter()

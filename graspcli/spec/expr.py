@@ -31,6 +31,8 @@ True
 
 from __future__ import annotations
 
+import functools
+
 import math
 import re
 
@@ -186,34 +188,42 @@ def parse_quantity(value, kind: str | None = None) -> float:
         except OverflowError:
             raise ExpressionError(f"number too large: {str(value)[:20]}…") from None
     elif isinstance(value, str):
-        if len(value) > MAX_EXPRESSION_LENGTH:
-            raise ExpressionError(f"expression longer than {MAX_EXPRESSION_LENGTH:,} characters (the limit): "
-                                  f"{value[:40]!r}…")
-        toks = _tokens(value)
-        factor = 1.0
-        allowed = UNITS.get(kind or "", {})
-        if toks and toks[-1][0] == "name" and toks[-1][1] not in ("pi", "atan2", *FUNCTIONS):
-            unit = toks[-1][1]
-            if unit not in allowed:
-                hint = f" (allowed units: {', '.join(allowed)})" if allowed else " (this field takes no unit: SI)"
-                raise ExpressionError(f"unknown unit {unit!r} in {value!r}{hint}")
-            factor = allowed[unit]
-            toks = toks[:-1]
-        if not toks:
-            raise ExpressionError(f"expected a number or expression, got {value!r}")
-        p = _Parser(toks, value)
-        try:
-            v = p.expr()
-        except (OverflowError, ValueError) as exc:
-            if isinstance(exc, ExpressionError):
-                raise
-            raise ExpressionError(f"number too large in {value[:40]!r}") from None
-        if p.i != len(toks):
-            p.misplaced_unit(*toks[p.i])
-            raise ExpressionError(f"unexpected {toks[p.i][1]!r} in {value!r}")
-        v *= factor
+        v = _expression(value, kind)
     else:
         raise ExpressionError(f"expected a number or an expression string, got {type(value).__name__}")
     if not math.isfinite(v):
         raise ExpressionError(f"expected a finite number, got {value!r}")
+    return v
+
+
+@functools.lru_cache(maxsize=4096)
+def _expression(value: str, kind: str | None) -> float:
+    """The value of one expression string in SI units (a batch of specs repeats the same few
+    texts — "pi/6", "20 mm" — so each is parsed once per process; errors are not kept)."""
+    if len(value) > MAX_EXPRESSION_LENGTH:
+        raise ExpressionError(f"expression longer than {MAX_EXPRESSION_LENGTH:,} characters (the limit): "
+                              f"{value[:40]!r}…")
+    toks = _tokens(value)
+    factor = 1.0
+    allowed = UNITS.get(kind or "", {})
+    if toks and toks[-1][0] == "name" and toks[-1][1] not in ("pi", "atan2", *FUNCTIONS):
+        unit = toks[-1][1]
+        if unit not in allowed:
+            hint = f" (allowed units: {', '.join(allowed)})" if allowed else " (this field takes no unit: SI)"
+            raise ExpressionError(f"unknown unit {unit!r} in {value!r}{hint}")
+        factor = allowed[unit]
+        toks = toks[:-1]
+    if not toks:
+        raise ExpressionError(f"expected a number or expression, got {value!r}")
+    p = _Parser(toks, value)
+    try:
+        v = p.expr()
+    except (OverflowError, ValueError) as exc:
+        if isinstance(exc, ExpressionError):
+            raise
+        raise ExpressionError(f"number too large in {value[:40]!r}") from None
+    if p.i != len(toks):
+        p.misplaced_unit(*toks[p.i])
+        raise ExpressionError(f"unexpected {toks[p.i][1]!r} in {value!r}")
+    v *= factor
     return v

@@ -16,6 +16,8 @@ child link's frame is the joint frame moved by the joint. Lengths m, angles rad.
 
 from __future__ import annotations
 
+import functools
+
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -126,7 +128,16 @@ def read_urdf(path: Path, shown: str) -> Robot:
 
 
 def parse_urdf(data: bytes, file: str) -> Robot:
-    """The kinematic tree of URDF text (bytes); SpecError (exit 2) for anything hostile or broken."""
+    """The kinematic tree of URDF text (bytes); SpecError (exit 2) for anything hostile or broken.
+
+    A batch of specs naming one hand parses its file once per process: the tree of the same
+    bytes under the same name is kept (it is read-only; the few most recent files).
+    """
+    return _parse_urdf(bytes(data), file)
+
+
+@functools.lru_cache(maxsize=8)
+def _parse_urdf(data: bytes, file: str) -> Robot:
     import defusedxml
     import defusedxml.ElementTree as DET
 
