@@ -169,27 +169,49 @@ def setup_stack(specs, options: dict, contact: str,
     first = specs[0]
     inputs = [pl.finger_inputs_stack([s.planar.fingers[i] for s in specs], gravity) for i in range(len(first.planar.fingers))]
     rej = Rejections(len(specs))
-    contact_model_checks(rej, first, inputs, contact)
+    mass = np.array([s.object.mass for s in specs], float)
+    pose = np.stack([s.planar.object_pose for s in specs])
+    com = np.stack([np.zeros(2) if s.planar.object_com is None else np.asarray(s.planar.object_com, float)
+                    for s in specs])
     try:
-        reds = [pl.reduce_finger(fi, contact) for fi in inputs]
+        setup = judge_stack(first, inputs, (mass, pose, gravity, com), options, contact, rej, unbalanced_option)
     except NumericalError as exc:
         if len(specs) > 1:
             return None, None
         found = rej.first()  # the contact model's complaint comes before the breakdown
         return None, [exc if found is None else SpecError(found[1], file=first.source, path=found[0])]
-    mass = np.array([s.object.mass for s in specs], float)
-    pose = np.stack([s.planar.object_pose for s in specs])
-    com = np.stack([np.zeros(2) if s.planar.object_com is None else np.asarray(s.planar.object_com, float)
-                    for s in specs])
-    G_o = pl.object_wrench(mass, pose, gravity, com)
-    G = pl.grasp_wrench(inputs, G_o)
-    balanced = equilibrium_check(rej, first, inputs, G, options, contact, unbalanced_option)
-    H_o = pl.object_stiffness(mass, pose, gravity, com)
-    H = pl.grasp_stiffness(H_o, reds)
     failures = [None] * len(specs)
     for i in np.flatnonzero(~rej.valid):
         failures[i] = SpecError(str(rej.messages[i]), file=specs[i].source, path=str(rej.paths[i]))
-    return PlanarSetup(inputs=inputs, reds=reds, G_o=G_o, H_o=H_o, G=G, H=H, balanced=balanced), failures
+    return setup, failures
+
+
+def judge_stack(spec, inputs: list[pl.FingerInputs], weight: tuple, options: dict, contact: str,
+                rej: Rejections, unbalanced_option: str | None = None, strict: bool = True) -> PlanarSetup:
+    """The grasp's checks and numbers on a stack of P points — specs of a batch or points of a
+    sweep alike: the contact model (no tangential force under sliding), the finger reductions
+    (eqs. 37–41 / 51–54), G_o and G (eq. 56a), the equilibrium, H_o and H (eq. 56b).
+
+    ``spec``: one spec of the stack (field paths, finger names); ``inputs``: each finger's
+    stacked inputs; ``weight``: (mass kg, object pose, gravity m/s², centre of mass m), each
+    stacked or shared; failures are recorded in ``rej`` (first one per point). ``strict``: a
+    singular reduction raises NumericalError (analyze); else it is NaN at those points only
+    (sweeps), where the equilibrium is not judged.
+    """
+    mass, pose, gravity, com = weight
+    contact_model_checks(rej, spec, inputs, contact)
+    reds = [pl.reduce_finger(fi, contact, strict=strict) for fi in inputs]
+    H_o = pl.object_stiffness(mass, pose, gravity, com)
+    H = pl.grasp_stiffness(H_o, reds)
+    P = len(rej.messages)
+    H = np.broadcast_to(H, (P, 3, 3))
+    G_o = pl.object_wrench(mass, pose, gravity, com)
+    G = np.broadcast_to(pl.grasp_wrench(inputs, G_o), (P, 3))
+    singular = ~np.all(np.isfinite(H), axis=(-1, -2))
+    balanced = equilibrium_check(rej, spec, inputs, G, options, contact, unbalanced_option,
+                                 skip=rej.valid & singular if np.any(singular) else None)
+    return PlanarSetup(inputs=inputs, reds=reds, G_o=np.broadcast_to(G_o, (P, 3)), H_o=np.broadcast_to(H_o, (P, 3, 3)),
+                       G=G, H=H, balanced=balanced)
 
 
 def take_setup(setup: PlanarSetup, p: int) -> PlanarSetup:

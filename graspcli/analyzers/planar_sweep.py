@@ -76,15 +76,12 @@ def sweep_figures(spec, options: dict, contact: str, overrides: dict[str, np.nda
         planar_spec.contact_checks(rej, f.contact.path, np.broadcast_to(fi.kappa_o, (n,)),
                                    np.broadcast_to(fi.kappa_f, (n,)))
         rej.check(fn > 0, f"{f.contact.path}.normal_force", bound_message(fn, gt=0))
-    pr.contact_model_checks(rej, spec, inputs, contact)
     inputs = [dataclasses.replace(fi, kappa_o=np.broadcast_to(fi.kappa_o, (n,))) for fi in inputs]
-    reds = [pl.reduce_finger(fi, contact, strict=False) for fi in inputs]
-    H = np.broadcast_to(pl.grasp_stiffness(
-        pl.object_stiffness(spec.object.mass, grasp.object_pose, spec.gravity, grasp.object_com), reds), (n, 3, 3))
+    com = np.zeros(2) if grasp.object_com is None else grasp.object_com
+    setup = pr.judge_stack(spec, inputs, (spec.object.mass, grasp.object_pose, spec.gravity, com), options,
+                           contact, rej, strict=False)
+    H, reds = setup.H, setup.reds
     singular = ~np.all(np.isfinite(H), axis=(-1, -2))
-    G_o = pl.object_wrench(spec.object.mass, grasp.object_pose, spec.gravity, grasp.object_com)
-    G = np.broadcast_to(pl.grasp_wrench(inputs, G_o), (n, 3))
-    pr.equilibrium_check(rej, spec, inputs, G, options, contact, skip=rej.valid & singular)
     valid = rej.valid
     for f, red in zip(grasp.fingers, reds):  # the first singular finger names the failure, as analyze does
         rej.check(~(valid & ~np.all(np.isfinite(red.H), axis=(-1, -2))), "",
