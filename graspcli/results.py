@@ -14,6 +14,8 @@ matrix on (x, y, ζ) has N/m, N/rad and N·m/rad entries).
 
 from __future__ import annotations
 
+import functools
+
 from dataclasses import dataclass, field
 from typing import Iterator, Union
 
@@ -45,15 +47,25 @@ class Array:
                 raise ValueError(f"dims {dims} do not fit data of {self.data.ndim} dimension(s)")
             self.dims = dims if any(d is not None for d in dims) else None
         if self.labels is not None:
-            labels = tuple(None if a is None else tuple(str(x) for x in a) for a in self.labels)
-            if len(labels) != self.data.ndim or any(
-                    a is not None and len(a) != n for a, n in zip(labels, self.data.shape)):
-                raise ValueError(f"labels {labels} do not fit data of shape {self.data.shape}")
-            self.labels = labels if any(a is not None for a in labels) else None
+            try:
+                labels = _labels(self.labels, self.data.shape)
+            except TypeError:  # unhashable (e.g. arrays of names): normalised without the cache
+                labels = _labels.__wrapped__(self.labels, self.data.shape)
+            self.labels = labels
         if not isinstance(self.units, str):
             self.units = np.asarray(self.units, dtype=str)
             if self.units.shape != self.data.shape:
                 raise ValueError(f"units shape {self.units.shape} != data shape {self.data.shape}")
+
+
+@functools.lru_cache(maxsize=1024)
+def _labels(labels: tuple, shape: tuple) -> tuple | None:
+    """Axis labels as tuples of str that fit ``shape`` (None if no axis has any); a result tree
+    repeats the same few label sets thousands of times in a batch, so each is checked once."""
+    out = tuple(None if a is None else tuple(str(x) for x in a) for a in labels)
+    if len(out) != len(shape) or any(a is not None and len(a) != n for a, n in zip(out, shape)):
+        raise ValueError(f"labels {out} do not fit data of shape {shape}")
+    return out if any(a is not None for a in out) else None
 
 
 @dataclass
@@ -132,11 +144,17 @@ WRENCH_UNITS = np.array(["N", "N", "N·m"])
 
 
 def stiffness_units(row_units=POSE_UNITS, col_units=POSE_UNITS, energy: str = "J") -> np.ndarray:
-    """Units of the Hessian of an energy over coordinates with the given units.
+    """Units of the Hessian of an energy over coordinates with the given units (a read-only
+    array: the same few are asked for thousands of times in a batch).
 
     >>> stiffness_units().tolist()[0], stiffness_units().tolist()[2]
     (['N/m', 'N/m', 'N/rad'], ['N/rad', 'N/rad', 'N·m/rad'])
     """
+    return _stiffness_units(tuple(str(u) for u in row_units), tuple(str(u) for u in col_units), energy)
+
+
+@functools.lru_cache(maxsize=64)
+def _stiffness_units(row_units: tuple, col_units: tuple, energy: str) -> np.ndarray:
     def entry(a: str, b: str) -> str:
         if a == "m" and b == "m":
             return "N/m"
@@ -146,4 +164,6 @@ def stiffness_units(row_units=POSE_UNITS, col_units=POSE_UNITS, energy: str = "J
             return "N·m/rad"
         return f"{energy}/({a}·{b})"
 
-    return np.array([[entry(a, b) for b in col_units] for a in row_units])
+    out = np.array([[entry(a, b) for b in col_units] for a in row_units])
+    out.flags.writeable = False
+    return out
