@@ -3,7 +3,8 @@
 Roles:
 
 * **workers** run :func:`analyze_chunk` on a few specs at a time: spec text →
-  :func:`graspcli.spec.load_spec` → :func:`graspcli.pipeline.analyze` + provenance → the
+  :func:`graspcli.spec.load_spec` (each spec) → :func:`graspcli.pipeline.analyze_many` (the
+  chunk's specs of one structure analyzed as one stack per analyzer) + provenance → the
   result trees stacked by structure (:class:`graspcli.io.batchfile.Stack`), or with
   ``per_spec`` the bytes of one HDF5 result file per spec (written with
   :func:`graspcli.io.hdf5.write_result` into a private scratch folder). Workers need no
