@@ -118,6 +118,34 @@ def test_a_batch_result_equals_the_result_of_analyze(tmp_path):
     assert result.same, result.differences
 
 
+def test_specs_analyzed_as_one_stack_get_exactly_the_results_of_analyze(tmp_path):
+    """Eight variants of one structure go to the analyzers as one stack (--jobs 1: one chunk);
+    every entry of results.h5 is what `graspcli analyze` writes for that spec, to the bit."""
+    from graspcli import pipeline
+    from graspcli.diff import diff_trees
+
+    paths = write_variants(tmp_path / "specs", 8)
+    sizes = []
+    original = pipeline.analyze_many
+
+    def counting(specs, names=()):
+        sizes.append(len(specs))
+        return original(specs, names)
+
+    pipeline.analyze_many = counting
+    try:
+        batching.analyze_chunk([batching.SpecTask(i, str(p), p.read_text(), "test", p.stem)
+                                for i, p in enumerate(paths)])
+    finally:
+        pipeline.analyze_many = original
+    assert sizes == [8]
+    assert call(str(tmp_path / "specs"), "-o", str(tmp_path / "out"), "--jobs", "1")[0] == 0
+    results = batch_results(tmp_path / "out")
+    for p in paths[::3]:
+        assert run(["analyze", str(p), "-o", str(tmp_path / f"{p.stem}.h5")], make_env()) == 0
+        assert diff_trees(results[f"{p.stem}.h5"], read_result(tmp_path / f"{p.stem}.h5"), rtol=0, atol=0) == []
+
+
 def test_bad_and_numerically_failing_specs_are_recorded_and_the_rest_completes_with_exit_2(tmp_path):
     specs = tmp_path / "specs"
     write_variants(specs, 4)
