@@ -134,23 +134,98 @@ def _torque_length(cs: ContactSet, options: dict) -> tuple[float, str]:
 # --- the analyzer ------------------------------------------------------------------------------
 
 
+def stack_key(spec) -> tuple:
+    """The structure of ``spec``'s contact sets: per section the closure analyzer can read, its
+    contact count and dimension (with the options, which pick the section and the cone edges,
+    these fix the shapes of the wrench arrays, up to soft contacts' two extra wrenches)."""
+    key = []
+    for source in SOURCES:
+        model = spec.sections.get(source)
+        if model is None:
+            continue
+        if source == KEY:
+            key.append((source, len(model.contacts), model.dimension))
+        else:
+            key.append((source, len(model.fingers if source == "planar" else model.contacts)))
+    return tuple(key)
+
+
 def analyze(spec, options: dict) -> Group:
-    """Force closure (LP), ε_L1, ε_L∞, hull volume, form closure and the cone check of the spec's forces."""
+    """Force closure (LP), ε_L1, ε_L∞, hull volume, form closure and the cone check of the spec's
+    forces: :func:`analyze_stack` of the one spec."""
+    (out,) = analyze_stack([spec], options)
+    if isinstance(out, Exception):
+        raise out
+    return out
+
+
+def analyze_stack(specs, options: dict) -> list[Group | Exception]:
+    """:func:`analyze` of every spec, or the exception it raises for that spec (SpecError,
+    NumericalError), with the linear programs of the whole stack — each spec's force-closure
+    LP on its primitive wrenches and form-closure LP on its normal wrenches (eq. A33) — solved
+    together (:func:`wrench_space.positive_span_many`); the hulls (Qhull) stay per spec."""
     opts = {**DEFAULT_OPTIONS, **options}
+    rtol = float(opts["closure_rtol"])
+    out: list[Group | Exception | None] = [None] * len(specs)
+    ready = []
+    for i, spec in enumerate(specs):
+        try:
+            ready.append((i, _wrenches(spec, opts)))
+        except Exception as exc:  # this spec's own error, as analyze raises it
+            out[i] = exc
+    with np.errstate(all="ignore"):
+        spans = _positive_spans([w["flat"] for _, w in ready] + [w["N"] for _, w in ready], rtol)
+    for (i, w), span, form_span in zip(ready, spans[:len(ready)], spans[len(ready):]):
+        try:
+            out[i] = _group(w, span, form_span, opts)
+        except Exception as exc:
+            out[i] = exc
+    return out
+
+
+def _positive_spans(arrays, rtol: float) -> list[tuple]:
+    """:func:`wrench_space.positive_span` (closure, t*·K, rank as numpy scalars) of each (K, D)
+    array, all in one :func:`wrench_space.positive_span_many` call (arrays of one shape stacked)."""
+    shapes: dict[tuple, list[int]] = {}
+    for j, a in enumerate(arrays):
+        shapes.setdefault(a.shape, []).append(j)
+    members = list(shapes.values())
+    solved = ws.positive_span_many([np.stack([arrays[j] for j in js]) for js in members], rtol) if members else []
+    out: list[tuple | None] = [None] * len(arrays)
+    for js, (closure, t_star, rank) in zip(members, solved):
+        for row, j in enumerate(js):
+            out[j] = (closure[row], t_star[row], rank[row])
+    return out
+
+
+def _wrenches(spec, opts: dict) -> dict:
+    """A spec's contact set, torque length, primitive wrenches W (n, E, D) and normal wrenches N
+    (n, D) (eq. A33): what its linear programs and its result group start from."""
     cs = contact_set(spec, opts)
-    rtol, edges = float(opts["closure_rtol"]), int(opts["edges"])
     L, L_source = _torque_length(cs, opts)
+    d = cs.dimension
+    D = 3 if d == 2 else 6
+    with np.errstate(all="ignore"):
+        W = ws.primitive_wrenches(cs.positions, cs.normals, cs.mu, cs.center, L, int(opts["edges"]), cs.gamma)
+        if not np.all(np.isfinite(W)):
+            raise NumericalError("closure: the primitive wrenches are not finite (are the spec's magnitudes sensible?)")
+        N = ws.contact_wrenches(cs.positions, cs.normals[:, None, :], cs.center, L)[:, 0]  # (n, D): eq. (A33)
+    return {"cs": cs, "L": L, "L_source": L_source, "W": W, "flat": W.reshape(-1, D), "N": N}
+
+
+def _group(w: dict, span: tuple, form_span: tuple, opts: dict) -> Group:
+    """The closure group of one spec from its wrenches (:func:`_wrenches`) and the results of its
+    two linear programs (closure, t*·K, rank): hulls, verdict and the tree."""
+    cs, L, L_source, W, flat, N = (w[k] for k in ("cs", "L", "L_source", "W", "flat", "N"))
+    rtol, edges = float(opts["closure_rtol"]), int(opts["edges"])
     d = cs.dimension
     D = 3 if d == 2 else 6
     labels = PLANAR_LABELS if d == 2 else SPATIAL_LABELS
     n = len(cs.contacts)
+    closure_lp, t_star, rank = span
+    form, form_t, form_rank = form_span
     with np.errstate(all="ignore"):
-        W = ws.primitive_wrenches(cs.positions, cs.normals, cs.mu, cs.center, L, edges, cs.gamma)  # (n, E, D)
-        if not np.all(np.isfinite(W)):
-            raise NumericalError("closure: the primitive wrenches are not finite (are the spec's magnitudes sensible?)")
         E = W.shape[-2]
-        flat = W.reshape(-1, D)
-        closure_lp, t_star, rank = (v[()] for v in ws.positive_span(flat, rtol))
         eps, direction, volume = (v[()] if np.ndim(v) == 0 else v for v in ws.hull_quality(flat, rtol))
         eps, volume = float(eps), float(volume)
         linf_points, linf_cap = ws.minkowski_size(n, E), opts["linf_max_points"] or ws.LINF_MAX_POINTS[d]
@@ -158,8 +233,6 @@ def analyze(spec, options: dict) -> Group:
         eps_inf = float(ws.hull_quality(ws.minkowski_points(W), rtol)[0]) if linf_done else math.nan
         if not linf_done and eps <= rtol:
             eps_inf = 0.0  # not in closure: the origin is on the L∞ set's boundary
-        N = ws.contact_wrenches(cs.positions, cs.normals[:, None, :], cs.center, L)[:, 0]  # (n, D): eq. (A33)
-        form, form_t, form_rank = (v[()] for v in ws.positive_span(N, rtol))
     verdict = str(closure_verdicts(eps, closure_lp, rtol)[()])
     stable = verdict.startswith("stable")
     fc = 1.0 if d == 2 else math.cos(math.pi / edges)

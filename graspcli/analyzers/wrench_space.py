@@ -143,30 +143,191 @@ def positive_span(W, rtol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, np.nda
     t* > 0 iff a strictly positive combination of the wrenches is zero; with rank W = D this is
     force closure. Returns (closure bool (...), t*·K (...) — 1 when the equal weights balance,
     ≤ 0 when no positive combination does, NaN when the LP is infeasible, i.e. the origin is
-    outside the hull — and rank (...)). One LP per grasp: scipy has no batched LP.
+    outside the hull — and rank (...)). The whole stack is solved as one block-diagonal LP
+    (:func:`positive_span_many`).
     """
-    from scipy.optimize import linprog
-
     W = np.asarray(W, float)
     batch, (K, D) = W.shape[:-2], W.shape[-2:]
-    flat = W.reshape((-1, K, D))
-    scale = np.maximum(np.max(np.abs(flat), axis=(-2, -1)), np.finfo(float).tiny)
-    s = np.linalg.svd(flat / scale[:, None, None], compute_uv=False)
-    rank = np.sum(s > rtol * max(K, D) * np.maximum(s[:, :1], np.finfo(float).tiny), axis=-1)
-    t_star = np.full(len(flat), np.nan)
+    closure, t_star, rank = positive_span_many([W.reshape((-1, K, D))], rtol)[0]
+    return closure.reshape(batch), t_star.reshape(batch), rank.reshape(batch)
+
+
+#: Stage 1 of :func:`positive_span_many` takes a block's t*·K from the stacked relaxed LP when it
+#: exceeds this (1) and that block's solution is feasible for the block's own LP (Σ λ = 1 and
+#: Σ λ_k w_k = 0 within :data:`_LP_FEASIBLE`); smaller values — the origin on or beyond the hull's
+#: boundary — are decided by stage 2 or by the block's own LP.
+_LP_POSITIVE = 1e-6
+#: Largest |Σ λ − 1| and |Σ λ_k w_k / scale|_∞ of a stage-1 solution taken as feasible for the
+#: block's own LP: HiGHS's primal feasibility tolerance (1e-7, absolute).
+_LP_FEASIBLE = 1e-7
+#: Stage 2 of :func:`positive_span_many` declares a block's LP infeasible when a dual vector y
+#: separates the origin from the scaled wrenches by this margin: y·w_k ≥ δ |y|₁ for every k
+#: (or ≤ −δ |y|₁), so every convex combination misses Σ λ_k w_k = 0 by at least δ in some
+#: component (|y·v| ≤ |y|₁ |v|_∞): 100 times the tolerance within which HiGHS accepts a point.
+_LP_SEPARATED = 1e-5
+
+
+def positive_span_many(Ws, rtol: float = 1e-9) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """:func:`positive_span` of each wrench stack in ``Ws`` (arrays (P_j, K_j, D_j), shapes free),
+    every grasp's linear program solved in at most two stacked LPs instead of one LP per grasp.
+
+    Each grasp's LP (:func:`positive_span`, on its wrenches divided by their largest entry) is a
+    block of a block-diagonal LP; the blocks share no variable, so the stacked optimum is every
+    block's optimum. The stacked LP must be feasible whatever the grasps, so:
+
+    1. Relaxed LP, max Σ t_b s.t. Σ_k λ_bk w_bk = 0, Σ_k λ_bk ≤ 1, λ_bk ≥ t_b, λ ≥ 0,
+       t_b ≤ 1/K_b: feasible (λ = 0, t = 0) and bounded. A relaxation, so its value per block
+       is at least the block's t*; a block is taken from here when t·K > :data:`_LP_POSITIVE`
+       and its solution is a feasible point of the block's own LP (Σ λ = 1 and Σ λ_k w_k = 0
+       within :data:`_LP_FEASIBLE`, checked), which makes that value the block's optimum. (In
+       exact arithmetic every block with t* > 0 qualifies: a point with t > 0 and Σ λ < 1
+       scales to Σ λ = 1 with a larger t.) Blocks whose own LP is infeasible, or whose t* is 0,
+       have value 0 here.
+    2. Phase 1 for the others, min Σ_b |s_b|₁ s.t. Σ_k λ_bk w_bk + s_b⁺ − s_b⁻ = 0,
+       Σ_k λ_bk = 1, λ, s ≥ 0 (always feasible): the duals y_b of a block's wrench rows are
+       checked in numpy as a separating certificate (:data:`_LP_SEPARATED`); a certified
+       block's own LP is infeasible: t* NaN.
+    3. Any other block — the origin on the hull's boundary or within tolerance of it, or a
+       stacked LP that did not solve — gets its own LP (:func:`_block_lp`), as before stacking.
+
+    Returns per array (closure bool (P_j,), t*·K (P_j,), rank (P_j,)), as :func:`positive_span`.
+    """
+    Ws = [np.asarray(W, float) for W in Ws]
+    scaled, ranks, t_star = [], [], []
+    for W in Ws:
+        P, K, D = W.shape
+        scale = np.maximum(np.max(np.abs(W), axis=(-2, -1), initial=0.0), np.finfo(float).tiny)
+        w = W / scale[:, None, None]
+        s = np.linalg.svd(w, compute_uv=False) if P else np.zeros((0, min(K, D)))
+        ranks.append(np.sum(s > rtol * max(K, D) * np.maximum(s[:, :1], np.finfo(float).tiny), axis=-1))
+        scaled.append(w)
+        t_star.append(np.full(P, np.nan))
+    left = [np.arange(len(w)) for w in scaled]
+    for stage in (_relaxed_stage, _separation_stage):
+        if any(len(idx) for idx in left):
+            left = stage([w[idx] for w, idx in zip(scaled, left)], left, t_star)
+    for w, idx, t in zip(scaled, left, t_star):
+        for i in idx:
+            t[i] = _block_lp(w[i])
+    return [((rank == W.shape[-1]) & (np.nan_to_num(t, nan=-1.0) > rtol), t, rank)
+            for W, rank, t in zip(Ws, ranks, t_star)]
+
+
+def _block_lp(w) -> float:
+    """t*·K of one grasp's LP (:func:`positive_span`) on its scaled wrenches ``w`` (K, D), HiGHS
+    on that LP alone; NaN unless it solves (infeasible: the origin is outside the hull)."""
+    from scipy.optimize import linprog
+
+    K, D = w.shape
     c = np.zeros(K + 1)
     c[-1] = -1.0  # maximise t
     A_ub = np.hstack([-np.eye(K), np.ones((K, 1))])  # t − λ_k ≤ 0
     b_ub = np.zeros(K)
     bounds = [(0, None)] * K + [(None, 1.0 / K)]
-    for i, w in enumerate(flat):
-        A_eq = np.vstack([np.hstack([(w / scale[i]).T, np.zeros((D, 1))]), np.r_[np.ones(K), 0.0]])
-        b_eq = np.r_[np.zeros(D), 1.0]
-        res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs")
-        if res.status == 0:
-            t_star[i] = res.x[-1] * K
-    closure = (rank == D) & (np.nan_to_num(t_star, nan=-1.0) > rtol)
-    return closure.reshape(batch), t_star.reshape(batch), rank.reshape(batch)
+    A_eq = np.vstack([np.hstack([w.T, np.zeros((D, 1))]), np.r_[np.ones(K), 0.0]])
+    b_eq = np.r_[np.zeros(D), 1.0]
+    res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs")
+    return float(res.x[-1] * K) if res.status == 0 else math.nan
+
+
+def _relaxed_stage(ws_, left, t_star) -> list[np.ndarray]:
+    """Stage 1 of :func:`positive_span_many` on the blocks ``ws_[j]`` (P, K, D), indices ``left[j]``
+    into ``t_star[j]``: writes t*·K of the blocks it decides, returns the indices of the others."""
+    groups = []
+    for w in ws_:
+        P, K, D = w.shape
+        v = K + 1  # λ_1 … λ_K, t
+        A_eq = np.zeros((P, D, v))
+        A_eq[:, :, :K] = np.swapaxes(w, -1, -2)  # Σ λ_k w_k = 0
+        A_ub = np.zeros((P, K + 1, v))
+        A_ub[:, :K, :K] = -np.eye(K)
+        A_ub[:, :K, K] = 1.0  # t − λ_k ≤ 0
+        A_ub[:, K, :K] = 1.0  # Σ λ_k ≤ 1
+        b_ub = np.zeros((P, K + 1))
+        b_ub[:, K] = 1.0
+        c, lo, hi = np.zeros((P, v)), np.zeros((P, v)), np.full((P, v), np.inf)
+        c[:, K], lo[:, K], hi[:, K] = -1.0, -np.inf, 1.0 / K  # maximise t ≤ 1/K
+        groups.append(dict(c=c, A_eq=A_eq, b_eq=np.zeros((P, D)), A_ub=A_ub, b_ub=b_ub, lo=lo, hi=hi))
+    solved = _solve_blocks(groups)
+    if solved is None:
+        return left
+    out = []
+    for w, idx, t, (x, _) in zip(ws_, left, t_star, solved):
+        K = w.shape[1]
+        lam, tk = x[:, :K], x[:, K] * K
+        residual = np.max(np.abs(np.einsum("bk,bkd->bd", lam, w)), axis=-1, initial=0.0)
+        ok = (tk > _LP_POSITIVE) & (np.abs(lam.sum(axis=-1) - 1.0) <= _LP_FEASIBLE) & (residual <= _LP_FEASIBLE)
+        t[idx[ok]] = tk[ok]
+        out.append(idx[~ok])
+    return out
+
+
+def _separation_stage(ws_, left, t_star) -> list[np.ndarray]:
+    """Stage 2 of :func:`positive_span_many` (arguments as :func:`_relaxed_stage`): NaN for the
+    blocks whose phase-1 duals certify an infeasible LP; returns the indices of the others."""
+    groups = []
+    for w in ws_:
+        P, K, D = w.shape
+        v = K + 2 * D  # λ_1 … λ_K, s⁺, s⁻
+        A_eq = np.zeros((P, D + 1, v))
+        A_eq[:, :D, :K] = np.swapaxes(w, -1, -2)
+        A_eq[:, :D, K:K + D] = np.eye(D)
+        A_eq[:, :D, K + D:] = -np.eye(D)  # Σ λ_k w_k + s⁺ − s⁻ = 0
+        A_eq[:, D, :K] = 1.0  # Σ λ_k = 1
+        b_eq = np.zeros((P, D + 1))
+        b_eq[:, D] = 1.0
+        c = np.zeros((P, v))
+        c[:, K:] = 1.0  # min |s|₁
+        groups.append(dict(c=c, A_eq=A_eq, b_eq=b_eq, A_ub=None, b_ub=None, lo=np.zeros((P, v)),
+                           hi=np.full((P, v), np.inf)))
+    solved = _solve_blocks(groups)
+    if solved is None:
+        return left
+    out = []
+    for w, idx, t, (_, dual) in zip(ws_, left, t_star, solved):
+        D = w.shape[2]
+        y = dual[:, :D]
+        g = np.einsum("bkd,bd->bk", w, y)  # y·w_k
+        margin = _LP_SEPARATED * np.sum(np.abs(y), axis=-1)
+        certified = (margin > 0) & ((np.max(g, axis=-1) <= -margin) | (np.min(g, axis=-1) >= margin))
+        t[idx[certified]] = math.nan
+        out.append(idx[~certified])
+    return out
+
+
+def _solve_blocks(groups):
+    """One HiGHS LP of the blocks of ``groups``, each a dict of per-block arrays over its P blocks
+    (c, lo, hi (P, v); A_eq (P, r, v), b_eq (P, r); A_ub (P, q, v), b_ub (P, q) or None):
+    min Σ c·x s.t. A_eq x = b_eq, A_ub x ≤ b_ub, lo ≤ x ≤ hi, block by block on the diagonal.
+    Returns per group (x (P, v), the duals of the equality rows (P, r)), or None unless solved."""
+    from scipy.optimize import linprog
+    from scipy.sparse import coo_matrix
+
+    def diagonal(key):
+        rows, cols, vals, nrow, ncol = [], [], [], 0, 0
+        for g in groups:
+            A = g[key]
+            P, r, v = A.shape
+            b, i, j = np.nonzero(A)  # exact zeros left out
+            rows.append(nrow + b * r + i), cols.append(ncol + b * v + j), vals.append(A[b, i, j])
+            nrow, ncol = nrow + P * r, ncol + P * v
+        return coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(nrow, ncol)).tocsc()
+
+    flat = {key: np.concatenate([g[key].ravel() for g in groups]) for key in ("c", "lo", "hi", "b_eq")}
+    ub = groups[0]["A_ub"] is not None
+    res = linprog(flat["c"], A_ub=diagonal("A_ub") if ub else None,
+                  b_ub=np.concatenate([g["b_ub"].ravel() for g in groups]) if ub else None,
+                  A_eq=diagonal("A_eq"), b_eq=flat["b_eq"],
+                  bounds=np.stack([flat["lo"], flat["hi"]], axis=-1), method="highs")
+    if res.status != 0:
+        return None
+    out, x0, r0 = [], 0, 0
+    for g in groups:
+        P, r, v = g["A_eq"].shape
+        out.append((res.x[x0:x0 + P * v].reshape(P, v), np.asarray(res.eqlin.marginals)[r0:r0 + P * r].reshape(P, r)))
+        x0, r0 = x0 + P * v, r0 + P * r
+    return out
 
 
 # --- hulls: ε_L1, ε_L∞, volume ----------------------------------------------------------------------
