@@ -161,26 +161,50 @@ def analyze(spec, options: dict) -> Group:
 
 def analyze_stack(specs, options: dict) -> list[Group | Exception]:
     """:func:`analyze` of every spec, or the exception it raises for that spec (SpecError,
-    NumericalError), with the linear programs of the whole stack — each spec's force-closure
-    LP on its primitive wrenches and form-closure LP on its normal wrenches (eq. A33) — solved
-    together (:func:`wrench_space.positive_span_many`); the hulls (Qhull) stay per spec."""
+    NumericalError), computed for the stack at once: the primitive and normal wrenches (eq. A33)
+    of the specs with as many contacts, the linear programs of the whole stack — each spec's
+    force-closure LP on its primitive wrenches and form-closure LP on its normal wrenches —
+    together (:func:`wrench_space.positive_span_many`), the hulls' flatness test per shape (Qhull
+    stays per spec)."""
     opts = {**DEFAULT_OPTIONS, **options}
     rtol = float(opts["closure_rtol"])
     out: list[Group | Exception | None] = [None] * len(specs)
     ready = []
     for i, spec in enumerate(specs):
         try:
-            ready.append((i, _wrenches(spec, opts)))
+            ready.append((i, _contacts(spec, opts)))
         except Exception as exc:  # this spec's own error, as analyze raises it
             out[i] = exc
     with np.errstate(all="ignore"):
+        for members in _by(ready, lambda w: (len(w["cs"].contacts), w["cs"].dimension, bool(np.any(w["cs"].gamma)))):
+            _stack_wrenches([w for _, w in members], int(opts["edges"]))
+        for i, w in ready:
+            if not np.all(np.isfinite(w["W"])):
+                out[i] = NumericalError("closure: the primitive wrenches are not finite (are the spec's magnitudes "
+                                        "sensible?)")
+        ready = [(i, w) for i, w in ready if out[i] is None]
         spans = _positive_spans([w["flat"] for _, w in ready] + [w["N"] for _, w in ready], rtol)
+        for members in _by(ready, lambda w: w["flat"].shape):
+            try:
+                hulls = ws.hull_quality(np.stack([w["flat"] for _, w in members]), rtol)
+            except Exception:  # left to each spec's own hull, which raises for the spec that fails
+                continue
+            for row, (_, w) in enumerate(members):
+                w["hull"] = tuple(v[row] for v in hulls)
     for (i, w), span, form_span in zip(ready, spans[:len(ready)], spans[len(ready):]):
         try:
             out[i] = _group(w, span, form_span, opts)
         except Exception as exc:
             out[i] = exc
     return out
+
+
+def _by(items, key) -> list[list]:
+    """``items`` [(index, wrenches dict)] grouped by ``key`` of the dict, in order of first appearance."""
+    groups: dict = {}
+    for item in items:
+        groups.setdefault(key(item[1]), []).append(item)
+    return list(groups.values())
 
 
 def _positive_spans(arrays, rtol: float) -> list[tuple]:
@@ -198,24 +222,31 @@ def _positive_spans(arrays, rtol: float) -> list[tuple]:
     return out
 
 
-def _wrenches(spec, opts: dict) -> dict:
-    """A spec's contact set, torque length, primitive wrenches W (n, E, D) and normal wrenches N
-    (n, D) (eq. A33): what its linear programs and its result group start from."""
+def _contacts(spec, opts: dict) -> dict:
+    """A spec's contact set and torque length (m, and where it comes from)."""
     cs = contact_set(spec, opts)
     L, L_source = _torque_length(cs, opts)
-    d = cs.dimension
-    D = 3 if d == 2 else 6
-    with np.errstate(all="ignore"):
-        W = ws.primitive_wrenches(cs.positions, cs.normals, cs.mu, cs.center, L, int(opts["edges"]), cs.gamma)
-        if not np.all(np.isfinite(W)):
-            raise NumericalError("closure: the primitive wrenches are not finite (are the spec's magnitudes sensible?)")
-        N = ws.contact_wrenches(cs.positions, cs.normals[:, None, :], cs.center, L)[:, 0]  # (n, D): eq. (A33)
-    return {"cs": cs, "L": L, "L_source": L_source, "W": W, "flat": W.reshape(-1, D), "N": N}
+    return {"cs": cs, "L": L, "L_source": L_source}
+
+
+def _stack_wrenches(ws_: list[dict], edges: int) -> None:
+    """The primitive wrenches W (n, E, D) of each contact set (all with n contacts in one
+    dimension, all soft or none), W flattened (n·E, D), and the normal wrenches N (n, D) of
+    eq. (A33) — computed for the stack at once, entry by entry as for one set."""
+    sets = [w["cs"] for w in ws_]
+    pos, nrm = np.stack([cs.positions for cs in sets]), np.stack([cs.normals for cs in sets])
+    center, L = np.stack([cs.center for cs in sets]), np.array([w["L"] for w in ws_], float)
+    W = ws.primitive_wrenches(pos, nrm, np.stack([cs.mu for cs in sets]), center, L, edges,
+                              np.stack([cs.gamma for cs in sets]))
+    N = ws.contact_wrenches(pos, nrm[:, :, None, :], center, L)[:, :, 0]  # (P, n, D): eq. (A33)
+    for w, Wi, Ni in zip(ws_, W, N):
+        w.update(W=Wi, flat=Wi.reshape(-1, Wi.shape[-1]), N=Ni)
 
 
 def _group(w: dict, span: tuple, form_span: tuple, opts: dict) -> Group:
-    """The closure group of one spec from its wrenches (:func:`_wrenches`) and the results of its
-    two linear programs (closure, t*·K, rank): hulls, verdict and the tree."""
+    """The closure group of one spec from its wrenches (:func:`_stack_wrenches`), the results of
+    its two linear programs (closure, t*·K, rank) and its hull (ε_L1, worst direction, volume;
+    computed here where the stack's hulls were not): verdict and the tree."""
     cs, L, L_source, W, flat, N = (w[k] for k in ("cs", "L", "L_source", "W", "flat", "N"))
     rtol, edges = float(opts["closure_rtol"]), int(opts["edges"])
     d = cs.dimension
@@ -226,7 +257,7 @@ def _group(w: dict, span: tuple, form_span: tuple, opts: dict) -> Group:
     form, form_t, form_rank = form_span
     with np.errstate(all="ignore"):
         E = W.shape[-2]
-        eps, direction, volume = (v[()] if np.ndim(v) == 0 else v for v in ws.hull_quality(flat, rtol))
+        eps, direction, volume = w["hull"] if "hull" in w else ws.hull_quality(flat, rtol)
         eps, volume = float(eps), float(volume)
         linf_points, linf_cap = ws.minkowski_size(n, E), opts["linf_max_points"] or ws.LINF_MAX_POINTS[d]
         linf_done = linf_points <= int(linf_cap) and eps > rtol

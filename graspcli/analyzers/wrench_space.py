@@ -165,6 +165,8 @@ _LP_FEASIBLE = 1e-7
 #: (or ≤ −δ |y|₁), so every convex combination misses Σ λ_k w_k = 0 by at least δ in some
 #: component (|y·v| ≤ |y|₁ |v|_∞): 100 times the tolerance within which HiGHS accepts a point.
 _LP_SEPARATED = 1e-5
+#: Stacked LPs with at most this many matrix entries go to HiGHS as dense matrices.
+_DENSE_ENTRIES = 20_000
 
 
 def positive_span_many(Ws, rtol: float = 1e-9) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
@@ -311,8 +313,12 @@ def _solve_blocks(groups):
             b, i, j = np.nonzero(A)  # exact zeros left out
             rows.append(nrow + b * r + i), cols.append(ncol + b * v + j), vals.append(A[b, i, j])
             nrow, ncol = nrow + P * r, ncol + P * v
-        return coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                          shape=(nrow, ncol)).tocsc()
+        rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+        if nrow * ncol <= _DENSE_ENTRIES:  # a grasp or two: scipy's sparse set-up would cost more than the LP
+            A = np.zeros((nrow, ncol))
+            A[rows, cols] = vals
+            return A
+        return coo_matrix((vals, (rows, cols)), shape=(nrow, ncol)).tocsc()
 
     flat = {key: np.concatenate([g[key].ravel() for g in groups]) for key in ("c", "lo", "hi", "b_eq")}
     ub = groups[0]["A_ub"] is not None
@@ -342,8 +348,9 @@ def hull_quality(points, rtol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, np
     the hull (Ferrari–Canny ε); ≤ 0 when the origin is not strictly inside (then minus the
     largest distance by which the origin lies beyond a facet plane, at most the distance to the
     hull). A hull that is flat (points spanning fewer than D dimensions) has distance 0,
-    direction NaN and volume 0. Per point set, scipy.spatial.ConvexHull (Qhull); units those
-    of the points (volume: their D-th power).
+    direction NaN and volume 0. Flatness is decided for the whole stack at once (the singular
+    values of each centred set), then scipy.spatial.ConvexHull (Qhull) per solid point set;
+    units those of the points (volume: their D-th power).
     """
     from scipy.spatial import ConvexHull, QhullError
 
@@ -351,12 +358,17 @@ def hull_quality(points, rtol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, np
     batch, (K, D) = P.shape[:-2], P.shape[-2:]
     flat = P.reshape((-1, K, D))
     dist, direction, volume = np.zeros(len(flat)), np.full((len(flat), D), np.nan), np.zeros(len(flat))
-    for i, pts in enumerate(flat):
-        scale = max(float(np.max(np.abs(pts))), np.finfo(float).tiny)
-        centred = pts - pts.mean(axis=0)
-        s = np.linalg.svd(centred / scale, compute_uv=False)
-        if len(s) < D or s[D - 1] <= rtol * max(K, D) * s[0]:
-            continue  # flat: the wrenches span less than R^D
+    if len(flat) and K >= D:  # fewer points than dimensions: flat
+        # flat (the wrenches span less than R^D) by the singular values of the centred points
+        # per unit of their largest entry, for the whole stack at once; Qhull for the others
+        scale = np.maximum(np.max(np.abs(flat), axis=(-2, -1)), np.finfo(float).tiny)
+        centred = flat - flat.mean(axis=-2, keepdims=True)
+        s = np.linalg.svd(centred / scale[:, None, None], compute_uv=False)
+        solid = ~(s[:, D - 1] <= rtol * max(K, D) * s[:, 0])
+    else:
+        solid = np.zeros(len(flat), bool)
+    for i in np.flatnonzero(solid):
+        pts = flat[i]
         try:
             hull = ConvexHull(pts)
         except QhullError:
