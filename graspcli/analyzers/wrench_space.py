@@ -165,6 +165,8 @@ _LP_FEASIBLE = 1e-7
 #: (or ≤ −δ |y|₁), so every convex combination misses Σ λ_k w_k = 0 by at least δ in some
 #: component (|y·v| ≤ |y|₁ |v|_∞): 100 times the tolerance within which HiGHS accepts a point.
 _LP_SEPARATED = 1e-5
+#: Most variables of one stacked LP (:func:`_chunks`).
+_LP_CHUNK = 3000
 #: Stacked LPs with at most this many matrix entries go to HiGHS as dense matrices.
 _DENSE_ENTRIES = 20_000
 
@@ -205,14 +207,39 @@ def positive_span_many(Ws, rtol: float = 1e-9) -> list[tuple[np.ndarray, np.ndar
         scaled.append(w)
         t_star.append(np.full(P, np.nan))
     left = [np.arange(len(w)) for w in scaled]
-    for stage in (_relaxed_stage, _separation_stage):
-        if any(len(idx) for idx in left):
-            left = stage([w[idx] for w, idx in zip(scaled, left)], left, t_star)
+    for stage, variables in ((_relaxed_stage, lambda K, D: K + 1), (_separation_stage, lambda K, D: K + 2 * D)):
+        still: list[list[np.ndarray]] = [[] for _ in scaled]
+        for chunk in _chunks([w.shape[1:] for w in scaled], left, variables):
+            rest = stage([scaled[j][idx] for j, idx in chunk], [idx for _, idx in chunk], [t_star[j] for j, _ in chunk])
+            for (j, _), idx in zip(chunk, rest):
+                still[j].append(idx)
+        left = [np.concatenate(v) if v else np.zeros(0, np.intp) for v in still]
     for w, idx, t in zip(scaled, left, t_star):
         for i in idx:
             t[i] = _block_lp(w[i])
     return [((rank == W.shape[-1]) & (np.nan_to_num(t, nan=-1.0) > rtol), t, rank)
             for W, rank, t in zip(Ws, ranks, t_star)]
+
+
+def _chunks(shapes, left, variables):
+    """The blocks ``left[j]`` (indices into stack j of block shape ``shapes[j]`` = (K, D)) in
+    chunks [(j, indices)] of at most :data:`_LP_CHUNK` variables (``variables(K, D)`` per block;
+    one block at least): HiGHS's time per block grows with the LP's size beyond a few thousand
+    variables, so a large stack is solved as several stacked LPs."""
+    chunk, used = [], 0
+    for j, ((K, D), idx) in enumerate(zip(shapes, left)):
+        v, start = variables(K, D), 0
+        while start < len(idx):
+            room = _LP_CHUNK - used
+            if used and room < v:  # full: the next block starts a chunk
+                yield chunk
+                chunk, used = [], 0
+                continue
+            part = idx[start:start + max(1, room // v)]
+            chunk.append((j, part))
+            used, start = used + len(part) * v, start + len(part)
+    if chunk:
+        yield chunk
 
 
 def _block_lp(w) -> float:

@@ -188,3 +188,23 @@ def test_a_mixed_stack_costs_two_lps_and_one_per_boundary_grasp(monkeypatch):
     want = np.array([referee_lp(w) for w in W])
     np.testing.assert_array_equal(np.isnan(t_star), np.isnan(want))
     np.testing.assert_allclose(t_star[~np.isnan(want)], want[~np.isnan(want)], rtol=1e-7, atol=1e-9)
+
+
+def test_a_stack_larger_than_one_lp_is_solved_in_chunks_with_the_same_answers(monkeypatch):
+    import scipy.optimize
+
+    calls = []
+    real = scipy.optimize.linprog
+    monkeypatch.setattr(scipy.optimize, "linprog", lambda *a, **k: calls.append(1) or real(*a, **k))
+    monkeypatch.setattr(ws, "_LP_CHUNK", 60)  # a few blocks per stacked LP
+    g = np.random.default_rng(11)
+    planar = g.normal(size=(25, 6, 3)) + g.normal(size=(25, 1, 3)) * 0.8  # origin inside or outside
+    spatial = g.normal(size=(9, 12, 6)) + g.normal(size=(9, 1, 6)) * 0.5
+    spatial[:4] -= spatial[:4].mean(axis=1, keepdims=True)  # these with the origin inside
+    got = ws.positive_span_many([planar, spatial])
+    assert len(calls) > 4  # several stacked LPs per stage
+    for W, (_, t_star, _) in zip((planar, spatial), got):
+        want = np.array([referee_lp(w) for w in W])
+        assert 0 < np.isnan(want).sum() < len(W)
+        np.testing.assert_array_equal(np.isnan(t_star), np.isnan(want))
+        np.testing.assert_allclose(t_star[~np.isnan(want)], want[~np.isnan(want)], rtol=1e-7, atol=1e-9)
