@@ -6,8 +6,9 @@ with friction μ, resist any disturbance wrench, and by how much (docs/closure.m
 come from the ``contacts`` section, or from the fingers of a ``planar`` grasp (Σ_Lo: position,
 inward normal −x; the spec's normal and tangential forces), or from the two contacts of a
 ``contact_dynamics`` grasp (inward normal −z_i; the given forces). Kernels in
-:mod:`graspcli.analyzers.wrench_space`; ``sweep`` (end of the module) is the vectorized hook of
-``graspcli sweep`` for planar contact sets.
+:mod:`graspcli.analyzers.wrench_space`; ``analyze_stack`` analyzes a stack of specs at once (the
+linear programs of all of them in a few stacked LPs), ``analyze`` is its stack of one; ``sweep``
+(end of the module) is the vectorized hook of ``graspcli sweep`` for planar contact sets.
 
 Verdict and margin: margin = ε_L1 signed (:func:`wrench_space.hull_quality`): > 0 exactly in
 force closure, the radius of the largest wrench ball about the origin inside the hull of the

@@ -143,8 +143,8 @@ def positive_span(W, rtol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, np.nda
     t* > 0 iff a strictly positive combination of the wrenches is zero; with rank W = D this is
     force closure. Returns (closure bool (...), t*·K (...) — 1 when the equal weights balance,
     ≤ 0 when no positive combination does, NaN when the LP is infeasible, i.e. the origin is
-    outside the hull — and rank (...)). The whole stack is solved as one block-diagonal LP
-    (:func:`positive_span_many`).
+    outside the hull — and rank (...)). The stack's LPs are solved together, as blocks of
+    stacked block-diagonal LPs (:func:`positive_span_many`).
     """
     W = np.asarray(W, float)
     batch, (K, D) = W.shape[:-2], W.shape[-2:]
@@ -173,7 +173,8 @@ _DENSE_ENTRIES = 20_000
 
 def positive_span_many(Ws, rtol: float = 1e-9) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """:func:`positive_span` of each wrench stack in ``Ws`` (arrays (P_j, K_j, D_j), shapes free),
-    every grasp's linear program solved in at most two stacked LPs instead of one LP per grasp.
+    every grasp's linear program solved in stacked LPs — two for each :data:`_LP_CHUNK`
+    variables' worth of grasps — instead of one LP per grasp.
 
     Each grasp's LP (:func:`positive_span`, on its wrenches divided by their largest entry) is a
     block of a block-diagonal LP; the blocks share no variable, so the stacked optimum is every
