@@ -193,7 +193,8 @@ def positive_span_many(Ws, rtol: float = 1e-9) -> list[tuple[np.ndarray, np.ndar
        checked in numpy as a separating certificate (:data:`_LP_SEPARATED`); a certified
        block's own LP is infeasible: t* NaN.
     3. Any other block — the origin on the hull's boundary or within tolerance of it, or a
-       stacked LP that did not solve — gets its own LP (:func:`_block_lp`), as before stacking.
+       stacked LP that did not solve — gets its own LP (:func:`_block_lp`), as before stacking;
+       so does a block left alone before stage 1 or 2 (a stacked LP of one costs as much).
 
     Returns per array (closure bool (P_j,), t*·K (P_j,), rank (P_j,)), as :func:`positive_span`.
     """
@@ -209,6 +210,8 @@ def positive_span_many(Ws, rtol: float = 1e-9) -> list[tuple[np.ndarray, np.ndar
         t_star.append(np.full(P, np.nan))
     left = [np.arange(len(w)) for w in scaled]
     for stage, variables in ((_relaxed_stage, lambda K, D: K + 1), (_separation_stage, lambda K, D: K + 2 * D)):
+        if sum(len(idx) for idx in left) < 2:
+            break  # one block left: its own LP costs what a stacked one would, and decides it
         still: list[list[np.ndarray]] = [[] for _ in scaled]
         for chunk in _chunks([w.shape[1:] for w in scaled], left, variables):
             rest = stage([scaled[j][idx] for j, idx in chunk], [idx for _, idx in chunk], [t_star[j] for j, _ in chunk])
