@@ -351,55 +351,128 @@ def scaled_definiteness(H: np.ndarray, rtol: float) -> tuple[np.ndarray, np.ndar
 
 
 # --- the analyzer -------------------------------------------------------------------------------
+#
+# One stacked core (:func:`evaluate`, below with the sweep's helpers) judges the grasp at P points:
+# P specs of one structure (analyze_stack; analyze is its stack of one) or P points of a sweep
+# (the ``sweep`` hook). analyze_stack turns its arrays into one result tree per spec; the figures
+# only a tree shows (the β_g sweep, the Schur terms, the decoupled roots) are stacked too.
+
+
+def stack_key(spec) -> tuple:
+    """Specs with equal keys stack: the finger count fixes the arrays' shapes, solve_delta_z the
+    result tree's layout."""
+    grasp = spec.sections[SECTION]
+    return len(grasp.fingers), bool(grasp.solve_delta_z)
 
 
 def analyze(spec, options: dict) -> Group:
-    """Analyze ``spec.sections["gravity_spring"]``; returns the ``/gravity-spring`` group."""
+    """Analyze ``spec.sections["gravity_spring"]``; returns the ``/gravity-spring`` group
+    (:func:`analyze_stack` of one spec; raises its SpecError or NumericalError)."""
+    (out,) = analyze_stack([spec], options)
+    if isinstance(out, Exception):
+        raise out
+    return out
+
+
+def analyze_stack(specs, options: dict) -> list:
+    """The ``/gravity-spring`` group of each spec of one :func:`stack_key` and one set of
+    options, or the exception analyze raises for it: SpecError (no equilibrium, eqs. 5–6, with
+    its field path) or NumericalError (non-finite Hessian, Theorem 1 against the eigenvalues)."""
     from graspcli.spec.gravity_spring import DEFAULT_OPTIONS
 
     opts = {**DEFAULT_OPTIONS, **options}
-    grasp = spec.sections[SECTION]
+    grasps = [spec.sections[SECTION] for spec in specs]
+    sg = stacked_grasp(grasps)
+    try:
+        ev = evaluate(sg, grasps[0].solve_delta_z, opts)
+        ok = np.flatnonzero(ev.decided)
+        figures = _tree_figures(sg.take(ok), ev.take(ok), grasps[0].solve_delta_z, opts)
+    except np.linalg.LinAlgError:  # a singular system in the stack: each spec's own outcome
+        if len(specs) == 1:
+            raise
+        return [_outcome(analyze, spec, options) for spec in specs]
+    row = {int(i): j for j, i in enumerate(ok)}
+    out = []
+    for i, (spec, grasp) in enumerate(zip(specs, grasps)):
+        if ev.verdict[i] == "invalid":
+            out.append(SpecError(ev.error[i], file=spec.source, path=ev.error_path[i]))
+        elif ev.verdict[i] == "failed":
+            out.append(NumericalError(ev.error[i], path=NAME))
+        else:
+            out.append(_tree(grasp, i, row[i], ev, figures, opts))
+    return out
+
+
+def _outcome(analyze_one, spec, options):
+    try:
+        return analyze_one(spec, options)
+    except Exception as exc:  # the spec's own outcome, returned as analyze_stack returns it
+        return exc
+
+
+MARGIN_NAME = "smallest eigenvalue of ∇²U(0) where stable, else clipped to ≤ 0"
+
+
+def _tree_figures(sg: SweptGrasp, ev: Evaluation, solve: bool, opts: dict) -> dict:
+    """The figures of the result trees of Q decided grasps, stacked: the sign-fixed eigenpairs,
+    the Schur terms, the decoupled case and the β_g sweep of :func:`_sweep` (arrays (Q, ...))."""
+    rtol = float(opts["eigen_rtol"])
+    params, tilde, x, M = ev.params, ev.tilde, ev.x, ev.M
+    at, bt, ct, dt = (tilde[:, j] for j in range(4))
+    e2 = ev.e2[:, 0]
+    lam, V = sorted_eigh(ev.H)
+    K_t, xi, eta = schur_terms(params)
+    a, b, d, gp, hp = (params[:, j] for j in (0, 1, 3, 6, 7))
+    n = int(opts["sweep_points"])
+    beta = np.linspace(0.0, math.pi, n)
+    bx = np.cos(beta)
+    Q = len(M)
+    sweep_hessian = grasp_hessian(ev.sums[:, None, :], np.broadcast_to(M[:, None], (Q, n)), bx)
+    coarse_beta = np.radians(np.arange(0.0, 181.0, 20.0))
+    coarse_x = np.cos(coarse_beta)
+    out = {
+        "lam": lam, "V": V, "K_t": K_t, "xi": xi, "eta": eta,
+        "minors": principal_minors(tilde, x), "complement": M[:, None, None] * schur_complement(tilde, x),
+        "above_minus_1": root_above_minus_one(at, bt, dt), "above_1": root_above_one(at, bt, dt),
+        "decoupled_roots": quadratic_roots(a, b, d), "e_y": e_y(a, b, d, gp, hp),
+        "holds": decoupling_holds(sg.r, sg.alpha, sg.k, rtol),
+        "beta_star": cone_half_angle(ct, e2), "cos_interval": stable_cos_interval(ct, e2),
+        "beta": beta, "x": bx, "lam_min": min_eigenvalue_over_x(ev.sums, M, bx),
+        "theorem": theorem1_verdicts(params[:, None, :], tilde[:, None, :], bx, rtol),
+        "hessian": scaled_definiteness_verdicts(sweep_hessian, rtol),
+        "coarse_beta": coarse_beta, "coarse_x": coarse_x,
+        "coarse_lam_min": min_eigenvalue_over_x(ev.sums, M, coarse_x),
+        "coarse_stable": theorem1_stable(ct[:, None], e2[:, None], coarse_x),
+    }
+    if solve:  # δ_z re-solved for equilibrium at each β_g of the sweep
+        p_g = cog_point(sg.cog_r[:, None], sg.cog_alpha[:, None], beta)
+        d = np.broadcast_to(ev.delta[:, None], (Q, n) + ev.delta.shape[1:])
+        out["delta_z"] = vertical_equilibrium_delta_z(sg.r[:, None], sg.alpha[:, None], sg.k[:, None], d, p_g,
+                                                      sg.mass[:, None], sg.g[:, None])
+    return out
+
+
+def _tree(grasp, i: int, j: int, ev: Evaluation, fig: dict, opts: dict) -> Group:
+    """The ``/gravity-spring`` group of the grasp at point ``i`` of ``ev`` (row ``j`` of the
+    tree figures ``fig``)."""
     rtol = float(opts["eigen_rtol"])
     names = tuple(f.name for f in grasp.fingers)
     r, alpha, k = grasp.r, grasp.alpha, grasp.stiffness
-    delta = grasp.displacement.copy()
+    delta, forces, residual = ev.delta[i], ev.forces[i], ev.residual[i]
     m, g = grasp.mass, grasp.g
     r_g, a_g, b_g = grasp.cog_r, grasp.cog_alpha, grasp.cog_beta
-    p_c = contact_points(r, alpha)
-    p_g = cog_point(r_g, a_g, b_g)
-    x = math.cos(b_g)
-
-    dz_given = delta[:, 2].copy()
-    if grasp.solve_delta_z:
-        delta[:, 2] = vertical_equilibrium_delta_z(r, alpha, k, delta, p_g, m, g)
-    forces = finger_forces(alpha, k, delta)
-    residual = equilibrium_residual(p_c, forces, p_g, m, g)
-    eq_rtol = float(opts["equilibrium_rtol"])
-    f_tol, m_tol = (float(v) for v in equilibrium_tolerances(forces, r, r_g, m, g, eq_rtol))
-    balanced = bool(balanced_states(forces, residual, r, r_g, m, g, eq_rtol))
-    if not opts.get("allow_unbalanced", False):
-        rej = equilibrium_check(Rejections(1), f"{grasp.path}.fingers", forces[None], residual[None], r[None],
-                                r_g, m, g, eq_rtol, grasp.solve_delta_z)
-        if rej.first():
-            raise SpecError(rej.first()[1], file=spec.source, path=rej.first()[0])
-
-    sums = stiffness_sums(r, alpha, k, delta)
-    M = float(gravity_effect(r_g, m, g))
-    params = normalised_parameters(sums, M)
-    K_pp, K_pphi, K_phiphi = hessian_blocks(params, M, x)
-    H = hessian(K_pp, K_pphi, K_phiphi)
-    tilde = schur_parameters(params)
+    x = float(ev.x[i])
+    balanced = bool(ev.balanced[i])
+    f_tol, m_tol = float(ev.f_tol[i]), float(ev.m_tol[i])
+    sums, params, tilde, M = ev.sums[i], ev.params[i], ev.tilde[i], float(ev.M[i])
+    K_pp, K_pphi, K_phiphi, H = ev.K_pp[i], ev.K_pphi[i], ev.K_phiphi[i], ev.H[i]
     at, bt, ct, dt = (float(v) for v in tilde)
-    e2, e2p = (float(v) for v in quadratic_roots(at, bt, dt))
-    if not (np.all(np.isfinite(H)) and np.all(np.isfinite(tilde))):
-        raise NumericalError(NOT_FINITE, path=NAME)
-
-    verdict, reason = _theorem1_verdict(params, tilde, e2, x, rtol)
-    hverdict, eig_tol = (f(v) for f, v in zip((str, float), scaled_definiteness(H, rtol)))
-    if {verdict, hverdict} == {"stable", "unstable"}:
-        raise NumericalError(ill_conditioned(verdict, hverdict), path=NAME)
+    e2, e2p = (float(v) for v in ev.e2[i])
+    verdict = str(ev.theorem[i])
+    reason = _theorem1_reason(verdict, ct, x, e2)
+    hverdict, eig_tol = str(ev.hverdict[i]), float(ev.eig_tol[i])
     region = region_kind(ct, e2)
-    beta_star = float(cone_half_angle(ct, e2))
+    beta_star = float(fig["beta_star"][j])
     if not balanced:  # allow_unbalanced: u = 0 is no equilibrium, so no stable grasp either
         reason = f"not an equilibrium; Theorem 1 on ∇²U(0) alone says {verdict}: " + reason
         verdict = "not an equilibrium"
@@ -408,14 +481,15 @@ def analyze(spec, options: dict) -> Group:
     root.attrs.update(
         hessian_verdict=hverdict,
         region=region, stable_cone=_cone_text(region, ct, e2, beta_star, r_g),
-        stable_set=_set_text(region, e2), stable_set_empty=region == "never", beta_g_star=beta_star, beta_g_star_deg=math.degrees(beta_star),
+        stable_set=_set_text(region, e2), stable_set_empty=region == "never", beta_g_star=beta_star,
+        beta_g_star_deg=math.degrees(beta_star),
         cog_beta_g_deg=math.degrees(b_g), equilibrium=balanced, delta_z_solved=grasp.solve_delta_z,
         n_fingers=len(names), g=g, g_source=grasp.g_source, scaled_eigen_tolerance=eig_tol,
         units_displacement="u = (x, y, z m; roll, pitch, yaw rad), R_o = R_z(yaw) R_y(pitch) R_x(roll)",
     )
 
     gg = root.group("grasp", "the grasp as analyzed (SI); fingers in spec order")
-    gg.add("contacts", p_c, "m", "p_ci = r_i [cos α_i, sin α_i, 0] in Σ_P", labels=(names, ("x", "y", "z")))
+    gg.add("contacts", ev.p_c[i], "m", "p_ci = r_i [cos α_i, sin α_i, 0] in Σ_P", labels=(names, ("x", "y", "z")))
     gg.add("contact_polar", np.stack([r, alpha], -1), np.array([["m", "rad"]] * len(names)), "(r_i, α_i)",
            labels=(names, ("r", "alpha")))
     gg.add("stiffness", k, "N/m", "(k_x, k_y, k_z): radial, tangential, vertical", labels=(names, ("k_x", "k_y", "k_z")))
@@ -424,7 +498,7 @@ def analyze(spec, options: dict) -> Group:
     gg.add("forces", forces, "N", "f_i = −R_gi K_i δ̄_i, on the object, in Σ_P", labels=(names, ("f_x", "f_y", "f_z")))
     gg.add("cog", np.array([r_g, a_g, b_g]), np.array(["m", "rad", "rad"]), "(r_g, α_g, β_g); β_g from the upward "
            "vertical", labels=(("r_g", "alpha_g", "beta_g"),))
-    gg.add("cog_point", p_g, "m", "p_g in Σ_P", labels=(("x", "y", "z"),))
+    gg.add("cog_point", ev.p_g[i], "m", "p_g in Σ_P", labels=(("x", "y", "z"),))
     gg.attrs.update(mass=m, g=g)
 
     eq = root.group("equilibrium", "eqs. (5)–(6) at u = 0")
@@ -433,6 +507,7 @@ def analyze(spec, options: dict) -> Group:
     eq.attrs.update(balanced=balanced, force_tolerance=f_tol, moment_tolerance=m_tol,
                     delta_z_solved=grasp.solve_delta_z)
     if grasp.solve_delta_z:
+        dz_given = grasp.displacement[:, 2]
         eq.add("delta_z_given", dz_given, "m", "δ_z before solving (0 where the spec gave 2 components)",
                labels=(names,))
         eq.add("delta_z_correction", delta[:, 2] - dz_given, "m", "least-norm change of δ_z for equilibrium",
@@ -446,7 +521,7 @@ def analyze(spec, options: dict) -> Group:
     hg.add("K_pphi", K_pphi, "N/rad", "M [[0, 0, −e], [0, 0, f], [g, −h, 0]] (eq. 9)", labels=(U_LABELS[:3], U_LABELS[3:]))
     hg.add("K_phiphi", K_phiphi, "N·m/rad", "M [[a − x, −d, 0], [−d, b − x, 0], [0, 0, c]], x = cos β_g (eq. 8)",
            labels=(U_LABELS[3:], U_LABELS[3:]))
-    lam, V = sorted_eigh(H)
+    lam, V = fig["lam"][j], fig["V"][j]
     hg.add("eigenvalues", lam, EIGVAL_UNITS, "descending", labels=(tuple(f"λ{i + 1}" for i in range(6)),))
     hg.add("eigenvectors", V, "1 (unit vectors over x, y, z m; roll, pitch, yaw rad)",
            "column k belongs to eigenvalue k", labels=(U_LABELS, tuple(f"λ{i + 1}" for i in range(6))))
@@ -457,31 +532,26 @@ def analyze(spec, options: dict) -> Group:
     par.add("sums", sums, SUM_UNITS, "A … H, P … S", labels=(SUM_LABELS,))
     par.add("normalised", params, PARAM_UNITS, "a … s = A/M … S/M", labels=(PARAM_LABELS,))
 
-    K_t, xi, eta = schur_terms(params)
-    minors = principal_minors(tilde, x)
     sg = root.group("schur", "Schur complement K_φφ − K_pφᵀ K_pp⁻¹ K_pφ and Theorem 1 (eqs. 11–29)")
-    sg.add("K_tilde", K_t, "1/m²", "K̃ = [[q, r], [r, s]] (eq. 13)", labels=(("x", "y"), ("x", "y")))
-    sg.add("xi", xi, "1/m", "ξ = [g, −h]ᵀ (eq. 13)")
-    sg.add("eta", eta, "1/m", "η = [−e, f]ᵀ (eq. 13)")
+    sg.add("K_tilde", fig["K_t"][j], "1/m²", "K̃ = [[q, r], [r, s]] (eq. 13)", labels=(("x", "y"), ("x", "y")))
+    sg.add("xi", fig["xi"][j], "1/m", "ξ = [g, −h]ᵀ (eq. 13)")
+    sg.add("eta", fig["eta"][j], "1/m", "η = [−e, f]ᵀ (eq. 13)")
     sg.add("tilde", tilde, "1", "ã = a − g²/p, b̃ = b − h²/p, c̃ = c − ηᵀK̃⁻¹η, d̃ = d − gh/p (eq. 15)",
            labels=(("ã", "b̃", "c̃", "d̃"),))
-    sg.add("complement", M * schur_complement(tilde, x), "N·m/rad",
+    sg.add("complement", fig["complement"][j], "N·m/rad",
            "M [[ã − x, −d̃, 0], [−d̃, b̃ − x, 0], [0, 0, c̃]] at the given COG (eq. 14)",
            labels=(U_LABELS[3:], U_LABELS[3:]))
-    sg.add("minors", minors, "1", "f1 = ã − x, f2 = (x − ã)(x − b̃) − d̃², f3 = c̃ f2 at x = cos β_g (eqs. 16–18)",
-           labels=(("f1", "f2", "f3"),))
+    sg.add("minors", fig["minors"][j], "1", "f1 = ã − x, f2 = (x − ã)(x − b̃) − d̃², f3 = c̃ f2 at x = cos β_g "
+           "(eqs. 16–18)", labels=(("f1", "f2", "f3"),))
     sg.add("roots", np.array([e2, e2p]), "1", "ẽ2 ≤ ẽ2': the roots of f2 (eqs. 23–24)", labels=(("ẽ2", "ẽ2'"),))
     sg.attrs.update(c_tilde=ct, e2_tilde=e2, e2_tilde_prime=e2p,
-                    e2_above_minus_1=bool(root_above_minus_one(at, bt, dt)),
-                    e2_above_1=bool(root_above_one(at, bt, dt)))
+                    e2_above_minus_1=bool(fig["above_minus_1"][j]), e2_above_1=bool(fig["above_1"][j]))
 
-    a, b, _, d, _, _, gp, hp = (float(v) for v in params[:8])
     dg = root.group("decoupling", "the decoupled counterparts (eqs. 33–41)")
-    holds = bool(decoupling_holds(r, alpha, k, rtol))
-    e2d, e2dp = (float(v) for v in quadratic_roots(a, b, d))
-    dg.add("roots", np.array([e2d, e2dp]), "1", "e2 ≤ e2': the roots with a, b, d (eqs. 34–35); = ẽ2, ẽ2' when "
-           "the decoupling condition holds", labels=(("e2", "e2'"),))
-    ey = float(e_y(a, b, d, gp, hp))
+    holds = bool(fig["holds"][j])
+    dg.add("roots", fig["decoupled_roots"][j], "1", "e2 ≤ e2': the roots with a, b, d (eqs. 34–35); = ẽ2, ẽ2' "
+           "when the decoupling condition holds", labels=(("e2", "e2'"),))
+    ey = float(fig["e_y"][j])
     vertical_coupling = math.hypot(float(sums[6]), float(sums[7])) > rtol * float(np.sum(k[:, 2] * r))
     if vertical_coupling and math.isfinite(ey):  # g = h = 0 within round-off leaves e_y undefined
         dg.add("e_y", np.array(ey), "1", "(g²b + h²a − 2ghd)/(g² + h²) (eq. 41): e2 ≤ e_y ≤ e2'")
@@ -489,7 +559,7 @@ def analyze(spec, options: dict) -> Group:
     root.attrs["decoupled"] = holds
 
     rg = root.group("region", "the stable set of cos β_g and the stable COG region (eqs. 29–30)")
-    rg.add("stable_cos_interval", stable_cos_interval(ct, e2), "1",
+    rg.add("stable_cos_interval", fig["cos_interval"][j], "1",
            "[lo, hi] of cos β_g; hi excluded unless ẽ2 > 1; nan when empty", labels=(("lo", "hi"),))
     rg.add("stable_beta_interval", np.array([beta_star, math.pi]) if math.isfinite(beta_star)
            else np.array([math.nan, math.nan]), "rad", "β_g ∈ (β_g*, π] (closed at 0 when always stable); nan when "
@@ -497,28 +567,28 @@ def analyze(spec, options: dict) -> Group:
     rg.attrs.update(region=region, stable_set_empty=region == "never", beta_g_star=beta_star,
                     beta_g_star_deg=math.degrees(beta_star))
 
-    _sweep(root, grasp, opts, sums, M, params, tilde, r, alpha, k, delta)
+    _sweep(root, grasp, j, fig)
 
     root.attrs.update(
         summary="schur/tilde, schur/roots, hessian/eigenvalues, equilibrium/residual, sweep/coarse",
         summary_attrs="stable_cone, stable_set, stable_set_empty, region, cog_beta_g_deg, hessian_verdict, "
                       "equilibrium, decoupled, sweep_boundary_deg",
     )
-    lam_min = float(np.min(root["hessian/eigenvalues"].data))
+    lam_min = float(np.min(lam))
     Verdict(verdict=verdict, stable=verdict == "stable", margin=float(signed_margin(lam_min, verdict == "stable")),
             margin_name=MARGIN_NAME, margin_units=EIGVAL_UNITS, reason=f"{verdict}: {reason}").write(root)
     return root
 
 
-MARGIN_NAME = "smallest eigenvalue of ∇²U(0) where stable, else clipped to ≤ 0"
-
-
 def _theorem1_verdict(params, tilde, e2: float, x: float, rtol: float) -> tuple[str, str]:
     """Theorem 1 at the given COG (:func:`theorem1_verdicts` of one grasp) and its reason."""
     verdict = str(theorem1_verdicts(params, tilde, x, rtol, e2))
-    cond = (f"c̃ = {float(tilde[2]):.6g}, cos β_g = {x:.6g}, ẽ2 = {e2:.6g} (Theorem 1: stable iff c̃ > 0 and "
-            "cos β_g < ẽ2)")
-    return verdict, cond + ("; a margin is zero within eigen_rtol" if verdict == "marginal" else "")
+    return verdict, _theorem1_reason(verdict, float(tilde[2]), x, e2)
+
+
+def _theorem1_reason(verdict: str, ct: float, x: float, e2: float) -> str:
+    cond = f"c̃ = {ct:.6g}, cos β_g = {x:.6g}, ẽ2 = {e2:.6g} (Theorem 1: stable iff c̃ > 0 and cos β_g < ẽ2)"
+    return cond + ("; a margin is zero within eigen_rtol" if verdict == "marginal" else "")
 
 
 def _cone_text(region: str, ct: float, e2: float, beta_star: float, r_g: float) -> str:
@@ -540,21 +610,17 @@ def _set_text(region: str, e2: float) -> str:
     return f"cos β_g ∈ [−1, {e2:.6g})"
 
 
-def _sweep(root: Group, grasp, opts, sums, M, params, tilde, r, alpha, k, delta) -> None:
-    """``sweep``: the smallest Hessian eigenvalue over β_g ∈ [0, π] (α_g, r_g as given).
+def _sweep(root: Group, grasp, j: int, fig: dict) -> None:
+    """``sweep``: the smallest Hessian eigenvalue over β_g ∈ [0, π] (α_g, r_g as given), row ``j``
+    of the tree figures.
 
     Theorem 1 and the eigenvalues are each judged with the verdict's own marginal band
     (eigen_rtol), and ``agree`` means no β_g where one says stable and the other unstable: a
     β_g* that falls on a grid point is marginal for both, not a disagreement.
     """
-    n = int(opts["sweep_points"])
-    rtol = float(opts["eigen_rtol"])
-    beta = np.linspace(0.0, math.pi, n)
-    x = np.cos(beta)
-    lam_min = min_eigenvalue_over_x(sums, M, x)
-    ct, e2 = float(tilde[2]), float(quadratic_roots(tilde[0], tilde[1], tilde[3])[0])
-    theorem = theorem1_verdicts(params, tilde, x, rtol)
-    hess = scaled_definiteness_verdicts(grasp_hessian(np.asarray(sums, float)[None, :], np.full(n, M), x), rtol)
+    beta, x = fig["beta"], fig["x"]
+    n = len(beta)
+    lam_min, theorem, hess = fig["lam_min"][j], fig["theorem"][j], fig["hessian"][j]
     by_theorem, by_eigen = theorem == "stable", hess == "stable"
     contradict = ((theorem == "stable") & (hess == "unstable")) | ((theorem == "unstable") & (hess == "stable"))
     sw = root.group("sweep", "smallest eigenvalue of ∇²U(0) over β_g ∈ [0, π] at the given r_g, α_g")
@@ -564,34 +630,30 @@ def _sweep(root: Group, grasp, opts, sums, M, params, tilde, r, alpha, k, delta)
     sw.add("stable_theorem1", by_theorem, "1", "c̃ > 0 and cos β_g < ẽ2, beyond the eigen_rtol margins")
     sw.add("stable_hessian", by_eigen, "1", "scaled Hessian positive definite beyond eigen_rtol")
     if grasp.solve_delta_z:
-        p_g = cog_point(grasp.cog_r, grasp.cog_alpha, beta)
-        d = np.broadcast_to(delta, (n,) + delta.shape)
-        dz = vertical_equilibrium_delta_z(r, alpha, k, d, p_g, grasp.mass, grasp.g)
-        sw.add("delta_z", dz, "m", "δ_z re-solved for equilibrium at each β_g (one row per β_g); the Hessian "
-               "does not depend on δ_z", labels=(None, tuple(f.name for f in grasp.fingers)))
-    coarse_beta = np.radians(np.arange(0.0, 181.0, 20.0))
-    coarse_x = np.cos(coarse_beta)
-    coarse = np.stack([coarse_beta, coarse_x, min_eigenvalue_over_x(sums, M, coarse_x),
-                       theorem1_stable(ct, e2, coarse_x).astype(float)], axis=-1)
+        sw.add("delta_z", fig["delta_z"][j], "m", "δ_z re-solved for equilibrium at each β_g (one row per β_g); the "
+               "Hessian does not depend on δ_z", labels=(None, tuple(f.name for f in grasp.fingers)))
+    coarse_beta = fig["coarse_beta"]
+    coarse = np.stack([coarse_beta, fig["coarse_x"], fig["coarse_lam_min"][j],
+                       fig["coarse_stable"][j].astype(float)], axis=-1)
     # units "bool": the column is a flag stored as 1.0/0.0 in a float table; the report says true/false
     sw.add("coarse", coarse, np.array([["rad", "1", "mixed", "bool"]] * len(coarse_beta)),
            "every 20°: β_g, cos β_g, smallest eigenvalue, stable by Theorem 1 (bool: 1 true, 0 false)",
            labels=(tuple(f"{d:.0f}°" for d in np.degrees(coarse_beta)), ("beta_g", "cos_beta_g", "min_eig", "stable")))
     boundary = sign_change(beta, lam_min)
     sw.attrs.update(points=n, boundary_beta_g=boundary, boundary_beta_g_deg=math.degrees(boundary),
-                    agree=not bool(np.any(contradict)), marginal_points=int(np.sum((theorem == "marginal") | (hess != "stable") & (hess != "unstable"))),
+                    agree=not bool(np.any(contradict)),
+                    marginal_points=int(np.sum((theorem == "marginal") | (hess != "stable") & (hess != "unstable"))),
                     equilibrium_at_each_point=bool(grasp.solve_delta_z))
     root.attrs["sweep_boundary_deg"] = math.degrees(boundary)
 
 
-
-# --- vectorized sweep (``graspcli sweep``) ------------------------------------------------------
+# --- the stacked grasp, and the sweep hook's inputs (``graspcli sweep``) -------------------------
 #
-# The hook stacks the sweep's P points along the kernels' leading batch axis and gives, at every
-# point, what graspcli.sweep's point-by-point path (spec rebuilt, then analyze) gives: the same
-# builder checks ("invalid"), the same equilibrium test (with solve_delta_z, δ_z re-solved at each
-# point's COG, mass, stiffnesses and contacts), the same Theorem 1 and eigenvalue verdicts, the
-# same breakdowns ("failed").
+# The hook stacks the sweep's P points along the kernels' leading batch axis (swept_grasp: the
+# builder's checks as masks, "invalid") and hands the valid ones to evaluate, analyze's core: the
+# same equilibrium test (with solve_delta_z, δ_z re-solved at each point's COG, mass,
+# stiffnesses and contacts), the same Theorem 1 and eigenvalue verdicts, the same breakdowns
+# ("failed") as graspcli.sweep's point-by-point path (spec rebuilt, then analyze).
 
 #: The fields the hook stacks; any other field (or one given in the other form, e.g. cog.r when
 #: the COG is a point) makes it return None, and the sweep runs point by point.
@@ -613,7 +675,8 @@ def ill_conditioned(theorem: str, hessian: str) -> str:
 
 @dataclass
 class SweptGrasp:
-    """The grasp at each of P sweep points as the section builder would build it (SI).
+    """The grasp at each of P points (P specs of one structure, or P sweep points) as the
+    section builder builds it (SI).
 
     ``message`` says why the builder would reject a point ("" where it would not). δ_z is as
     given (0 for a 2-item state), not yet solved.
@@ -627,7 +690,7 @@ class SweptGrasp:
     cog_r: np.ndarray  # (P,) m
     cog_alpha: np.ndarray  # (P,) rad
     cog_beta: np.ndarray  # (P,) rad, clamped to [0, π] as the builder does
-    g: float  # m/s²
+    g: np.ndarray  # (P,) m/s²
     message: np.ndarray  # (P,) str
 
     @property
@@ -636,7 +699,16 @@ class SweptGrasp:
 
     def take(self, idx) -> "SweptGrasp":
         """The points ``idx`` only."""
-        return SweptGrasp(**{name: v if name == "g" else v[idx] for name, v in vars(self).items()})
+        return SweptGrasp(**{name: v[idx] for name, v in vars(self).items()})
+
+
+def stacked_grasp(grasps) -> SweptGrasp:
+    """The built models (:class:`GravitySpringGrasp`) of P specs of one :func:`stack_key` as one
+    stack; the builder accepted each, so every point is valid."""
+    column = lambda attr: np.array([getattr(g, attr) for g in grasps], dtype=float)  # noqa: E731
+    return SweptGrasp(r=column("r"), alpha=column("alpha"), k=column("stiffness"), delta=column("displacement"),
+                      mass=column("mass"), cog_r=column("cog_r"), cog_alpha=column("cog_alpha"),
+                      cog_beta=column("cog_beta"), g=column("g"), message=np.full(len(grasps), "", dtype=object))
 
 
 def _merge(message: np.ndarray, rej: Rejections) -> None:
@@ -783,7 +855,7 @@ def swept_grasp(grasp, data: dict, overrides: dict[str, np.ndarray]) -> SweptGra
         _merge(message, sec.collinear_check(Rejections(n_pts), f"{SECTION}.fingers", r, alpha,
                                                  where=message == ""))
     return SweptGrasp(r=r, alpha=alpha, k=k, delta=delta, mass=mass, cog_r=cog_r, cog_alpha=cog_alpha,
-                      cog_beta=cog_beta, g=grasp.g, message=message)
+                      cog_beta=cog_beta, g=np.full(n_pts, grasp.g), message=message)
 
 
 def equilibrium_tolerances(forces, r, cog_r, mass, g, rtol: float) -> tuple[np.ndarray, np.ndarray]:
@@ -860,66 +932,123 @@ def swept_delta(sg: SweptGrasp, solve: bool) -> np.ndarray:
     return delta
 
 
-def swept_verdicts(sg: SweptGrasp, solve: bool, opts: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """At points that pass the builder's checks: the analyzer's verdict ("invalid" where it would
-    reject the state as no equilibrium, "failed" where it would break down), the descending
-    eigenvalues of ∇²U(0) (P, 6; mixed units; nan where invalid or failed) and why ("" elsewhere)."""
+@dataclass
+class Evaluation:
+    """What :func:`evaluate` finds at P points, arrays (P, ...) in SI units (as analyze reports them).
+
+    ``verdict``: Theorem 1's ("stable", "unstable", "marginal"), "not an equilibrium" (allowed
+    unbalanced), "invalid" (the equilibrium check: analyze's SpecError at ``error_path``) or
+    "failed" (analyze's NumericalError); ``error`` says why ("" where decided). ``theorem``,
+    ``hverdict``, ``eig_tol`` and ``lam`` are set where decided ("" and nan elsewhere).
+    """
+
+    verdict: np.ndarray  # (P,) object
+    error_path: np.ndarray  # (P,) object
+    error: np.ndarray  # (P,) object
+    delta: np.ndarray  # (P, n, 3) m, δ_z solved where asked
+    p_c: np.ndarray  # (P, n, 3) m
+    p_g: np.ndarray  # (P, 3) m
+    forces: np.ndarray  # (P, n, 3) N
+    residual: np.ndarray  # (P, 6) N, N·m (eqs. 5–6)
+    balanced: np.ndarray  # (P,) bool
+    f_tol: np.ndarray  # (P,) N
+    m_tol: np.ndarray  # (P,) N·m
+    M: np.ndarray  # (P,) N·m, r_g m g
+    sums: np.ndarray  # (P, 12) A … S (eq. 10)
+    params: np.ndarray  # (P, 12) a … s
+    x: np.ndarray  # (P,) cos β_g
+    K_pp: np.ndarray  # (P, 3, 3) N/m
+    K_pphi: np.ndarray  # (P, 3, 3) N/rad
+    K_phiphi: np.ndarray  # (P, 3, 3) N·m/rad
+    H: np.ndarray  # (P, 6, 6) ∇²U(0)
+    tilde: np.ndarray  # (P, 4) ã, b̃, c̃, d̃
+    e2: np.ndarray  # (P, 2) ẽ2 ≤ ẽ2'
+    theorem: np.ndarray  # (P,) object, Theorem 1 at the given COG
+    hverdict: np.ndarray  # (P,) object, the scaled Hessian's definiteness
+    eig_tol: np.ndarray  # (P,) its tolerance
+    lam: np.ndarray  # (P, 6) descending eigenvalues of H, mixed units
+
+    @property
+    def decided(self) -> np.ndarray:
+        """(P,) bool: the points analyze gives a tree for."""
+        return (self.verdict != "invalid") & (self.verdict != "failed")
+
+    def messages(self) -> np.ndarray:
+        """(P,) why each point is invalid or failed, as a sweep records analyze's errors ("" elsewhere)."""
+        out = np.full(len(self.verdict), "", dtype=object)
+        for i in np.flatnonzero(~self.decided):
+            out[i] = (f"{self.error_path[i]}: {self.error[i]}" if self.verdict[i] == "invalid"
+                      else f"{NAME}: {self.error[i]}")
+        return out
+
+    def take(self, idx) -> "Evaluation":
+        """The points ``idx`` only."""
+        return Evaluation(**{name: v[idx] for name, v in vars(self).items()})
+
+
+def evaluate(sg: SweptGrasp, solve: bool, opts: dict) -> Evaluation:
+    """The analyzer on the grasp at P points (P specs, or P points of a sweep), in analyze's
+    order: δ_z solved (when ``solve``), the equilibrium check of eqs. (5)–(6) (unless
+    allow_unbalanced), ∇²U(0) (eqs. 7–10) and the Schur parameters (eq. 15) finite, Theorem 1
+    (eqs. 28–29) against the scaled eigenvalues of ∇²U(0), each within eigen_rtol."""
     n_pts = len(sg.mass)
-    verdict = np.full(n_pts, "failed", dtype=object)
-    message = np.full(n_pts, f"{NAME}: {NOT_FINITE}", dtype=object)  # as NumericalError(path=NAME) reads
-    lam = np.full((n_pts, 6), np.nan)
-    if n_pts == 0:
-        return verdict, lam, message
-    rtol = float(opts["eigen_rtol"])
+    rtol, eq_rtol = float(opts["eigen_rtol"]), float(opts["equilibrium_rtol"])
+    verdict, error_path, error = (np.full(n_pts, "", dtype=object) for _ in range(3))
     delta = swept_delta(sg, solve)
     p_c, p_g = contact_points(sg.r, sg.alpha), cog_point(sg.cog_r, sg.cog_alpha, sg.cog_beta)
     forces = finger_forces(sg.alpha, sg.k, delta)
     residual = equilibrium_residual(p_c, forces, p_g, sg.mass, sg.g)
-    eq_rtol = float(opts["equilibrium_rtol"])
+    f_tol, m_tol = equilibrium_tolerances(forces, sg.r, sg.cog_r, sg.mass, sg.g, eq_rtol)
     balanced = balanced_states(forces, residual, sg.r, sg.cog_r, sg.mass, sg.g, eq_rtol)
-    rejected = np.zeros(n_pts, dtype=bool)
-    if not opts.get("allow_unbalanced", False):  # the analyzer checks this first
+    if not opts.get("allow_unbalanced", False):  # analyze checks this first
         rej = equilibrium_check(Rejections(n_pts), f"{SECTION}.fingers", forces, residual, sg.r, sg.cog_r,
                                 sg.mass, sg.g, eq_rtol, solve)
-        rejected = ~rej.valid
-        verdict[rejected], message[rejected] = "invalid", rej.text()[rejected]
+        bad = ~rej.valid
+        verdict[bad], error_path[bad], error[bad] = "invalid", rej.paths[bad], rej.messages[bad]
     M = gravity_effect(sg.cog_r, sg.mass, sg.g)
-    params = normalised_parameters(stiffness_sums(sg.r, sg.alpha, sg.k, delta), M)
+    sums = stiffness_sums(sg.r, sg.alpha, sg.k, delta)
+    params = normalised_parameters(sums, M)
     x = np.cos(sg.cog_beta)
-    H = hessian(*hessian_blocks(params, M, x))
+    K_pp, K_pphi, K_phiphi = hessian_blocks(params, M, x)
+    H = hessian(K_pp, K_pphi, K_phiphi)
     tilde = schur_parameters(params)
-    ok = ~rejected & np.all(np.isfinite(H), axis=(-2, -1)) & np.all(np.isfinite(tilde), axis=-1)
-    sel = np.flatnonzero(ok)
-    theorem = theorem1_verdicts(params[sel], tilde[sel], x[sel], rtol)
-    eigen = scaled_definiteness_verdicts(H[sel], rtol)
-    conflict = ((theorem == "stable") & (eigen == "unstable")) | ((theorem == "unstable") & (eigen == "stable"))
-    found = np.where(balanced[sel], theorem, "not an equilibrium").astype(object)
-    found[conflict] = "failed"
-    verdict[sel] = found
-    message[sel] = ""
-    for k in np.flatnonzero(conflict):  # rare: formatted one by one
-        message[sel[k]] = f"{NAME}: {ill_conditioned(theorem[k], eigen[k])}"
-    decided = sel[~conflict]
-    # sorted_eigh's eigenvalues; eigh, not eigvalsh, so they are the per-point path's to the bit
-    lam[decided] = np.linalg.eigh(H[decided])[0][..., ::-1]
-    return verdict, lam, message
+    e2 = quadratic_roots(tilde[..., 0], tilde[..., 1], tilde[..., 3])
+    broken = (verdict == "") & ~(np.all(np.isfinite(H), axis=(-2, -1)) & np.all(np.isfinite(tilde), axis=-1))
+    verdict[broken], error[broken] = "failed", NOT_FINITE
+    sel = np.flatnonzero(verdict == "")
+    theorem, hverdict = np.full(n_pts, "", dtype=object), np.full(n_pts, "", dtype=object)
+    eig_tol, lam = np.full(n_pts, np.nan), np.full((n_pts, 6), np.nan)
+    theorem[sel] = theorem1_verdicts(params[sel], tilde[sel], x[sel], rtol, e2[sel, 0])
+    hverdict[sel], eig_tol[sel] = scaled_definiteness(H[sel], rtol)
+    conflict = sel[((theorem[sel] == "stable") & (hverdict[sel] == "unstable"))
+                   | ((theorem[sel] == "unstable") & (hverdict[sel] == "stable"))]
+    for i in conflict:  # rare: formatted one by one
+        verdict[i], error[i] = "failed", ill_conditioned(theorem[i], hverdict[i])
+    ok = np.flatnonzero(verdict == "")
+    verdict[ok] = np.where(balanced[ok], theorem[ok], "not an equilibrium")
+    # sorted_eigh's eigenvalues; eigh, not eigvalsh, so they are the tree's to the bit
+    lam[ok] = np.linalg.eigh(H[ok])[0][..., ::-1]
+    return Evaluation(verdict=verdict, error_path=error_path, error=error, delta=delta, p_c=p_c, p_g=p_g,
+                      forces=forces, residual=residual, balanced=balanced, f_tol=np.broadcast_to(f_tol, (n_pts,)),
+                      m_tol=np.broadcast_to(m_tol, (n_pts,)), M=M, sums=sums, params=params, x=x, K_pp=K_pp,
+                      K_pphi=K_pphi, K_phiphi=K_phiphi, H=H, tilde=tilde, e2=e2, theorem=theorem,
+                      hverdict=hverdict, eig_tol=eig_tol, lam=lam)
 
 
 def sweep(spec, options: dict, overrides: dict):
     """Vectorized figures over swept stiffnesses, initial states (displacements, forces), contacts,
     the COG and the object mass; None when another field is swept (then point by point).
 
-    Per point the same as graspcli.sweep's point-by-point path: the verdict ("invalid" where the
-    spec builder or the equilibrium check would reject the point, "failed" where the analyzer
-    would raise NumericalError), ``stable``, the ``margin`` attr (the smallest eigenvalue of
-    ∇²U(0)) and ``hessian/eigenvalues``. The messages name the field and the rule, not verbatim
-    the builder's text.
+    The points the builder accepts (:func:`swept_grasp`) go through :func:`evaluate`, analyze's
+    own core: per point the verdict ("invalid" where the spec builder or the equilibrium check
+    would reject it, "failed" where the analyzer would raise NumericalError), ``stable``, the
+    ``margin`` attr (the smallest eigenvalue of ∇²U(0)) and ``hessian/eigenvalues``. The builder's
+    messages name the field and the rule, not verbatim the builder's text.
     """
     from graspcli.spec.gravity_spring import DEFAULT_OPTIONS
 
     if not overrides:
         return None
-    opts = {**DEFAULT_OPTIONS, **options}
     grasp = spec.sections[SECTION]
     # non-finite sums and bad points are expected here: each becomes an invalid or failed point
     with np.errstate(all="ignore"):
@@ -930,10 +1059,12 @@ def sweep(spec, options: dict, overrides: dict):
         verdict = np.where(message == "", "", "invalid").astype(object)
         lam = np.full((len(message), 6), np.nan)
         idx = np.flatnonzero(message == "")
-        try:
-            verdict[idx], lam[idx], message[idx] = swept_verdicts(sg.take(idx), grasp.solve_delta_z, opts)
-        except np.linalg.LinAlgError:
-            return None
+        if idx.size:
+            try:
+                ev = evaluate(sg.take(idx), grasp.solve_delta_z, {**DEFAULT_OPTIONS, **options})
+            except np.linalg.LinAlgError:
+                return None
+            verdict[idx], lam[idx], message[idx] = ev.verdict, ev.lam, ev.messages()
     verdict = verdict.astype(str)
     return SweepFigures(verdict=verdict, stable=verdict == "stable", eigenvalues=lam,
                         margin=signed_margin(np.min(lam, axis=-1), verdict == "stable"),
