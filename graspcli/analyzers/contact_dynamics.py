@@ -283,53 +283,76 @@ def match_spectra(reference: np.ndarray, numerical: np.ndarray) -> np.ndarray:
 
 
 # --- the analyzer --------------------------------------------------------------------------
+#
+# One stacked core (:func:`evaluate`) judges the grasp at P points: P specs (analyze_stack;
+# analyze is its stack of one) or P points of a sweep (the ``sweep`` hook, one contact geometry
+# for all of them). analyze_stack turns its arrays into one result tree per spec.
+
+#: The message of a non-finite A (analyze's NumericalError; a sweep records it without the prefix)
+NOT_FINITE = "the dynamics matrix A has non-finite entries"
+
+
+def stack_key(spec) -> tuple:
+    """Specs with equal keys stack: the two contacts fix every array's shape (the structural
+    zeros, 2 or 4, are told apart inside the stack: they depend on geometry_rtol)."""
+    return (len(spec.sections[SECTION].contacts),)
 
 
 def analyze(spec, options: dict) -> Group:
-    """Analyze ``spec.sections['contact_dynamics']``; returns the ``/contact-dynamics`` group."""
-    grasp = spec.sections[SECTION]
+    """Analyze ``spec.sections['contact_dynamics']``; returns the ``/contact-dynamics`` group
+    (:func:`analyze_stack` of one spec; raises its SpecError or NumericalError)."""
+    (out,) = analyze_stack([spec], options)
+    if isinstance(out, Exception):
+        raise out
+    return out
+
+
+def analyze_stack(specs, options: dict) -> list:
+    """The ``/contact-dynamics`` group of each spec of one :func:`stack_key` and one set of
+    options, or the exception analyze raises for it: SpecError (forces not in equilibrium, at
+    its field path) or NumericalError (A not finite, the structural zeros not separable, the
+    eigenvalues not converging)."""
     opts = {**DEFAULTS, **options}
-    C = np.stack([c.frame for c in grasp.contacts])
-    pos = np.stack([c.position for c in grasp.contacts])
-    F = np.stack([c.force for c in grasp.contacts])
-    kappa = np.array([c.rolling_resistance for c in grasp.contacts])
-
-    K_r = relative_curvature(np.stack([c.K_object for c in grasp.contacts]),
-                             np.stack([c.K_finger for c in grasp.contacts]))
-    r = lever_arm(C, pos, grasp.center_of_mass)
-    T_att = attractive_torque_matrix(K_r, F)
-    T_rep = repulsive_torque_matrix(r, F)
-    T = T_att + T_rep
-    rate = rolling_resistance_rate(kappa, F)
-    R0, p0 = contact_frames_transform(C[0], pos[0], C[1], pos[1])
-    R22 = R0[:2, :2]
-    M = inertia_in_contact_frame(grasp.inertia, C[0])
-    M11, M22 = acceleration_maps(M, R0)
-    A = dynamics_matrix(M11, M22, R22, T[0], T[1], rate[0], rate[1], opts["dissipation"])
-    if not np.all(np.isfinite(A)):
-        raise NumericalError("the dynamics matrix A has non-finite entries", path=NAME)
-
-    equilibrium = equilibrium_residual(C, pos, grasp.center_of_mass, F[None], opts["equilibrium_rtol"])
-    if not opts["allow_unbalanced"]:
-        rej = equilibrium_check(Rejections(1), f"{grasp.path}.contacts", equilibrium, opts["equilibrium_rtol"])
-        if rej.first():
-            raise SpecError(rej.first()[1], file=spec.source, path=rej.first()[0])
-    equilibrium = {key: v[0] for key, v in equilibrium.items()}
-
-    k = int(structural_null_count(R22, opts["geometry_rtol"]))
-    W = structural_null_directions(R22, k)
-    L = structural_left_subspace(W, A, opts["dissipation"])
-    S = structural_complement(rigid_rotation_basis(R0, k), W, A, opts["dissipation"])
-    A_red = restrict(A, S)
-    residual = float(invariance_residual(A, S))
-    if not residual <= INVARIANCE_LIMIT:
-        raise NumericalError(inseparable_message(residual, opts["geometry_rtol"]), path=NAME)
+    grasps = [spec.sections[SECTION] for spec in specs]
     try:
-        lam = sorted_spectrum(np.linalg.eigvals(A_red))
-        lam_all = full_spectrum(lam, A.shape[-1])
-    except np.linalg.LinAlgError as exc:
-        raise NumericalError(f"eigenvalues of A did not converge: {exc}", path=NAME) from None
-    verdict, tol, max_re = (f(v) for f, v in zip((str, float, float), stability_verdict(lam, opts["stability_rtol"])))
+        ev = evaluate(stacked_grasp(grasps), opts)
+        K_r = ev.K_r[ev.decided]
+        figures = {"K_r_eigenvalues": np.linalg.eigvalsh(K_r), "displacement_map": rolling_displacement_map(K_r)}
+    except np.linalg.LinAlgError:  # one spec's breakdown in the stack: each spec's own outcome
+        if len(specs) == 1:
+            raise
+        return [_outcome(analyze, spec, options) for spec in specs]
+    row = {int(i): j for j, i in enumerate(np.flatnonzero(ev.decided))}
+    out = []
+    for i, (spec, grasp) in enumerate(zip(specs, grasps)):
+        if ev.verdict[i] == "invalid":
+            out.append(SpecError(ev.error[i], file=spec.source, path=ev.error_path[i]))
+        elif ev.verdict[i] == "failed":
+            out.append(NumericalError(ev.error[i], path=NAME))
+        else:
+            out.append(_tree(grasp, i, {key: v[row[i]] for key, v in figures.items()}, ev, opts))
+    return out
+
+
+def _outcome(analyze_one, spec, options):
+    try:
+        return analyze_one(spec, options)
+    except Exception as exc:  # the spec's own outcome, returned as analyze_stack returns it
+        return exc
+
+
+def _tree(grasp, i: int, fig: dict, ev: "Evaluation", opts: dict) -> Group:
+    """The ``/contact-dynamics`` group of the grasp at point ``i`` of ``ev``; ``fig`` holds its
+    rows of the stacked per-contact figures."""
+    C, pos, F, kappa, K_r, r = ev.frames[i], ev.positions[i], ev.force[i], ev.kappa[i], ev.K_r[i], ev.lever_arm[i]
+    T_att, T_rep, T, rate = ev.T_att[i], ev.T_rep[i], ev.T[i], ev.rate[i]
+    R0, p0, R22 = ev.R0[i], ev.p0[i], ev.R22[i]
+    M, M11, M22, A = ev.M[i], ev.M11[i], ev.M22[i], ev.A[i]
+    equilibrium = {key: v[i] for key, v in ev.equilibrium.items()}
+    k, W, S, A_red, lam = int(ev.k[i]), ev.W[i], ev.S[i], ev.A_red[i], ev.remaining[i]
+    lam_all, residual = ev.eigenvalues[i], float(ev.invariance[i])
+    verdict, tol, max_re = str(ev.verdict[i]), float(ev.tolerance[i]), float(ev.max_re[i])
+    L = structural_left_subspace(W, A, opts["dissipation"])
 
     root = Group(description="contact stability of a two-fingered grasp: the linear dynamics of the points "
                              "of contact (paper Sec. 4)")
@@ -344,28 +367,28 @@ def analyze(spec, options: dict) -> Group:
                       units_state="Δθ rad, Δθ̇ rad/s (object relative to finger i, contact frame C_i)")
 
     contacts = root.group("contacts", "per contact, in its contact frame C_i (z = outward normal of the object)")
-    for i, c in enumerate(grasp.contacts):
-        g = contacts.group(c.name, f"contact {i + 1} (C{i + 1})", index=i + 1, normal_force=float(-F[i, 2]),
-                           rolling_resistance=float(kappa[i]),
-                           min_K_r_eigenvalue=float(np.linalg.eigvalsh(K_r[i])[0]))
-        g.add("frame", C[i], "1", "C_i in the object frame: columns x_i, y_i, z_i", labels=(XYZ, ("x_i", "y_i", "z_i")))
-        g.add("position", pos[i], "m", "point of contact, object frame", labels=(XYZ,))
-        g.add("lever_arm", r[i], "m", "r_i: centre of mass → contact, in C_i", labels=(XYZ,))
-        g.add("force", F[i], "N", "F_i: finger on object, in C_i; F_z < 0 pushes", labels=(XYZ,))
+    for j, c in enumerate(grasp.contacts):
+        g = contacts.group(c.name, f"contact {j + 1} (C{j + 1})", index=j + 1, normal_force=float(-F[j, 2]),
+                           rolling_resistance=float(kappa[j]),
+                           min_K_r_eigenvalue=float(fig["K_r_eigenvalues"][j, 0]))
+        g.add("frame", C[j], "1", "C_i in the object frame: columns x_i, y_i, z_i", labels=(XYZ, ("x_i", "y_i", "z_i")))
+        g.add("position", pos[j], "m", "point of contact, object frame", labels=(XYZ,))
+        g.add("lever_arm", r[j], "m", "r_i: centre of mass → contact, in C_i", labels=(XYZ,))
+        g.add("force", F[j], "N", "F_i: finger on object, in C_i; F_z < 0 pushes", labels=(XYZ,))
         g.add("K_object", c.K_object, "1/m", "object curvature on (x_i, y_i), its outward normal", labels=(XY, XY))
         g.add("K_finger", c.K_finger, "1/m", "fingertip curvature on (x_i, y_i), its outward normal",
               labels=(XY, XY))
-        g.add("K_r", K_r[i], "1/m", "relative curvature K_r,i = K_object + K_finger (positive definite)",
+        g.add("K_r", K_r[j], "1/m", "relative curvature K_r,i = K_object + K_finger (positive definite)",
               labels=(XY, XY))
-        g.add("K_r_eigenvalues", np.linalg.eigvalsh(K_r[i]), "1/m", "principal relative curvatures, ascending")
-        g.add("displacement_map", rolling_displacement_map(K_r[i]), "m/rad",
+        g.add("K_r_eigenvalues", fig["K_r_eigenvalues"][j], "1/m", "principal relative curvatures, ascending")
+        g.add("displacement_map", fig["displacement_map"][j], "m/rad",
               "K_r⁻¹ J: Δs = K_r⁻¹ J Δθ, the contact's motion on either surface when rolling (eq. 2)",
               labels=(("Δs_x", "Δs_y"), ("Δθ_x", "Δθ_y")))
         tg = g.group("torque", "T_i = attractive + repulsive: x, y torque about the centre of mass per Δθ_i")
-        tg.add("attractive", T_att[i], "N·m/rad", "F_z Jᵀ K_r⁻¹ J (eq. 6)", labels=(XY, XY))
-        tg.add("repulsive", T_rep[i], "N·m/rad", "−r_z F_z I + [r_y, −r_x]ᵀ [−F_y, F_x] (eq. 8)", labels=(XY, XY))
-        tg.add("T", T[i], "N·m/rad", "T_i", labels=(XY, XY))
-        tg.add("dissipative_rate", np.array(rate[i]), "N·m·s/rad", "κ_f F_n: dissipative torque −κ_f F_n Δθ̇")
+        tg.add("attractive", T_att[j], "N·m/rad", "F_z Jᵀ K_r⁻¹ J (eq. 6)", labels=(XY, XY))
+        tg.add("repulsive", T_rep[j], "N·m/rad", "−r_z F_z I + [r_y, −r_x]ᵀ [−F_y, F_x] (eq. 8)", labels=(XY, XY))
+        tg.add("T", T[j], "N·m/rad", "T_i", labels=(XY, XY))
+        tg.add("dissipative_rate", np.array(rate[j]), "N·m·s/rad", "κ_f F_n: dissipative torque −κ_f F_n Δθ̇")
 
     tr = root.group("transform", "C1 → C2 (Sec. 4.3)")
     tr.add("R0", R0, "1", "columns: C2's axes in C1 (v_C1 = R0 v_C2)", labels=(("x1", "y1", "z1"), ("x2", "y2", "z2")))
@@ -472,15 +495,16 @@ def equilibrium_residual(C: np.ndarray, positions: np.ndarray, com: np.ndarray, 
     that friction about the two normals cannot take; balanced when both are below ``rtol``
     relative to the largest force (times the largest lever arm for the torque).
 
-    C (2, 3, 3) and positions (2, 3) m fixed; com (..., 3) m, F (..., 2, 3) N in C_i; every
-    entry of the result has the leading shape (...)."""
-    F_obj = np.einsum("cij,...cj->...ci", C, F)
+    C (..., 2, 3, 3) and positions (..., 2, 3) m: one geometry, or one per point; com (..., 3) m,
+    F (..., 2, 3) N in C_i; every entry of the result has the leading shape (...)."""
+    F_obj = np.einsum("...cij,...cj->...ci", C, F)
     arms = positions - np.asarray(com)[..., None, :]
     net_force = F_obj.sum(-2)
     net_torque = np.cross(arms, F_obj).sum(-2)
-    U, sigma, _ = np.linalg.svd(C[:, :, 2].T)  # columns z1, z2
-    normals = U[:, :int(np.sum(sigma > 1e-9 * sigma[0]))]  # basis of span(z1, z2): friction takes it
-    residual = net_torque - (net_torque @ normals) @ normals.T
+    U, sigma, _ = np.linalg.svd(np.swapaxes(C[..., :, :, 2], -1, -2))  # columns z1, z2
+    # a basis of span(z1, z2), friction takes it: the second direction only where z1, z2 are not parallel
+    normals = U[..., :, :2] * (sigma > 1e-9 * sigma[..., :1])[..., None, :]
+    residual = net_torque - np.einsum("...k,...ik->...i", np.einsum("...i,...ik->...k", net_torque, normals), normals)
     f_scale = np.max(tol.norm(F), axis=-1)
     t_scale = f_scale * np.maximum(np.max(tol.norm(arms), axis=-1), 1e-300)
     f_res, t_res = tol.norm(net_force), tol.norm(residual)
@@ -585,15 +609,15 @@ def add_special_class(root: Group, sc: dict, remaining: np.ndarray, opts: dict) 
           labels=(None, ("closed form", "numerical")))
 
 
-# --- vectorized sweeps ---------------------------------------------------------------------
+# --- the stacked core, and the sweep hook ----------------------------------------------------
 #
 # ``graspcli sweep`` over the section's physical leaves — curvatures (every form, the ellipsoid
 # form with its on-surface checks), forces, rolling resistances, the inertia (every form, masses
-# included) and the centre of mass — evaluates all points as one stack through the kernels
-# above; the contact geometry (positions, normals, tangents) fixes the frames, R0 and the
-# structural zeros, and a sweep over it (or over anything outside the section) is evaluated
-# point by point. Each point gets what the per-point path gives: the builder's checks become
-# masks ("invalid"), the analyzer's NumericalErrors become "failed", each with a message.
+# included) and the centre of mass — stacks all points (_SweptSection: the builder's checks as
+# masks, "invalid") and hands them to evaluate, analyze's core; the contact geometry (positions,
+# normals, tangents) fixes the frames, R0 and the structural zeros, and a sweep over it (or over
+# anything outside the section) is evaluated point by point. Each point gets what the per-point
+# path gives: the analyzer's SpecErrors "invalid", its NumericalErrors "failed", each with a message.
 
 SWEEP_MARGIN = {"margin_name": MARGIN_NAME, "margin_units": "1/s", "eigen_units": "1/s"}
 
@@ -606,20 +630,25 @@ def sweep(spec, options: dict, overrides: dict):
         grasp = batched_grasp(spec, overrides)
         if grasp is None:
             return None
-        figures = batched_figures(grasp, {**DEFAULTS, **options})
-    return SweepFigures(**figures, **SWEEP_MARGIN)
+        ev = evaluate(grasp, {**DEFAULTS, **options})
+    verdict = ev.verdict.astype(str)
+    stable = verdict == "stable"
+    return SweepFigures(verdict=verdict, stable=stable, margin=np.where(ev.decided, signed_margin(-ev.max_re, stable),
+                                                                        np.nan),
+                        eigenvalues=ev.eigenvalues, messages=ev.messages().astype(str), **SWEEP_MARGIN)
 
 
 class BatchedGrasp:
-    """The grasp at P points: the fixed geometry, the swept model arrays (SI units, as in
+    """The grasp at P points (SI units, as in
     :class:`graspcli.spec.contact_dynamics.ContactDynamicsGrasp`) and why a point is invalid
-    input ("" where it is valid). Invalid points carry the spec's own values, so that every
+    input ("" where it is valid). The geometry is one for all points (leading axis 1, a sweep)
+    or one per point (P specs). Invalid points carry the spec's own values, so that every
     kernel stays defined on the whole stack."""
 
     def __init__(self, frames, positions, K_object, K_finger, force, rolling_resistance, center_of_mass,
                  inertia, messages):
-        self.frames = frames  # (2, 3, 3) C_i, columns x_i, y_i, z_i in the object frame
-        self.positions = positions  # (2, 3) m
+        self.frames = frames  # (1 or P, 2, 3, 3) C_i, columns x_i, y_i, z_i in the object frame
+        self.positions = positions  # (1 or P, 2, 3) m
         self.K_object = K_object  # (P, 2, 2, 2) 1/m
         self.K_finger = K_finger  # (P, 2, 2, 2) 1/m
         self.force = force  # (P, 2, 3) N in C_i
@@ -627,6 +656,15 @@ class BatchedGrasp:
         self.center_of_mass = center_of_mass  # (P, 3) m
         self.inertia = inertia  # (P, 3, 3) kg·m²
         self.messages = messages  # (P,) object: the first check a point fails, "" if none
+
+
+def stacked_grasp(grasps) -> BatchedGrasp:
+    """The built models of P specs as one stack, each with its own geometry (every point valid)."""
+    contacts = lambda attr: np.array([[getattr(c, attr) for c in g.contacts] for g in grasps], float)  # noqa: E731
+    return BatchedGrasp(contacts("frame"), contacts("position"), contacts("K_object"), contacts("K_finger"),
+                        contacts("force"), contacts("rolling_resistance"),
+                        np.array([g.center_of_mass for g in grasps], float), np.array([g.inertia for g in grasps], float),
+                        np.full(len(grasps), "", dtype=object))
 
 
 def batched_grasp(spec, overrides: dict) -> BatchedGrasp | None:
@@ -660,65 +698,110 @@ def _eigenvalues_rows(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return lam, why
 
 
-def batched_figures(g: BatchedGrasp, opts: dict) -> dict:
-    """verdict, stable, margin (−max Re λ of the remaining spectrum, 1/s), all eigenvalues of A
-    (1/s) and messages at every point: the steps of :func:`analyze`, on the stack of points."""
+class Evaluation:
+    """What :func:`evaluate` finds at P points, arrays (P, ...) (the geometry's (1 or P, ...)) in
+    SI units, as analyze reports them.
+
+    ``verdict``: "stable", "unstable", "borderline", "invalid" (the builder's checks of a sweep
+    point, or the equilibrium check: analyze's SpecError at ``error_path``) or "failed"
+    (analyze's NumericalError); ``error`` says why ("" where decided). Per point, whatever has
+    the structural zeros' size (k = 1 or 2 null directions): ``W``, ``S``, ``A_red`` and the
+    ``remaining`` spectrum (lists, None where not reached).
+    """
+
+    def __init__(self, **arrays):
+        self.__dict__.update(arrays)
+
+    @property
+    def decided(self) -> np.ndarray:
+        """(P,) bool: the points analyze gives a tree for."""
+        return (self.verdict != "invalid") & (self.verdict != "failed")
+
+    def messages(self) -> np.ndarray:
+        """(P,) why each point is invalid or failed, as a sweep records analyze's errors ("" elsewhere)."""
+        out = np.full(len(self.verdict), "", dtype=object)
+        for i in np.flatnonzero(~self.decided):
+            if self.verdict[i] == "invalid":
+                out[i] = f"{self.error_path[i]}: {self.error[i]}" if self.error_path[i] else self.error[i]
+            else:  # a non-finite A without analyze's prefix: a test of the hook pins it
+                out[i] = self.error[i] if self.error[i] == NOT_FINITE else f"{NAME}: {self.error[i]}"
+        return out
+
+
+def evaluate(g: BatchedGrasp, opts: dict) -> Evaluation:
+    """The analyzer on the grasp at P points, in analyze's order: the builder's verdict on a
+    sweep point (``g.messages``), A of eq. (14) finite, the equilibrium check (unless
+    allow_unbalanced), the structural zeros separated exactly, the eigenvalues of A on their
+    complement, the verdict (max Re λ against stability_rtol·max|λ|)."""
     C, pos = g.frames, g.positions
     F = g.force
+    P = len(F)
+    dissipation = opts["dissipation"]
     K_r = relative_curvature(g.K_object, g.K_finger)
     r = lever_arm(C, pos, g.center_of_mass[:, None, :])
-    T = attractive_torque_matrix(K_r, F) + repulsive_torque_matrix(r, F)
+    T_att, T_rep = attractive_torque_matrix(K_r, F), repulsive_torque_matrix(r, F)
+    T = T_att + T_rep
     rate = rolling_resistance_rate(g.rolling_resistance, F)
-    R0, _ = contact_frames_transform(C[0], pos[0], C[1], pos[1])
-    R22 = R0[:2, :2]
-    M11, M22 = acceleration_maps(inertia_in_contact_frame(g.inertia, C[0]), R0)
-    dissipation = opts["dissipation"]
+    R0, p0 = contact_frames_transform(C[:, 0], pos[:, 0], C[:, 1], pos[:, 1])
+    R22 = R0[..., :2, :2]
+    M = inertia_in_contact_frame(g.inertia, C[:, 0])
+    M11, M22 = acceleration_maps(M, R0)
     A = dynamics_matrix(M11, M22, R22, T[:, 0], T[:, 1], rate[:, 0], rate[:, 1], dissipation)
 
-    # analyze's order: non-finite A (failed), equilibrium (invalid), then the separation (failed)
-    messages = g.messages.copy()
-    invalid = messages != ""
-    failed = ~invalid & ~np.all(np.isfinite(A), axis=(-2, -1))
-    messages[failed] = "the dynamics matrix A has non-finite entries"  # without analyze's prefix: a test pins it
+    verdict = np.where(g.messages != "", "invalid", "").astype(object)
+    error_path, error = np.full(P, "", dtype=object), g.messages.copy()
+    broken = (verdict == "") & ~np.all(np.isfinite(A), axis=(-2, -1))
+    verdict[broken], error[broken] = "failed", NOT_FINITE
+    rtol = opts["equilibrium_rtol"]
+    equilibrium = equilibrium_residual(C, pos, g.center_of_mass, F, rtol)
     if not opts["allow_unbalanced"]:
-        rtol = opts["equilibrium_rtol"]
-        equilibrium = equilibrium_residual(C, pos, g.center_of_mass, F, rtol)
-        equilibrium["balanced"] |= invalid | failed  # judged already
-        rej = equilibrium_check(Rejections(len(A)), f"{SECTION}.contacts", equilibrium, rtol)
-        unbalanced = ~rej.valid
-        messages[unbalanced] = rej.text()[unbalanced]
-        invalid |= unbalanced
-    A = np.where((invalid | failed)[:, None, None], 0.0, A)  # keep the stacked linear algebra finite
+        judged = {**equilibrium, "balanced": equilibrium["balanced"] | (verdict != "")}
+        rej = equilibrium_check(Rejections(P), f"{SECTION}.contacts", judged, rtol)
+        bad = ~rej.valid
+        verdict[bad], error_path[bad], error[bad] = "invalid", rej.paths[bad], rej.messages[bad]
+    A_safe = np.where((verdict != "")[:, None, None], 0.0, A)  # keep the stacked linear algebra finite
 
-    k = int(structural_null_count(R22, opts["geometry_rtol"]))
-    W = structural_null_directions(R22, k)
-    # coupled: S = blkdiag(E, E) is the same at every point; local: it depends on A's D blocks
-    S = structural_complement(rigid_rotation_basis(R0, k), W, A if dissipation == "local" else A[0], dissipation)
-    A_red = restrict(A, S)
-    residual = invariance_residual(A, S)
-    inseparable = ~invalid & ~failed & ~(residual <= INVARIANCE_LIMIT)
-    for p in np.flatnonzero(inseparable):  # rare: formatted one by one
-        messages[p] = f"{NAME}: {inseparable_message(residual[p], opts['geometry_rtol'])}"
-    failed |= inseparable
-
-    ok = ~invalid & ~failed
-    n = len(ok)
-    lam_all = np.full((n, 8), np.nan, dtype=complex)
-    lam = np.full((n, A_red.shape[-1]), np.nan, dtype=complex)
-    if np.any(ok):
-        red_ok, why = _eigenvalues_rows(A_red[ok])
-        lam[ok] = sorted_spectrum(red_ok)
-        lam_all[ok] = full_spectrum(lam[ok], 8)
-        diverged = np.flatnonzero(ok)[why != ""]
-        failed[diverged] = True
-        messages[diverged] = [f"{NAME}: eigenvalues of A did not converge: {w}" for w in why[why != ""]]
-        ok = ~invalid & ~failed
-    lam_all[~ok] = np.nan
-    verdict, _, max_re = stability_verdict(lam, opts["stability_rtol"])
-    verdict = np.where(invalid, "invalid", np.where(failed, "failed", verdict)).astype(str)
-    return {"verdict": verdict, "stable": verdict == "stable",
-            "margin": np.where(ok, signed_margin(-max_re, verdict == "stable"), np.nan),
-            "eigenvalues": lam_all, "messages": messages.astype(str)}
+    k = np.broadcast_to(structural_null_count(R22, opts["geometry_rtol"]), (P,))
+    W, S, A_red, remaining = ([None] * P for _ in range(4))
+    invariance = np.full(P, np.nan)
+    eigenvalues = np.full((P, 8), np.nan, dtype=complex)
+    tolerance, max_re = np.full(P, np.nan), np.full(P, np.nan)
+    shared = len(C) == 1  # one geometry (a sweep): W and, when coupled, S are the same at every point
+    for kv in np.unique(k):
+        pts = np.flatnonzero(k == kv)
+        geo = slice(None) if shared else pts
+        Wk = structural_null_directions(R22[geo], int(kv))
+        Ak = A_safe[pts]
+        # coupled: S = blkdiag(E, E) follows from the geometry alone; local: from A's D blocks too
+        Sk = structural_complement(rigid_rotation_basis(R0[geo], int(kv)), Wk,
+                                   Ak if dissipation == "local" or not shared else Ak[:1], dissipation)
+        Ak_red = restrict(Ak, Sk)
+        with np.errstate(invalid="ignore"):  # 0/0 at the points judged already (A zeroed), masked below
+            residual = invariance_residual(Ak, Sk)
+        invariance[pts] = residual
+        inseparable = (verdict[pts] == "") & ~(residual <= INVARIANCE_LIMIT)
+        for j in np.flatnonzero(inseparable):  # rare: formatted one by one
+            verdict[pts[j]], error[pts[j]] = "failed", inseparable_message(residual[j], opts["geometry_rtol"])
+        ok = np.flatnonzero(verdict[pts] == "")
+        if ok.size == 0:
+            continue
+        red, why = _eigenvalues_rows(Ak_red[ok])
+        for j in np.flatnonzero(why != ""):
+            verdict[pts[ok[j]]], error[pts[ok[j]]] = "failed", f"eigenvalues of A did not converge: {why[j]}"
+        ok, red = ok[why == ""], red[why == ""]
+        lam = sorted_spectrum(red)
+        eigenvalues[pts[ok]] = full_spectrum(lam, 8)
+        said, tolerance[pts[ok]], max_re[pts[ok]] = stability_verdict(lam, opts["stability_rtol"])
+        verdict[pts[ok]] = said
+        for j, p in enumerate(pts):
+            W[p], S[p], A_red[p] = Wk[0 if shared else j], Sk[0 if len(Sk) == 1 else j], Ak_red[j]
+        for j, p in enumerate(pts[ok]):
+            remaining[p] = lam[j]
+    return Evaluation(verdict=verdict, error_path=error_path, error=error, frames=C, positions=pos, force=F,
+                      kappa=g.rolling_resistance, K_r=K_r, lever_arm=r, T_att=T_att, T_rep=T_rep, T=T, rate=rate,
+                      R0=R0, p0=p0, R22=R22, M=M, M11=M11, M22=M22, A=A, equilibrium=equilibrium, k=k, W=W, S=S,
+                      A_red=A_red, remaining=remaining, invariance=invariance, eigenvalues=eigenvalues,
+                      tolerance=tolerance, max_re=max_re)
 
 
 def _field_path(parts: tuple) -> str:
@@ -799,8 +882,8 @@ class _SweptSection:
             kappa.append(self.rolling_resistance(i, c.rolling_resistance))
         if inertia is None or self.used != set(self.leaves):
             return None
-        C = np.stack([c.frame for c in m.contacts])
-        pos = np.stack([c.position for c in m.contacts])
+        C = np.stack([c.frame for c in m.contacts])[None]  # one geometry for every point
+        pos = np.stack([c.position for c in m.contacts])[None]
         fit = lambda v, attr: self.fit(np.stack(v, 1), np.stack([getattr(c, attr) for c in m.contacts]))  # noqa: E731
         return BatchedGrasp(C, pos, fit(K_o, "K_object"), fit(K_f, "K_finger"), fit(F, "force"),
                             fit(kappa, "rolling_resistance"), self.fit(com, m.center_of_mass),
