@@ -349,7 +349,7 @@ def _tree(grasp, i: int, fig: dict, ev: "Evaluation", opts: dict) -> Group:
     R0, p0, R22 = ev.R0[i], ev.p0[i], ev.R22[i]
     M, M11, M22, A = ev.M[i], ev.M11[i], ev.M22[i], ev.A[i]
     equilibrium = {key: v[i] for key, v in ev.equilibrium.items()}
-    k, W, S, A_red, lam = int(ev.k[i]), ev.W[i], ev.S[i], ev.A_red[i], ev.remaining[i]
+    k, (W, S, A_red, lam) = int(ev.k[i]), ev.structural(i)
     lam_all, residual = ev.eigenvalues[i], float(ev.invariance[i])
     verdict, tol, max_re = str(ev.verdict[i]), float(ev.tolerance[i]), float(ev.max_re[i])
     L = structural_left_subspace(W, A, opts["dissipation"])
@@ -704,9 +704,8 @@ class Evaluation:
 
     ``verdict``: "stable", "unstable", "borderline", "invalid" (the builder's checks of a sweep
     point, or the equilibrium check: analyze's SpecError at ``error_path``) or "failed"
-    (analyze's NumericalError); ``error`` says why ("" where decided). Per point, whatever has
-    the structural zeros' size (k = 1 or 2 null directions): ``W``, ``S``, ``A_red`` and the
-    ``remaining`` spectrum (lists, None where not reached).
+    (analyze's NumericalError); ``error`` says why ("" where decided). What has the size of the
+    structural zeros (k = 1 or 2 null directions) is kept per k in ``parts``: :meth:`structural`.
     """
 
     def __init__(self, **arrays):
@@ -716,6 +715,15 @@ class Evaluation:
     def decided(self) -> np.ndarray:
         """(P,) bool: the points analyze gives a tree for."""
         return (self.verdict != "invalid") & (self.verdict != "failed")
+
+    def structural(self, i: int) -> tuple:
+        """(W, S, A_red, remaining spectrum) of the decided point ``i``."""
+        for pts, W, S, A_red, ok, lam in self.parts:
+            j = int(np.searchsorted(pts, i))
+            if j < len(pts) and pts[j] == i:
+                return (W[0 if len(W) == 1 else j], S[0 if len(S) == 1 else j], A_red[j],
+                        lam[int(np.searchsorted(ok, i))])
+        raise KeyError(i)
 
     def messages(self) -> np.ndarray:
         """(P,) why each point is invalid or failed, as a sweep records analyze's errors ("" elsewhere)."""
@@ -748,7 +756,7 @@ def evaluate(g: BatchedGrasp, opts: dict) -> Evaluation:
     M11, M22 = acceleration_maps(M, R0)
     A = dynamics_matrix(M11, M22, R22, T[:, 0], T[:, 1], rate[:, 0], rate[:, 1], dissipation)
 
-    verdict = np.where(g.messages != "", "invalid", "").astype(object)
+    verdict = np.where(g.messages.astype(str) != "", "invalid", "").astype("U10")  # str: compared at every point
     error_path, error = np.full(P, "", dtype=object), g.messages.copy()
     broken = (verdict == "") & ~np.all(np.isfinite(A), axis=(-2, -1))
     verdict[broken], error[broken] = "failed", NOT_FINITE
@@ -762,7 +770,7 @@ def evaluate(g: BatchedGrasp, opts: dict) -> Evaluation:
     A_safe = np.where((verdict != "")[:, None, None], 0.0, A)  # keep the stacked linear algebra finite
 
     k = np.broadcast_to(structural_null_count(R22, opts["geometry_rtol"]), (P,))
-    W, S, A_red, remaining = ([None] * P for _ in range(4))
+    parts = []  # per count of structural zeros: its points and their W, S, A_red, remaining spectra
     invariance = np.full(P, np.nan)
     eigenvalues = np.full((P, 8), np.nan, dtype=complex)
     tolerance, max_re = np.full(P, np.nan), np.full(P, np.nan)
@@ -783,24 +791,19 @@ def evaluate(g: BatchedGrasp, opts: dict) -> Evaluation:
         for j in np.flatnonzero(inseparable):  # rare: formatted one by one
             verdict[pts[j]], error[pts[j]] = "failed", inseparable_message(residual[j], opts["geometry_rtol"])
         ok = np.flatnonzero(verdict[pts] == "")
-        if ok.size == 0:
-            continue
-        red, why = _eigenvalues_rows(Ak_red[ok])
-        for j in np.flatnonzero(why != ""):
-            verdict[pts[ok[j]]], error[pts[ok[j]]] = "failed", f"eigenvalues of A did not converge: {why[j]}"
-        ok, red = ok[why == ""], red[why == ""]
-        lam = sorted_spectrum(red)
-        eigenvalues[pts[ok]] = full_spectrum(lam, 8)
-        said, tolerance[pts[ok]], max_re[pts[ok]] = stability_verdict(lam, opts["stability_rtol"])
-        verdict[pts[ok]] = said
-        for j, p in enumerate(pts):
-            W[p], S[p], A_red[p] = Wk[0 if shared else j], Sk[0 if len(Sk) == 1 else j], Ak_red[j]
-        for j, p in enumerate(pts[ok]):
-            remaining[p] = lam[j]
+        lam = np.zeros((0, Ak_red.shape[-1]), dtype=complex)
+        if ok.size:
+            red, why = _eigenvalues_rows(Ak_red[ok])
+            for j in np.flatnonzero(why != ""):
+                verdict[pts[ok[j]]], error[pts[ok[j]]] = "failed", f"eigenvalues of A did not converge: {why[j]}"
+            ok, lam = ok[why == ""], sorted_spectrum(red[why == ""])
+            eigenvalues[pts[ok]] = full_spectrum(lam, 8)
+            verdict[pts[ok]], tolerance[pts[ok]], max_re[pts[ok]] = stability_verdict(lam, opts["stability_rtol"])
+        parts.append((pts, Wk, Sk, Ak_red, pts[ok], lam))
     return Evaluation(verdict=verdict, error_path=error_path, error=error, frames=C, positions=pos, force=F,
                       kappa=g.rolling_resistance, K_r=K_r, lever_arm=r, T_att=T_att, T_rep=T_rep, T=T, rate=rate,
-                      R0=R0, p0=p0, R22=R22, M=M, M11=M11, M22=M22, A=A, equilibrium=equilibrium, k=k, W=W, S=S,
-                      A_red=A_red, remaining=remaining, invariance=invariance, eigenvalues=eigenvalues,
+                      R0=R0, p0=p0, R22=R22, M=M, M11=M11, M22=M22, A=A, equilibrium=equilibrium, k=k, parts=parts,
+                      invariance=invariance, eigenvalues=eigenvalues,
                       tolerance=tolerance, max_re=max_re)
 
 

@@ -942,7 +942,7 @@ class Evaluation:
     ``hverdict``, ``eig_tol`` and ``lam`` are set where decided ("" and nan elsewhere).
     """
 
-    verdict: np.ndarray  # (P,) object
+    verdict: np.ndarray  # (P,) str
     error_path: np.ndarray  # (P,) object
     error: np.ndarray  # (P,) object
     delta: np.ndarray  # (P, n, 3) m, δ_z solved where asked
@@ -963,8 +963,8 @@ class Evaluation:
     H: np.ndarray  # (P, 6, 6) ∇²U(0)
     tilde: np.ndarray  # (P, 4) ã, b̃, c̃, d̃
     e2: np.ndarray  # (P, 2) ẽ2 ≤ ẽ2'
-    theorem: np.ndarray  # (P,) object, Theorem 1 at the given COG
-    hverdict: np.ndarray  # (P,) object, the scaled Hessian's definiteness
+    theorem: np.ndarray  # (P,) str, Theorem 1 at the given COG
+    hverdict: np.ndarray  # (P,) str, the scaled Hessian's definiteness
     eig_tol: np.ndarray  # (P,) its tolerance
     lam: np.ndarray  # (P, 6) descending eigenvalues of H, mixed units
 
@@ -993,7 +993,8 @@ def evaluate(sg: SweptGrasp, solve: bool, opts: dict) -> Evaluation:
     (eqs. 28–29) against the scaled eigenvalues of ∇²U(0), each within eigen_rtol."""
     n_pts = len(sg.mass)
     rtol, eq_rtol = float(opts["eigen_rtol"]), float(opts["equilibrium_rtol"])
-    verdict, error_path, error = (np.full(n_pts, "", dtype=object) for _ in range(3))
+    verdict = np.full(n_pts, "", dtype="U18")  # str, not object: compared at every point
+    error_path, error = np.full(n_pts, "", dtype=object), np.full(n_pts, "", dtype=object)
     delta = swept_delta(sg, solve)
     p_c, p_g = contact_points(sg.r, sg.alpha), cog_point(sg.cog_r, sg.cog_alpha, sg.cog_beta)
     forces = finger_forces(sg.alpha, sg.k, delta)
@@ -1016,7 +1017,7 @@ def evaluate(sg: SweptGrasp, solve: bool, opts: dict) -> Evaluation:
     broken = (verdict == "") & ~(np.all(np.isfinite(H), axis=(-2, -1)) & np.all(np.isfinite(tilde), axis=-1))
     verdict[broken], error[broken] = "failed", NOT_FINITE
     sel = np.flatnonzero(verdict == "")
-    theorem, hverdict = np.full(n_pts, "", dtype=object), np.full(n_pts, "", dtype=object)
+    theorem, hverdict = np.full(n_pts, "", dtype="U14"), np.full(n_pts, "", dtype="U14")
     eig_tol, lam = np.full(n_pts, np.nan), np.full((n_pts, 6), np.nan)
     theorem[sel] = theorem1_verdicts(params[sel], tilde[sel], x[sel], rtol, e2[sel, 0])
     hverdict[sel], eig_tol[sel] = scaled_definiteness(H[sel], rtol)
@@ -1056,9 +1057,10 @@ def sweep(spec, options: dict, overrides: dict):
         if sg is None:
             return None
         message = sg.message.copy()
-        verdict = np.where(message == "", "", "invalid").astype(object)
+        valid = sg.valid
+        verdict = np.where(valid, "", "invalid").astype("U18")
         lam = np.full((len(message), 6), np.nan)
-        idx = np.flatnonzero(message == "")
+        idx = np.flatnonzero(valid)
         if idx.size:
             try:
                 ev = evaluate(sg.take(idx), grasp.solve_delta_z, {**DEFAULT_OPTIONS, **options})
