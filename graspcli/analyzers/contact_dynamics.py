@@ -504,7 +504,7 @@ def equilibrium_residual(C: np.ndarray, positions: np.ndarray, com: np.ndarray, 
     U, sigma, _ = np.linalg.svd(np.swapaxes(C[..., :, :, 2], -1, -2))  # columns z1, z2
     # a basis of span(z1, z2), friction takes it: the second direction only where z1, z2 are not parallel
     normals = U[..., :, :2] * (sigma > 1e-9 * sigma[..., :1])[..., None, :]
-    residual = net_torque - np.einsum("...k,...ik->...i", np.einsum("...i,...ik->...k", net_torque, normals), normals)
+    residual = net_torque - ((net_torque[..., None, :] @ normals) @ np.swapaxes(normals, -1, -2))[..., 0, :]
     f_scale = np.max(tol.norm(F), axis=-1)
     t_scale = f_scale * np.maximum(np.max(tol.norm(arms), axis=-1), 1e-300)
     f_res, t_res = tol.norm(net_force), tol.norm(residual)
@@ -726,13 +726,14 @@ class Evaluation:
         raise KeyError(i)
 
     def messages(self) -> np.ndarray:
-        """(P,) why each point is invalid or failed, as a sweep records analyze's errors ("" elsewhere)."""
-        out = np.full(len(self.verdict), "", dtype=object)
-        for i in np.flatnonzero(~self.decided):
-            if self.verdict[i] == "invalid":
-                out[i] = f"{self.error_path[i]}: {self.error[i]}" if self.error_path[i] else self.error[i]
-            else:  # a non-finite A without analyze's prefix: a test of the hook pins it
-                out[i] = self.error[i] if self.error[i] == NOT_FINITE else f"{NAME}: {self.error[i]}"
+        """(P,) why each point is invalid or failed, as a sweep records analyze's errors ("" elsewhere):
+        the builder's messages as they are, analyze's errors with their field path or its name."""
+        out = self.error.copy()  # "" where decided; the builder's messages carry their path already
+        for i in np.flatnonzero(self.error_path != ""):
+            out[i] = f"{self.error_path[i]}: {self.error[i]}"
+        for i in np.flatnonzero(self.verdict == "failed"):
+            if self.error[i] != NOT_FINITE:  # a non-finite A without analyze's prefix: a test of the hook pins it
+                out[i] = f"{NAME}: {self.error[i]}"
         return out
 
 
@@ -756,7 +757,7 @@ def evaluate(g: BatchedGrasp, opts: dict) -> Evaluation:
     M11, M22 = acceleration_maps(M, R0)
     A = dynamics_matrix(M11, M22, R22, T[:, 0], T[:, 1], rate[:, 0], rate[:, 1], dissipation)
 
-    verdict = np.where(g.messages.astype(str) != "", "invalid", "").astype("U10")  # str: compared at every point
+    verdict = np.where(g.messages != "", "invalid", "").astype("U10")  # str: compared at every point
     error_path, error = np.full(P, "", dtype=object), g.messages.copy()
     broken = (verdict == "") & ~np.all(np.isfinite(A), axis=(-2, -1))
     verdict[broken], error[broken] = "failed", NOT_FINITE
@@ -779,7 +780,7 @@ def evaluate(g: BatchedGrasp, opts: dict) -> Evaluation:
         pts = np.flatnonzero(k == kv)
         geo = slice(None) if shared else pts
         Wk = structural_null_directions(R22[geo], int(kv))
-        Ak = A_safe[pts]
+        Ak = A_safe if len(pts) == P else A_safe[pts]  # one count of zeros (always in a sweep): no copy
         # coupled: S = blkdiag(E, E) follows from the geometry alone; local: from A's D blocks too
         Sk = structural_complement(rigid_rotation_basis(R0[geo], int(kv)), Wk,
                                    Ak if dissipation == "local" or not shared else Ak[:1], dissipation)

@@ -414,8 +414,8 @@ MARGIN_NAME = "smallest eigenvalue of ∇²U(0) where stable, else clipped to �
 
 
 def _tree_figures(sg: SweptGrasp, ev: Evaluation, solve: bool, opts: dict) -> dict:
-    """The figures of the result trees of Q decided grasps, stacked: the sign-fixed eigenpairs,
-    the Schur terms, the decoupled case and the β_g sweep of :func:`_sweep` (arrays (Q, ...))."""
+    """The figures of the result trees of Q decided grasps, stacked: the equilibrium tolerances,
+    the sign-fixed eigenpairs, the Schur terms, the decoupled case and the β_g sweep of :func:`_sweep` (arrays (Q, ...))."""
     rtol = float(opts["eigen_rtol"])
     params, tilde, x, M = ev.params, ev.tilde, ev.x, ev.M
     at, bt, ct, dt = (tilde[:, j] for j in range(4))
@@ -430,8 +430,9 @@ def _tree_figures(sg: SweptGrasp, ev: Evaluation, solve: bool, opts: dict) -> di
     sweep_hessian = grasp_hessian(ev.sums[:, None, :], np.broadcast_to(M[:, None], (Q, n)), bx)
     coarse_beta = np.radians(np.arange(0.0, 181.0, 20.0))
     coarse_x = np.cos(coarse_beta)
+    f_tol, m_tol = equilibrium_tolerances(ev.forces, sg.r, sg.cog_r, sg.mass, sg.g, float(opts["equilibrium_rtol"]))
     out = {
-        "lam": lam, "V": V, "K_t": K_t, "xi": xi, "eta": eta,
+        "f_tol": f_tol, "m_tol": m_tol, "lam": lam, "V": V, "K_t": K_t, "xi": xi, "eta": eta,
         "minors": principal_minors(tilde, x), "complement": M[:, None, None] * schur_complement(tilde, x),
         "above_minus_1": root_above_minus_one(at, bt, dt), "above_1": root_above_one(at, bt, dt),
         "decoupled_roots": quadratic_roots(a, b, d), "e_y": e_y(a, b, d, gp, hp),
@@ -463,7 +464,7 @@ def _tree(grasp, i: int, j: int, ev: Evaluation, fig: dict, opts: dict) -> Group
     r_g, a_g, b_g = grasp.cog_r, grasp.cog_alpha, grasp.cog_beta
     x = float(ev.x[i])
     balanced = bool(ev.balanced[i])
-    f_tol, m_tol = float(ev.f_tol[i]), float(ev.m_tol[i])
+    f_tol, m_tol = float(fig["f_tol"][j]), float(fig["m_tol"][j])
     sums, params, tilde, M = ev.sums[i], ev.params[i], ev.tilde[i], float(ev.M[i])
     K_pp, K_pphi, K_phiphi, H = ev.K_pp[i], ev.K_pphi[i], ev.K_phiphi[i], ev.H[i]
     at, bt, ct, dt = (float(v) for v in tilde)
@@ -951,8 +952,6 @@ class Evaluation:
     forces: np.ndarray  # (P, n, 3) N
     residual: np.ndarray  # (P, 6) N, N·m (eqs. 5–6)
     balanced: np.ndarray  # (P,) bool
-    f_tol: np.ndarray  # (P,) N
-    m_tol: np.ndarray  # (P,) N·m
     M: np.ndarray  # (P,) N·m, r_g m g
     sums: np.ndarray  # (P, 12) A … S (eq. 10)
     params: np.ndarray  # (P, 12) a … s
@@ -999,7 +998,6 @@ def evaluate(sg: SweptGrasp, solve: bool, opts: dict) -> Evaluation:
     p_c, p_g = contact_points(sg.r, sg.alpha), cog_point(sg.cog_r, sg.cog_alpha, sg.cog_beta)
     forces = finger_forces(sg.alpha, sg.k, delta)
     residual = equilibrium_residual(p_c, forces, p_g, sg.mass, sg.g)
-    f_tol, m_tol = equilibrium_tolerances(forces, sg.r, sg.cog_r, sg.mass, sg.g, eq_rtol)
     balanced = balanced_states(forces, residual, sg.r, sg.cog_r, sg.mass, sg.g, eq_rtol)
     if not opts.get("allow_unbalanced", False):  # analyze checks this first
         rej = equilibrium_check(Rejections(n_pts), f"{SECTION}.fingers", forces, residual, sg.r, sg.cog_r,
@@ -1030,8 +1028,7 @@ def evaluate(sg: SweptGrasp, solve: bool, opts: dict) -> Evaluation:
     # sorted_eigh's eigenvalues; eigh, not eigvalsh, so they are the tree's to the bit
     lam[ok] = np.linalg.eigh(H[ok])[0][..., ::-1]
     return Evaluation(verdict=verdict, error_path=error_path, error=error, delta=delta, p_c=p_c, p_g=p_g,
-                      forces=forces, residual=residual, balanced=balanced, f_tol=np.broadcast_to(f_tol, (n_pts,)),
-                      m_tol=np.broadcast_to(m_tol, (n_pts,)), M=M, sums=sums, params=params, x=x, K_pp=K_pp,
+                      forces=forces, residual=residual, balanced=balanced, M=M, sums=sums, params=params, x=x, K_pp=K_pp,
                       K_pphi=K_pphi, K_phiphi=K_phiphi, H=H, tilde=tilde, e2=e2, theorem=theorem,
                       hverdict=hverdict, eig_tol=eig_tol, lam=lam)
 
