@@ -15,7 +15,9 @@ rigid object. These 2k eigenvalues (k = 1, or 2 for diametrically opposed contac
 exactly by restricting A to the invariant complement of the left-invariant subspace they span.
 
 Conventions and units: docs/contact-dynamics.md. Kernels below are pure numpy on stacks with a
-leading batch shape ``(...)``.
+leading batch shape ``(...)``. One stacked core, :func:`evaluate`, judges the grasp at P points:
+``analyze`` is ``analyze_stack`` of one spec, ``analyze_stack`` takes P specs, and the ``sweep``
+hook stacks a grid's points (:class:`_SweptSection`) and reads its verdicts.
 """
 
 from __future__ import annotations

@@ -10,8 +10,10 @@ M = r_g m g (N·m) normalises the stiffness sums: a = A/M, …, s = S/M.
 
 Kernels are pure numpy on stacks: leading batch shape ``(...)``, fingers on the last axis of
 per-finger inputs (``r``, ``alpha`` ``(..., n)``; ``k``, ``delta`` ``(..., n, 3)``).
-``sweep`` (end of the module) is the vectorized hook of ``graspcli sweep``: all grid points of
-swept stiffnesses, states, contacts, COG and mass as one stack.
+One stacked core, :func:`evaluate`, judges the grasp at P points: ``analyze`` is
+``analyze_stack`` of one spec, ``analyze_stack`` takes P specs of one :func:`stack_key`, and
+``sweep`` (end of the module), the vectorized hook of ``graspcli sweep``, stacks the grid points of
+swept stiffnesses, states, contacts, COG and mass (:func:`swept_grasp`) and reads its verdicts.
 """
 
 from __future__ import annotations
