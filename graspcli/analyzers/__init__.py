@@ -43,6 +43,27 @@ class Analyzer(Protocol):
         """The analyzer's result group for ``spec`` with the given options (SI units)."""
 
 
+def stack_of_one(analyze_stack, spec, options: dict) -> Group:
+    """``analyze`` as the stack of one of ``analyze_stack``: the spec's group, or its exception
+    raised (one code path for one spec and for many)."""
+    (out,) = analyze_stack([spec], options)
+    if isinstance(out, Exception):
+        raise out
+    return out
+
+
+def each_alone(analyze, specs, options: dict) -> list:
+    """Each spec through ``analyze`` on its own, its exception in its place: what a stack that
+    broke down as a whole (a singular system at one spec) falls back to."""
+    out = []
+    for spec in specs:
+        try:
+            out.append(analyze(spec, options))
+        except Exception as exc:  # the spec's own outcome, as analyze_stack returns it
+            out.append(exc)
+    return out
+
+
 def stacked(module) -> bool:
     """Whether an analyzer module analyzes stacks of specs (``stack_key`` and ``analyze_stack``)."""
     return callable(getattr(module, "stack_key", None)) and callable(getattr(module, "analyze_stack", None))

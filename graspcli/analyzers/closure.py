@@ -23,6 +23,7 @@ import re
 
 import numpy as np
 
+from graspcli.analyzers import stack_of_one
 from graspcli.analyzers import wrench_space as ws
 from graspcli.errors import NumericalError, SpecError
 from graspcli.figures import SweepFigures
@@ -154,10 +155,7 @@ def stack_key(spec) -> tuple:
 def analyze(spec, options: dict) -> Group:
     """Force closure (LP), ε_L1, ε_L∞, hull volume, form closure and the cone check of the spec's
     forces: :func:`analyze_stack` of the one spec."""
-    (out,) = analyze_stack([spec], options)
-    if isinstance(out, Exception):
-        raise out
-    return out
+    return stack_of_one(analyze_stack, spec, options)
 
 
 def analyze_stack(specs, options: dict) -> list[Group | Exception]:

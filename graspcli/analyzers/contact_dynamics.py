@@ -26,6 +26,7 @@ import itertools
 
 import numpy as np
 
+from graspcli.analyzers import each_alone, stack_of_one
 from graspcli.analyzers import tolerance as tol
 from graspcli.figures import SweepFigures
 from graspcli.spec.paths import parse_path
@@ -303,10 +304,7 @@ def stack_key(spec) -> tuple:
 def analyze(spec, options: dict) -> Group:
     """Analyze ``spec.sections['contact_dynamics']``; returns the ``/contact-dynamics`` group
     (:func:`analyze_stack` of one spec; raises its SpecError or NumericalError)."""
-    (out,) = analyze_stack([spec], options)
-    if isinstance(out, Exception):
-        raise out
-    return out
+    return stack_of_one(analyze_stack, spec, options)
 
 
 def analyze_stack(specs, options: dict) -> list:
@@ -323,7 +321,7 @@ def analyze_stack(specs, options: dict) -> list:
     except np.linalg.LinAlgError:  # one spec's breakdown in the stack: each spec's own outcome
         if len(specs) == 1:
             raise
-        return [_outcome(analyze, spec, options) for spec in specs]
+        return each_alone(analyze, specs, options)
     row = {int(i): j for j, i in enumerate(np.flatnonzero(ev.decided))}
     out = []
     for i, (spec, grasp) in enumerate(zip(specs, grasps)):
@@ -335,12 +333,6 @@ def analyze_stack(specs, options: dict) -> list:
             out.append(_tree(grasp, i, {key: v[row[i]] for key, v in figures.items()}, ev, opts))
     return out
 
-
-def _outcome(analyze_one, spec, options):
-    try:
-        return analyze_one(spec, options)
-    except Exception as exc:  # the spec's own outcome, returned as analyze_stack returns it
-        return exc
 
 
 def _tree(grasp, i: int, fig: dict, ev: "Evaluation", opts: dict) -> Group:

@@ -25,6 +25,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from graspcli.analyzers import each_alone, stack_of_one
 from graspcli.analyzers import tolerance as tol
 from graspcli.analyzers.eigen import definiteness_tolerance, definiteness_verdicts, sorted_eigh
 from graspcli.figures import SweepFigures
@@ -370,10 +371,7 @@ def stack_key(spec) -> tuple:
 def analyze(spec, options: dict) -> Group:
     """Analyze ``spec.sections["gravity_spring"]``; returns the ``/gravity-spring`` group
     (:func:`analyze_stack` of one spec; raises its SpecError or NumericalError)."""
-    (out,) = analyze_stack([spec], options)
-    if isinstance(out, Exception):
-        raise out
-    return out
+    return stack_of_one(analyze_stack, spec, options)
 
 
 def analyze_stack(specs, options: dict) -> list:
@@ -392,7 +390,7 @@ def analyze_stack(specs, options: dict) -> list:
     except np.linalg.LinAlgError:  # a singular system in the stack: each spec's own outcome
         if len(specs) == 1:
             raise
-        return [_outcome(analyze, spec, options) for spec in specs]
+        return each_alone(analyze, specs, options)
     row = {int(i): j for j, i in enumerate(ok)}
     out = []
     for i, (spec, grasp) in enumerate(zip(specs, grasps)):
@@ -404,12 +402,6 @@ def analyze_stack(specs, options: dict) -> list:
             out.append(_tree(grasp, i, row[i], ev, figures, opts))
     return out
 
-
-def _outcome(analyze_one, spec, options):
-    try:
-        return analyze_one(spec, options)
-    except Exception as exc:  # the spec's own outcome, returned as analyze_stack returns it
-        return exc
 
 
 MARGIN_NAME = "smallest eigenvalue of ∇²U(0) where stable, else clipped to ≤ 0"

@@ -13,6 +13,7 @@ import dataclasses
 
 import numpy as np
 
+from graspcli.analyzers import stack_of_one
 from graspcli.analyzers import planar as pl
 from graspcli.analyzers import planar_result as pr
 from graspcli.analyzers import sliding
@@ -59,10 +60,7 @@ def difference(fi: pl.FingerInputs, rolling: pl.FingerReduction | None = None) -
 def analyze(spec, options: dict) -> Group:
     """Analyze ``spec.planar`` under pure rolling contact; returns the ``/rolling`` group (the
     stack of one of :func:`analyze_stack`)."""
-    (out,) = analyze_stack([spec], options)
-    if isinstance(out, Exception):
-        raise out
-    return out
+    return stack_of_one(analyze_stack, spec, options)
 
 
 stack_key = pr.stack_key

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from graspcli.analyzers import stack_of_one
 from graspcli.analyzers import planar_result as pr
 from graspcli.results import Group
 
@@ -27,10 +28,7 @@ def effects(red) -> dict[str, np.ndarray]:
 def analyze(spec, options: dict) -> Group:
     """Analyze ``spec.planar`` under frictionless sliding contact; returns the ``/sliding`` group
     (the stack of one of :func:`analyze_stack`)."""
-    (out,) = analyze_stack([spec], options)
-    if isinstance(out, Exception):
-        raise out
-    return out
+    return stack_of_one(analyze_stack, spec, options)
 
 
 stack_key = pr.stack_key
