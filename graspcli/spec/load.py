@@ -12,12 +12,58 @@ the number of values after alias expansion is capped as well ("billion laughs").
 from __future__ import annotations
 
 import math
+import re
+import sys
 from dataclasses import dataclass, field
-
-import yaml
 
 from graspcli.errors import SpecError
 from graspcli.limits import MAX_NESTING, MAX_SPEC_BYTES, MAX_SPEC_VALUES
+
+
+class _DeferredPattern:
+    """A regular expression compiled on its first use; then it answers as that compiled pattern."""
+
+    __slots__ = ("_source", "_flags", "_compile", "_compiled")
+
+    def __init__(self, source: str, flags: int, compile_):
+        self._source, self._flags, self._compile, self._compiled = source, flags, compile_, None
+
+    def __getattr__(self, name: str):  # only for what the slots do not hold: the pattern's own
+        if name in _DeferredPattern.__slots__:
+            raise AttributeError(name)
+        if self._compiled is None:  # two threads may both compile: the same pattern either way
+            self._compiled = self._compile(self._source, self._flags)
+        return getattr(self._compiled, name)
+
+
+#: PyYAML's pure Python reader compiles this class of printable characters when it is imported
+#: (yaml.reader, ~7 ms of every command that reads a spec: the ranges past U+FFFF make the
+#: compiler build a charset of the whole plane), though libyaml's C loader, the one
+#: :data:`_LOADER` takes where it exists, never uses it. Deferred, it is compiled the first time the
+#: pure Python reader checks a text (the fallback loader, or another user of yaml in the process).
+_YAML_READER_PATTERN = "[^\x09\x0A\x0D\x20-\x7E\x85\xA0-\uD7FF\uE000-\uFFFD\U00010000-\U0010ffff]"
+
+
+def _import_yaml():
+    """The yaml package, imported with :data:`_YAML_READER_PATTERN` deferred (when this is its first import)."""
+    if "yaml" in sys.modules:
+        return sys.modules["yaml"]
+    compile_ = re.compile
+
+    def compiling(pattern, flags=0):
+        if pattern == _YAML_READER_PATTERN and flags == 0:
+            return _DeferredPattern(pattern, flags, compile_)
+        return compile_(pattern, flags)
+
+    re.compile = compiling  # for the import only: any other pattern compiles as ever
+    try:
+        import yaml
+    finally:
+        re.compile = compile_
+    return yaml
+
+
+yaml = _import_yaml()
 
 MAX_BYTES = MAX_SPEC_BYTES
 MAX_NODES = MAX_SPEC_VALUES

@@ -8,8 +8,6 @@ an unknown key is an error with a "did you mean" hint.
 
 from __future__ import annotations
 
-import difflib
-import json
 from functools import lru_cache
 from typing import TYPE_CHECKING
 
@@ -67,6 +65,8 @@ def spec_schema() -> dict:
 
 def schema_json() -> str:
     """The schema as the text of ``schemas/grasp-spec.schema.json``."""
+    import json  # here: reading a spec needs the schema as data, not as text
+
     return json.dumps(spec_schema(), indent=2, ensure_ascii=False) + "\n"
 
 
@@ -134,6 +134,8 @@ def _message(err: jsonschema.ValidationError) -> tuple[str, list]:
         allowed = list(err.schema.get("properties", {}))
         extra = [k for k in err.instance if k not in allowed]
         key = extra[0]
+        import difflib  # here: only an invalid spec's message needs it
+
         close = difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
         hint = f" (did you mean {close[0]!r}?)" if close else f" (allowed: {', '.join(allowed)})"
         return f"unknown key {key!r}{hint}", path + [key]
