@@ -21,6 +21,8 @@ from graspcli.errors import ExitStatus, GraspcliError, SpecError
 if TYPE_CHECKING:
     from rich.console import Console
 
+    from graspcli.layout import PlainConsole
+
 # Start-up: importing this module loads click and graspcli's foundations only. Everything a
 # command needs (the spec layer, the analyzers, numpy, h5py, rich's consoles and tables) is
 # imported inside the command's function, so `graspcli --help` and each command pay only for
@@ -51,6 +53,17 @@ class Environment:
 
     def __init__(self, stdout: Console | None = None, stderr: Console | None = None):
         self._stdout, self._stderr = stdout, stderr
+        self._plain: PlainConsole | bool | None = None  # False: rich's console would write styles
+
+    def plain_stdout(self) -> Console | PlainConsole:
+        """Standard output for reports and lines of text: the console when one was made or given,
+        else, where rich's console would write no styles (not a terminal), a PlainConsole that
+        writes what it can without loading rich and hands the rest to :attr:`stdout`."""
+        if self._stdout is None and self._plain is None:
+            from graspcli.layout import PlainConsole
+
+            self._plain = PlainConsole.detect(stderr=False, make_rich=lambda: self.stdout) or False
+        return self._plain if self._stdout is None and self._plain else self.stdout
 
     @property
     def stdout(self) -> Console:
@@ -161,15 +174,15 @@ def validate(specs: tuple[str, ...]) -> None:
         try:
             model = load_spec(s)
             pipeline.analyze(model)
-            _plain(env.stdout, f"ok         {s}")
+            _plain(env.plain_stdout(), f"ok         {s}")
             for note in model.notes:
-                _plain(env.stdout, f"  note: {note}")
+                _plain(env.plain_stdout(), f"  note: {note}")
         except SpecError as exc:
             invalid += 1
-            _plain(env.stdout, f"invalid    {exc.with_file(s)}")
+            _plain(env.plain_stdout(), f"invalid    {exc.with_file(s)}")
         except NumericalError as exc:
             numerical += 1
-            _plain(env.stdout, f"numerical  {s}: {exc}")
+            _plain(env.plain_stdout(), f"numerical  {s}: {exc}")
     if invalid:
         raise SystemExit(int(ExitStatus.INVALID_INPUT))
     if numerical:
@@ -552,6 +565,9 @@ class _BatchDisplay:
 def _plain(console, text: str, soft_wrap: bool = True) -> None:
     """Print ``text`` as it is: a rich Text is never read as markup (``[red]``) nor emoji
     (``:100:``), whatever the console's settings — paths, names and messages are the user's."""
+    if soft_wrap and hasattr(console, "print_as_is"):  # a graspcli.layout.PlainConsole
+        console.print_as_is(text)
+        return
     from rich.text import Text
 
     console.print(Text(text), soft_wrap=soft_wrap)
@@ -724,9 +740,9 @@ def _emit(root, fmt: str, env: Environment, style: str = "summary", source: str 
             if root.attrs.get("kind") in ("sweep", "batch-summary"):
                 raise click.UsageError("--brief gives a line per analyzer of an analysis; a sweep or a batch "
                                        "summary is a table: use --format csv")
-            render_brief(root, env.stdout, source)
+            render_brief(root, env.plain_stdout(), source)
         else:
-            (render_report if style == "detail" else render_summary)(root, env.stdout)
+            (render_report if style == "detail" else render_summary)(root, env.plain_stdout())
 
 
 def _write_and_emit(root, output: Path | None, fmt: str, env: Environment, style: str = "summary",

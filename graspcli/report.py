@@ -24,18 +24,20 @@ title that does not fit the rule is written out on its own line, never cut.
 from __future__ import annotations
 
 import math
-from typing import Union
+from typing import TYPE_CHECKING, Union
 
 import numpy as np
-from rich.cells import cell_len
-from rich.console import Console, RenderableType
-from rich.console import Group as Stack
-from rich.padding import Padding
-from rich.rule import Rule
-from rich.table import Table
-from rich.text import Text
 
+from graspcli.layout import Padding, PlainConsole, Rule, Stack, Table, Text, cell_len
+from graspcli.layout import Renderable as RenderableType
 from graspcli.results import Array, Group, units_text
+
+if TYPE_CHECKING:
+    from rich.console import Console
+
+# The report is built of graspcli.layout's records, rich's renderables in waiting: a rich console
+# prints them as rich's own, and a PlainConsole (output that is not a terminal) writes the usual
+# layouts as the same plain text without loading rich.
 
 __all__ = ["render_report", "eng"]
 
@@ -78,7 +80,7 @@ def eng(x: Union[float, complex], digits: int = 4) -> str:
     return ("-" if x < 0 else "") + text + (f"e{exp3}" if exp3 else "")
 
 
-def render_report(root: Group, console: Console) -> None:
+def render_report(root: Group, console: Console | PlainConsole) -> None:
     """Print the report of the result tree ``root`` on ``console`` (every array)."""
     width = console.width
     for renderable in _header(root):
@@ -87,7 +89,7 @@ def render_report(root: Group, console: Console) -> None:
         console.print(renderable)
 
 
-def render_summary(root: Group, console: Console) -> None:
+def render_summary(root: Group, console: Console | PlainConsole) -> None:
     """Print the short report: per analyzer its headline (verdict, reason, margin), the attrs
     it names in ``summary_attrs``, the arrays it names in its ``summary`` attribute
     (comma-separated paths), and one row per member of each group it names in
@@ -95,7 +97,7 @@ def render_summary(root: Group, console: Console) -> None:
     if root.attrs.get("kind") == "optimization" and isinstance(root.children.get("optimize"), Group):
         from graspcli.optimize_report import render_optimization
 
-        render_optimization(root, console, analyses=True)
+        render_optimization(root, console.rich() if isinstance(console, PlainConsole) else console, analyses=True)
         return
     width = console.width
     for renderable in _header(root):
@@ -120,7 +122,7 @@ def render_summary(root: Group, console: Console) -> None:
                        style="dim"))
 
 
-def render_brief(root: Group, console: Console, source: str = "") -> None:
+def render_brief(root: Group, console: Console | PlainConsole, source: str = "") -> None:
     """One line per analyzer, tab-separated, for scripts: source (the spec's name when not
     given), analyzer, verdict, margin (full precision, ``nan`` when absent), margin units,
     reason."""

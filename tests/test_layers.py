@@ -23,7 +23,7 @@ LAYERS = [
     {"graspcli.pipeline", "graspcli.diff"},
     {"graspcli.sweep", "graspcli.sampling", "graspcli.batch", "graspcli.api", "graspcli.optimize",
      "graspcli.contact_planning"},
-    {"graspcli.report", "graspcli.plot", "graspcli.optimize_report"},
+    {"graspcli.report", "graspcli.layout", "graspcli.plot", "graspcli.optimize_report"},
     {"graspcli.cli", "graspcli.__main__"},
 ]
 
