@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 from graspcli import SPEC_FORMAT_VERSION
 from graspcli.errors import SpecError
-from graspcli.spec import hand, sections
+from graspcli.spec import sections
 from graspcli.spec.fields import LENGTH, obj, quantity
 from graspcli.spec.load import Document, join_path
 from graspcli.spec.validity import is_valid
@@ -25,9 +25,28 @@ SCHEMA_ID = "https://graspcli.invalid/schemas/grasp-spec.schema.json"
 
 
 
+#: The hand section's key (:data:`graspcli.spec.hand.KEY`; a test keeps the two equal).
+HAND_KEY = "hand"
+
+
 @lru_cache(maxsize=1)
 def spec_schema() -> dict:
     """The JSON Schema of spec format version 1."""
+    from graspcli.spec import hand
+
+    return _schema(hand.SCHEMA)
+
+
+@lru_cache(maxsize=1)
+def _schema_without_hand() -> dict:
+    """:func:`spec_schema` less the hand section's entry: a spec without a ``hand`` key is valid
+    against it exactly when it is valid against the whole schema (the entry is the top-level
+    mapping's ``properties.hand``, and nothing else in the schema refers to it), and it spares a
+    spec without a hand the hand section's URDF reader (xml.etree) at start-up."""
+    return _schema(None)
+
+
+def _schema(hand_schema: dict | None) -> dict:
     return {
         "$schema": "http://json-schema.org/draft-07/schema#",
         "$id": SCHEMA_ID,
@@ -51,7 +70,7 @@ def spec_schema() -> dict:
                 "com": {"type": "array", "items": LENGTH, "minItems": 2, "maxItems": 3,
                         "description": "Centre of mass, m, where a model takes it separately from the object frame."},
             }, (), "The grasped object."),
-            hand.KEY: hand.SCHEMA,
+            **({HAND_KEY: hand_schema} if hand_schema is not None else {}),
             **{section.KEY: section.SCHEMA for section in sections.SECTIONS},
             "analyses": {
                 "type": "object", "additionalProperties": False,
@@ -210,7 +229,7 @@ def validate_document(doc: Document, file: str) -> None:
     """Raise SpecError for the first schema violation, with its field path and position."""
     if not isinstance(doc.data, dict):
         raise SpecError(f"expected a YAML mapping at the top level, got {type(doc.data).__name__}", file=file)
-    if is_valid(doc.data, spec_schema()):
+    if is_valid(doc.data, spec_schema() if HAND_KEY in doc.data else _schema_without_hand()):
         return
     import jsonschema
 

@@ -5,6 +5,7 @@ the times are bench/startup.py's). Every case runs in a fresh interpreter and re
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -18,21 +19,37 @@ ANALYZER_MODULES = ("graspcli.analyzers.sliding", "graspcli.analyzers.rolling", 
                     "graspcli.analyzers.contact_dynamics", "graspcli.analyzers.modal", "graspcli.analyzers.closure")
 
 PROBE = """
-import json, sys
+import sys
 from graspcli.cli import run
 code = run(sys.argv[1:]) if len(sys.argv) > 1 else 0
+modules = sorted(sys.modules)
+import json  # after the list: whether the command needed json is part of what is read
 sys.stdout.flush()
-print("\\n@@MODULES@@" + json.dumps(sorted(sys.modules)) + "@@" + str(code))
+print("\\n@@MODULES@@" + json.dumps(modules) + "@@" + str(code))
 """
 
 
-def loaded_after(*argv: str) -> tuple[int, set[str]]:
+def run_probe(probe: str, *argv: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    """``probe`` run in a new interpreter with ``argv``; standard output is a pipe, not a terminal.
+    ``env``: variables set (a value None: removed) on top of this process's environment."""
+    environ = dict(os.environ)
+    for name, value in (env or {}).items():
+        environ.pop(name, None) if value is None else environ.__setitem__(name, value)
+    return subprocess.run([sys.executable, "-c", probe, *argv], cwd=ROOT, capture_output=True, text=True,
+                          timeout=120, env=environ)
+
+
+def loaded_after(*argv: str, env: dict | None = None) -> tuple[int, set[str]]:
     """(exit code, modules in sys.modules) after ``graspcli ARGV`` in a new interpreter
     (no arguments: after importing graspcli.cli only)."""
-    done = subprocess.run([sys.executable, "-c", PROBE, *argv], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    done = run_probe(PROBE, *argv, env=env)
     assert "@@MODULES@@" in done.stdout, done.stderr
     modules, code = done.stdout.rsplit("@@MODULES@@", 1)[1].strip().rsplit("@@", 1)
     return int(code), set(json.loads(modules))
+
+
+#: no colour forced, so that the probe's pipe is what rich would see: not a terminal
+PLAIN = {"FORCE_COLOR": None, "TTY_COMPATIBLE": None, "TTY_INTERACTIVE": None}
 
 
 def packages(modules: set[str]) -> set[str]:
@@ -80,3 +97,59 @@ def test_validating_a_valid_spec_needs_no_jsonschema_and_an_invalid_one_gets_its
 def test_writing_hdf5_still_loads_h5py(tmp_path):
     code, modules = loaded_after("analyze", str(ROOT / "specs" / "example1.yaml"), "-o", str(tmp_path / "x.h5"))
     assert code == 0 and "h5py" in modules and (tmp_path / "x.h5").exists()
+
+
+@pytest.mark.parametrize("argv", [("analyze", "example1.yaml"), ("analyze", "example1.yaml", "--brief"),
+                                  ("validate", "example1.yaml")],
+                         ids=" ".join)
+def test_text_for_a_pipe_is_written_without_rich(argv):
+    """graspcli.layout writes these reports and lines as rich would write them to a pipe
+    (tests/test_layout.py compares the texts), so rich's ~30 ms import is not paid."""
+    argv = [str(ROOT / "specs" / a) if a.endswith(".yaml") else a for a in argv]
+    code, modules = loaded_after(*argv, env=PLAIN)
+    assert code == 0 and "rich" not in packages(modules), sorted(m for m in modules if m.startswith("rich"))
+
+
+def test_a_terminal_still_gets_richs_coloured_report():
+    """FORCE_COLOR makes rich treat the pipe as a terminal: the report is rich's, in colour (the
+    test above sees rich when it is loaded)."""
+    done = run_probe(PROBE, "analyze", str(ROOT / "specs" / "example1.yaml"), env={**PLAIN, "FORCE_COLOR": "1"})
+    modules = set(json.loads(done.stdout.rsplit("@@MODULES@@", 1)[1].strip().rsplit("@@", 1)[0]))
+    assert "rich.table" in modules and "\x1b[" in done.stdout
+
+
+def test_reading_a_valid_spec_needs_neither_json_nor_difflib():
+    """The schema is used as data (its JSON text is for `graspcli schema`) and a hint for a
+    misspelt key only for an invalid spec."""
+    code, modules = loaded_after("analyze", str(ROOT / "specs" / "example1.yaml"), env=PLAIN)
+    assert code == 0 and not packages(modules) & {"json", "difflib"}, sorted(packages(modules) & {"json", "difflib"})
+    code, modules = loaded_after("schema")
+    assert code == 0 and "json" in modules
+
+
+YAML_PROBE = """
+import sys
+from graspcli.cli import run
+code = run(sys.argv[1:])
+import yaml, re
+pattern = yaml.reader.Reader.NON_PRINTABLE
+print("@@" + type(pattern).__name__ + "@@" + str(code))
+print("@@" + str(pattern.search("a\x07b") is not None) + "@@" + type(yaml.reader.Reader.NON_PRINTABLE._compiled).__name__)
+"""
+
+
+def test_reading_a_spec_leaves_pyyamls_reader_pattern_uncompiled_until_used():
+    """libyaml's loader reads the spec; PyYAML's pure Python reader compiles its pattern (~7 ms)
+    only when it is used, and then finds what it found before."""
+    done = run_probe(YAML_PROBE, "analyze", str(ROOT / "specs" / "example1.yaml"), "--format", "json")
+    first, second = [line for line in done.stdout.splitlines() if line.startswith("@@")]
+    assert first == "@@_DeferredPattern@@0", done.stderr
+    assert second == "@@True@@Pattern"
+
+
+def test_a_spec_without_a_hand_does_not_load_the_urdf_reader():
+    """The hand section (URDF, xml.etree) is loaded for specs that have one (and for messages)."""
+    code, modules = loaded_after("analyze", str(ROOT / "specs" / "example1.yaml"), "--format", "json")
+    assert code == 0 and not modules & {"graspcli.spec.hand", "graspcli.spec.urdf", "xml.etree.ElementTree"}
+    code, modules = loaded_after("analyze", str(ROOT / "specs" / "example1_urdf.yaml"), "--format", "json")
+    assert code == 0 and {"graspcli.spec.hand", "xml.etree.ElementTree"} <= modules
