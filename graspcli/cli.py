@@ -107,7 +107,49 @@ def _env() -> Environment:
     return ctx.obj
 
 
-@click.group(epilog=EPILOG, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+def _terminal_columns() -> int:
+    """``shutil.get_terminal_size().columns``, computed as shutil computes it: COLUMNS when it is
+    a positive integer, else the columns of standard output's terminal, else 80."""
+    try:
+        columns = int(os.environ["COLUMNS"])
+    except (KeyError, ValueError):
+        columns = 0
+    if columns <= 0:
+        try:
+            columns = os.get_terminal_size(sys.__stdout__.fileno()).columns or 80
+        except (AttributeError, ValueError, OSError):
+            columns = 80
+    return columns
+
+
+class _Context(click.Context):
+    """click's Context, the help formatter as wide as click makes it (click's FORCED_WIDTH, else
+    the terminal's columns less 2, from 50 to max_content_width) without importing shutil for the
+    terminal's size as click does: shutil loads zlib, bz2 and lzma, ~3 ms of `graspcli --help`."""
+
+    def make_formatter(self) -> click.HelpFormatter:
+        width = self.terminal_width
+        if width is None:
+            from click import formatting
+
+            width = formatting.FORCED_WIDTH
+            if width is None:
+                max_width = self.max_content_width if self.max_content_width is not None else 80
+                width = max(min(_terminal_columns(), max_width) - 2, 50)
+        return self.formatter_class(width=width, max_width=self.max_content_width)
+
+
+class _Command(click.Command):
+    context_class = _Context
+
+
+class _Group(click.Group):
+    context_class = _Context
+    command_class = _Command
+
+
+@click.group(cls=_Group, epilog=EPILOG,
+             context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @click.version_option(__version__, "--version", prog_name="graspcli")
 def cli() -> None:
     """Grasp-stability analysis of YAML grasp specifications.

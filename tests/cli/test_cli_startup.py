@@ -153,3 +153,23 @@ def test_a_spec_without_a_hand_does_not_load_the_urdf_reader():
     assert code == 0 and not modules & {"graspcli.spec.hand", "graspcli.spec.urdf", "xml.etree.ElementTree"}
     code, modules = loaded_after("analyze", str(ROOT / "specs" / "example1_urdf.yaml"), "--format", "json")
     assert code == 0 and {"graspcli.spec.hand", "xml.etree.ElementTree"} <= modules
+
+
+@pytest.mark.parametrize("argv", [("--help",), ("analyze", "--help"), ("bogus",)], ids=" ".join)
+def test_help_and_usage_errors_do_not_load_shutil(argv):
+    """click imports shutil (and with it zlib, bz2, lzma) for the terminal's width; graspcli's
+    context finds the width as shutil would."""
+    code, modules = loaded_after(*argv)
+    assert code in (0, 2) and "shutil" not in modules
+
+
+@pytest.mark.parametrize("columns, lines", [(None, None), ("100", None), ("57", "10"), ("abc", None), ("-5", "3"),
+                                            ("0", None), (" 90", None), (None, "20")])
+def test_the_help_width_is_the_one_shutil_gives(monkeypatch, columns, lines):
+    import shutil
+
+    from graspcli.cli import _terminal_columns
+
+    for name, value in (("COLUMNS", columns), ("LINES", lines)):
+        monkeypatch.delenv(name, raising=False) if value is None else monkeypatch.setenv(name, value)
+    assert _terminal_columns() == shutil.get_terminal_size().columns
