@@ -1,4 +1,4 @@
-"""The human-readable report of a result tree, rendered with rich.
+"""The human-readable report of a result tree, laid out as rich lays it out (graspcli.layout).
 
 Generic over the tree, so a new analyzer needs no report code: a header (the root's name,
 graspcli and format version, description, the first digits of the spec's sha256 and any
