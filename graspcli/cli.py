@@ -53,17 +53,36 @@ class Environment:
 
     def __init__(self, stdout: Console | None = None, stderr: Console | None = None):
         self._stdout, self._stderr = stdout, stderr
-        self._plain: PlainConsole | bool | None = None  # False: rich's console would write styles
+        self._plain: dict[bool, PlainConsole | bool] = {}  # False: rich's console would write styles
 
     def plain_stdout(self) -> Console | PlainConsole:
         """Standard output for reports and lines of text: the console when one was made or given,
         else, where rich's console would write no styles (not a terminal), a PlainConsole that
         writes what it can without loading rich and hands the rest to :attr:`stdout`."""
-        if self._stdout is None and self._plain is None:
+        return self._plain_console(stderr=False)
+
+    def plain_stderr(self) -> Console | PlainConsole:
+        """Standard error as :meth:`plain_stdout` is standard output (messages, "wrote OUT")."""
+        return self._plain_console(stderr=True)
+
+    def _plain_console(self, stderr: bool) -> Console | PlainConsole:
+        made = self._stderr if stderr else self._stdout
+        if made is None and stderr not in self._plain:
             from graspcli.layout import PlainConsole
 
-            self._plain = PlainConsole.detect(stderr=False, make_rich=lambda: self.stdout) or False
-        return self._plain if self._stdout is None and self._plain else self.stdout
+            self._plain[stderr] = PlainConsole.detect(
+                stderr=stderr, make_rich=(lambda: self.stderr) if stderr else (lambda: self.stdout)) or False
+        if made is None and self._plain[stderr]:
+            return self._plain[stderr]
+        return self.stderr if stderr else self.stdout
+
+    @property
+    def stderr_file(self):
+        """The file standard error's console writes to, without making a console for it."""
+        file = sys.stderr
+        if self._stderr is None and file is not None and not hasattr(file, "rich_proxied_file"):
+            return file
+        return self.stderr.file
 
     @property
     def stdout(self) -> Console:
@@ -808,7 +827,7 @@ def _write_and_emit(root, output: Path | None, fmt: str, env: Environment, style
     else:
         _emit(root, fmt, env, style, source)
         if output is not None:
-            _plain(env.stderr, f"wrote {output}")
+            _plain(env.plain_stderr(), f"wrote {output}")
 
 
 def _writing(output: Path, write) -> None:
@@ -870,13 +889,13 @@ def run(argv: list[str] | None = None, env: Environment | None = None) -> int:
         env.stderr.print("terminated")
         return 143
     except GraspcliError as exc:
-        _plain(env.stderr, f"error: {exc}")
+        _plain(env.plain_stderr(), f"error: {exc}")
         return int(exc.exit_status)
     except click.exceptions.Abort:
         env.stderr.print("aborted")
         return 130
     except click.ClickException as exc:
-        exc.show(file=env.stderr.file)
+        exc.show(file=env.stderr_file)
         return int(ExitStatus.INVALID_INPUT) if exc.exit_code == 2 else exc.exit_code
     except KeyboardInterrupt:
         env.stderr.print("interrupted")
@@ -886,7 +905,7 @@ def run(argv: list[str] | None = None, env: Environment | None = None) -> int:
     except Exception as exc:  # a bug: say so in one line; the traceback only on request
         if os.environ.get("GRASPCLI_DEBUG"):
             raise
-        _plain(env.stderr, f"internal error: {type(exc).__name__}: {exc} (set GRASPCLI_DEBUG=1 for the traceback)")
+        _plain(env.plain_stderr(), f"internal error: {type(exc).__name__}: {exc} (set GRASPCLI_DEBUG=1 for the traceback)")
         return int(ExitStatus.ERROR)
     finally:
         _restore_sigterm(previous)

@@ -173,3 +173,12 @@ def test_the_help_width_is_the_one_shutil_gives(monkeypatch, columns, lines):
     for name, value in (("COLUMNS", columns), ("LINES", lines)):
         monkeypatch.delenv(name, raising=False) if value is None else monkeypatch.setenv(name, value)
     assert _terminal_columns() == shutil.get_terminal_size().columns
+
+
+@pytest.mark.parametrize("argv, status", [(("analyze", "no-such-spec.yaml"), 2), (("analyze",), 2),
+                                          (("analyze", "specs/example1.yaml", "--detail", "--brief"), 2)],
+                         ids=lambda a: " ".join(a) if isinstance(a, tuple) else str(a))
+def test_error_messages_are_written_without_rich(argv, status):
+    """An error is one line of text: standard error gets it as rich would write it there."""
+    code, modules = loaded_after(*argv, env=PLAIN)
+    assert code == status and "rich" not in packages(modules)
