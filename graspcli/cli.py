@@ -26,7 +26,9 @@ if TYPE_CHECKING:
 # Start-up: importing this module loads click and graspcli's foundations only. Everything a
 # command needs (the spec layer, the analyzers, numpy, h5py, rich's consoles and tables) is
 # imported inside the command's function, so `graspcli --help` and each command pay only for
-# their own work (bench/startup.py; tests/cli/test_cli_startup.py keeps it so).
+# their own work (bench/startup.py; tests/cli/test_cli_startup.py keeps it so). Reports and
+# messages for a pipe or a file go through graspcli.layout's PlainConsole, which writes rich's
+# text without loading rich (Environment.plain_stdout).
 
 EPILOG = """\b
 Examples:
@@ -626,9 +628,11 @@ class _BatchDisplay:
 def _plain(console, text: str, soft_wrap: bool = True) -> None:
     """Print ``text`` as it is: a rich Text is never read as markup (``[red]``) nor emoji
     (``:100:``), whatever the console's settings — paths, names and messages are the user's."""
-    if soft_wrap and hasattr(console, "print_as_is"):  # a graspcli.layout.PlainConsole
-        console.print_as_is(text)
-        return
+    if hasattr(console, "print_as_is"):  # a graspcli.layout.PlainConsole
+        if soft_wrap:
+            console.print_as_is(text)
+            return
+        console = console.rich()
     from rich.text import Text
 
     console.print(Text(text), soft_wrap=soft_wrap)

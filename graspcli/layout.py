@@ -7,8 +7,8 @@ styles — not a terminal: a pipe, a file, a CI log — the common layouts are w
 text, byte for byte what rich writes there, without importing rich (~30 ms of start-up) or running
 its layout engine (~20 ms for a report): :class:`PlainConsole`. Whatever it does not lay out the
 same way for certain (a word longer than the line, a table too wide for the console, characters
-of other widths than one cell, markup in a plain string, indented blocks) goes to a rich console
-made then, as before. ``tests/test_layout.py`` compares the two outputs on the example specs'
+of other widths than one cell, markup in a plain string) goes to a rich console made then, as
+before; a terminal gets rich's console from the start (colours). ``tests/test_layout.py`` compares the two outputs on the example specs'
 reports at several widths, and on constructed cases at the edges.
 """
 
@@ -20,10 +20,10 @@ import sys
 from typing import Any, Callable, Union
 
 #: Characters written here as one cell each, as rich measures them (a test checks every one):
-#: printable ASCII, Latin-1 to the spacing modifiers, Greek, general punctuation (not the
-#: zero-width ones), phonetic extensions (ᵀ), Latin extended additional (ẽ), super- and
-#: subscripts, currency, letterlike symbols, number forms, arrows and mathematical operators. Anything else (combining marks, East Asian wide characters,
-#: emoji, controls) leaves the layout to rich.
+#: printable ASCII, Latin-1 to the spacing modifiers, Greek, phonetic extensions (ᵀ), Latin
+#: extended additional (ẽ), general punctuation (not the zero-width ones), super- and subscripts,
+#: currency, letterlike symbols, number forms, arrows and mathematical operators. Anything else
+#: (combining marks, East Asian wide characters, emoji, controls) leaves the layout to rich.
 _ONE_CELL = re.compile("[\u0020-\u007e\u00a0-\u02ff\u0370-\u03ff\u1d00-\u1dbf\u1e00-\u1eff\u2010-\u2027"
                        "\u2030-\u205e\u2070-\u20cf\u2100-\u22ff]*")
 _WORD = re.compile(r"\s*\S+\s*")  # rich._wrap's words: a word and the whitespace around it
