@@ -65,12 +65,14 @@ def times(argv: list[str], runs: int, paths: tuple[str | None, ...] = (None,)) -
     env["COLUMNS"] = "100"
     envs = [env if path is None else {**env, "PYTHONPATH": os.pathsep.join([path, *env.get("PYTHONPATH", "").split(
         os.pathsep)]).rstrip(os.pathsep)} for path in paths]
+    # each checkout runs in its own folder: `python -m` puts the working folder ahead of PYTHONPATH
+    cwds = [ROOT if path is None else Path(path) for path in paths]
     out = [([], []) for _ in paths]
     for k in range(runs + 1):
-        for (wall, cpu), run_env in zip(out, envs):
+        for (wall, cpu), run_env, cwd in zip(out, envs, cwds):
             before = resource.getrusage(resource.RUSAGE_CHILDREN)
             t0 = time.perf_counter()
-            done = subprocess.run(argv, cwd=ROOT, env=run_env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+            done = subprocess.run(argv, cwd=cwd, env=run_env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
             elapsed = time.perf_counter() - t0
             after = resource.getrusage(resource.RUSAGE_CHILDREN)
             if done.returncode != 0:
