@@ -21,10 +21,14 @@ from graspcli.errors import ExitStatus, GraspcliError, SpecError
 if TYPE_CHECKING:
     from rich.console import Console
 
+    from graspcli.layout import PlainConsole
+
 # Start-up: importing this module loads click and graspcli's foundations only. Everything a
 # command needs (the spec layer, the analyzers, numpy, h5py, rich's consoles and tables) is
 # imported inside the command's function, so `graspcli --help` and each command pay only for
-# their own work (bench/startup.py; tests/cli/test_cli_startup.py keeps it so).
+# their own work (bench/startup.py; tests/cli/test_cli_startup.py keeps it so). Reports and
+# messages for a pipe or a file go through graspcli.layout's PlainConsole, which writes rich's
+# text without loading rich (Environment.plain_stdout).
 
 EPILOG = """\b
 Examples:
@@ -51,6 +55,36 @@ class Environment:
 
     def __init__(self, stdout: Console | None = None, stderr: Console | None = None):
         self._stdout, self._stderr = stdout, stderr
+        self._plain: dict[bool, PlainConsole | bool] = {}  # False: rich's console would write styles
+
+    def plain_stdout(self) -> Console | PlainConsole:
+        """Standard output for reports and lines of text: the console when one was made or given,
+        else, where rich's console would write no styles (not a terminal), a PlainConsole that
+        writes what it can without loading rich and hands the rest to :attr:`stdout`."""
+        return self._plain_console(stderr=False)
+
+    def plain_stderr(self) -> Console | PlainConsole:
+        """Standard error as :meth:`plain_stdout` is standard output (messages, "wrote OUT")."""
+        return self._plain_console(stderr=True)
+
+    def _plain_console(self, stderr: bool) -> Console | PlainConsole:
+        made = self._stderr if stderr else self._stdout
+        if made is None and stderr not in self._plain:
+            from graspcli.layout import PlainConsole
+
+            self._plain[stderr] = PlainConsole.detect(
+                stderr=stderr, make_rich=(lambda: self.stderr) if stderr else (lambda: self.stdout)) or False
+        if made is None and self._plain[stderr]:
+            return self._plain[stderr]
+        return self.stderr if stderr else self.stdout
+
+    @property
+    def stderr_file(self):
+        """The file standard error's console writes to, without making a console for it."""
+        file = sys.stderr
+        if self._stderr is None and file is not None and not hasattr(file, "rich_proxied_file"):
+            return file
+        return self.stderr.file
 
     @property
     def stdout(self) -> Console:
@@ -94,7 +128,49 @@ def _env() -> Environment:
     return ctx.obj
 
 
-@click.group(epilog=EPILOG, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+def _terminal_columns() -> int:
+    """``shutil.get_terminal_size().columns``, computed as shutil computes it: COLUMNS when it is
+    a positive integer, else the columns of standard output's terminal, else 80."""
+    try:
+        columns = int(os.environ["COLUMNS"])
+    except (KeyError, ValueError):
+        columns = 0
+    if columns <= 0:
+        try:
+            columns = os.get_terminal_size(sys.__stdout__.fileno()).columns or 80
+        except (AttributeError, ValueError, OSError):
+            columns = 80
+    return columns
+
+
+class _Context(click.Context):
+    """click's Context, the help formatter as wide as click makes it (click's FORCED_WIDTH, else
+    the terminal's columns less 2, from 50 to max_content_width) without importing shutil for the
+    terminal's size as click does: shutil loads zlib, bz2 and lzma, ~3 ms of `graspcli --help`."""
+
+    def make_formatter(self) -> click.HelpFormatter:
+        width = self.terminal_width
+        if width is None:
+            from click import formatting
+
+            width = formatting.FORCED_WIDTH
+            if width is None:
+                max_width = self.max_content_width if self.max_content_width is not None else 80
+                width = max(min(_terminal_columns(), max_width) - 2, 50)
+        return self.formatter_class(width=width, max_width=self.max_content_width)
+
+
+class _Command(click.Command):
+    context_class = _Context
+
+
+class _Group(click.Group):
+    context_class = _Context
+    command_class = _Command
+
+
+@click.group(cls=_Group, epilog=EPILOG,
+             context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @click.version_option(__version__, "--version", prog_name="graspcli")
 def cli() -> None:
     """Grasp-stability analysis of YAML grasp specifications.
@@ -161,15 +237,15 @@ def validate(specs: tuple[str, ...]) -> None:
         try:
             model = load_spec(s)
             pipeline.analyze(model)
-            _plain(env.stdout, f"ok         {s}")
+            _plain(env.plain_stdout(), f"ok         {s}")
             for note in model.notes:
-                _plain(env.stdout, f"  note: {note}")
+                _plain(env.plain_stdout(), f"  note: {note}")
         except SpecError as exc:
             invalid += 1
-            _plain(env.stdout, f"invalid    {exc.with_file(s)}")
+            _plain(env.plain_stdout(), f"invalid    {exc.with_file(s)}")
         except NumericalError as exc:
             numerical += 1
-            _plain(env.stdout, f"numerical  {s}: {exc}")
+            _plain(env.plain_stdout(), f"numerical  {s}: {exc}")
     if invalid:
         raise SystemExit(int(ExitStatus.INVALID_INPUT))
     if numerical:
@@ -552,6 +628,11 @@ class _BatchDisplay:
 def _plain(console, text: str, soft_wrap: bool = True) -> None:
     """Print ``text`` as it is: a rich Text is never read as markup (``[red]``) nor emoji
     (``:100:``), whatever the console's settings — paths, names and messages are the user's."""
+    if hasattr(console, "print_as_is"):  # a graspcli.layout.PlainConsole
+        if soft_wrap:
+            console.print_as_is(text)
+            return
+        console = console.rich()
     from rich.text import Text
 
     console.print(Text(text), soft_wrap=soft_wrap)
@@ -724,9 +805,9 @@ def _emit(root, fmt: str, env: Environment, style: str = "summary", source: str 
             if root.attrs.get("kind") in ("sweep", "batch-summary"):
                 raise click.UsageError("--brief gives a line per analyzer of an analysis; a sweep or a batch "
                                        "summary is a table: use --format csv")
-            render_brief(root, env.stdout, source)
+            render_brief(root, env.plain_stdout(), source)
         else:
-            (render_report if style == "detail" else render_summary)(root, env.stdout)
+            (render_report if style == "detail" else render_summary)(root, env.plain_stdout())
 
 
 def _write_and_emit(root, output: Path | None, fmt: str, env: Environment, style: str = "summary",
@@ -750,7 +831,7 @@ def _write_and_emit(root, output: Path | None, fmt: str, env: Environment, style
     else:
         _emit(root, fmt, env, style, source)
         if output is not None:
-            _plain(env.stderr, f"wrote {output}")
+            _plain(env.plain_stderr(), f"wrote {output}")
 
 
 def _writing(output: Path, write) -> None:
@@ -812,13 +893,13 @@ def run(argv: list[str] | None = None, env: Environment | None = None) -> int:
         env.stderr.print("terminated")
         return 143
     except GraspcliError as exc:
-        _plain(env.stderr, f"error: {exc}")
+        _plain(env.plain_stderr(), f"error: {exc}")
         return int(exc.exit_status)
     except click.exceptions.Abort:
         env.stderr.print("aborted")
         return 130
     except click.ClickException as exc:
-        exc.show(file=env.stderr.file)
+        exc.show(file=env.stderr_file)
         return int(ExitStatus.INVALID_INPUT) if exc.exit_code == 2 else exc.exit_code
     except KeyboardInterrupt:
         env.stderr.print("interrupted")
@@ -828,7 +909,7 @@ def run(argv: list[str] | None = None, env: Environment | None = None) -> int:
     except Exception as exc:  # a bug: say so in one line; the traceback only on request
         if os.environ.get("GRASPCLI_DEBUG"):
             raise
-        _plain(env.stderr, f"internal error: {type(exc).__name__}: {exc} (set GRASPCLI_DEBUG=1 for the traceback)")
+        _plain(env.plain_stderr(), f"internal error: {type(exc).__name__}: {exc} (set GRASPCLI_DEBUG=1 for the traceback)")
         return int(ExitStatus.ERROR)
     finally:
         _restore_sigterm(previous)
