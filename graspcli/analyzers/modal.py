@@ -24,6 +24,8 @@ and its result group. The kernels' names are re-exported here for callers of ``m
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from graspcli.errors import NumericalError
@@ -31,7 +33,8 @@ from graspcli.results import POSE_LABELS, POSE_UNITS, Group, stiffness_units
 from graspcli.verdict import Verdict, signed_margin
 from graspcli.analyzers.modal_kernels import (  # noqa: F401 (re-exported)
     DEFAULT_EIGEN_RTOL, DEFAULT_ROOT_RTOL, MARGIN_NAME, MODAL_COND_LIMIT, assemble_contacts, classify,
-    classify_batched, companion, congruence, definiteness, energy_check, energy_check_batched,
+    classify_batched, companion, congruence, definiteness, definiteness_batched, energy_check,
+    energy_check_batched, free_response_batched, numerical_rank_batched, ordered_roots,
     equilibrate, free_response, grasp_map, headline, mass_normalised, numerical_rank, objective, orthonormal_clusters,
     pair_parameters, pair_roots, pair_roots_batched, planar_damping, planar_link_inertia,
     planar_object_inertia, positive_definite, quadratic_eigen, root_parameters, series_combination,
@@ -61,8 +64,14 @@ def _units_q(planar: bool) -> np.ndarray:
     return POSE_UNITS if planar else SPATIAL_UNITS
 
 
-def _pair_units(units_q: np.ndarray, kind: str) -> np.ndarray:
-    """Units of K, C or I entries over coordinates with the given units (rad or m)."""
+def _pair_units(planar: bool, kind: str) -> np.ndarray:
+    """Units of K, C or I entries over the coordinates (rad or m) of the planar or spatial q."""
+    return _pair_units_table(planar, kind).copy()  # each result tree its own array
+
+
+@functools.lru_cache(maxsize=None)
+def _pair_units_table(planar: bool, kind: str) -> np.ndarray:
+    units_q = _units_q(planar)
     if kind == "K":
         return stiffness_units(units_q, units_q)
     table = {"C": {("m", "m"): "N·s/m", ("m", "rad"): "N·s/rad", ("rad", "rad"): "N·m·s/rad"},
@@ -86,27 +95,177 @@ def _joint_units(n: int, kinds, kind: str) -> np.ndarray:
     return out.astype(str)
 
 
-def _add_definite(group: Group, name: str, M: np.ndarray, units, description: str, labels, rtol: float) -> str:
-    kind, rank = definiteness(M, rtol)
+def _add_definite(group: Group, name: str, M: np.ndarray, units, description: str, labels, kind_rank) -> str:
+    kind, rank = kind_rank
     group.add(name, M, units, f"{description}; {kind}", labels=labels)
     group.attrs[f"{name}_definiteness"] = kind
     group.attrs[f"{name}_rank"] = rank
     return kind
 
 
+def stack_key(spec) -> tuple:
+    """What fixes the shapes of the arrays ``analyze_stack`` stacks and the layout of the result
+    group: the source (and planar contact model), the contacts, fingers and joints, and the
+    free response's samples. Specs of one key and one set of options are analyzed together."""
+    model = spec.sections[SECTION]
+    samples = None if model.response is None else int(model.response.samples)
+    if model.source == "planar":
+        return ("planar", model.contact_model, tuple(len(f.joints) for f in spec.planar.fingers), samples)
+    contacts = tuple(model.contacts or ())
+    return (model.source, np.shape(model.grasp_matrix) if model.grasp_matrix is not None else None,
+            np.shape(model.jacobian) if model.jacobian is not None else None,
+            tuple(None if c.finger is None else c.finger.n_joints for c in contacts), samples)
+
+
 def analyze(spec, options: dict) -> Group:
-    """Assemble I q̈ + C q̇ + K q = 0 from ``spec.sections["modal"]`` and solve it; returns ``/modal``."""
-    model = spec.sections["modal"]
+    """Assemble I q̈ + C q̇ + K q = 0 from ``spec.sections["modal"]`` and solve it; returns ``/modal``.
+    The stack of one of :func:`analyze_stack` (raises the spec's error)."""
+    (out,) = analyze_stack([spec], options)
+    if isinstance(out, Exception):
+        raise out
+    return out
+
+
+def analyze_stack(specs, options: dict) -> list:
+    """``/modal`` of each spec, or the exception analyzing it raises (SpecError with its field
+    path from assembling the model, NumericalError), returned in its place.
+
+    Each spec's K, C and I (eqs. 27–37) are assembled by the model code of its source; the
+    systems of one shape are then solved as one stack (B, n, n): definiteness, ranks of W, J,
+    G, the roots of eq. (49), their pairs (eq. 56), classification and energy check, and the
+    free response (eqs. 50–55), each spec's group built from its slices. A stack that breaks
+    down as a whole (an eigen solver that does not converge on one system) is solved again
+    system by system, so that each spec keeps its own outcome.
+    """
+    out: list = [None] * len(specs)
+    stacks: dict = {}
+    for i, spec in enumerate(specs):
+        try:
+            system = _System(spec)
+        except Exception as exc:  # the spec's own error (a SpecError with its field path)
+            out[i] = exc
+            continue
+        stacks.setdefault(system.signature, []).append((i, system))
+    for members in stacks.values():
+        systems = [s for _, s in members]
+        try:
+            got = _solve(systems, options)
+        except Exception as exc:
+            if len(systems) == 1:
+                got = [exc]
+            else:  # isolate: whatever broke the stack is found (and kept) system by system
+                got = [_solve_one(s, options) for s in systems]
+        for (i, _), g in zip(members, got):
+            out[i] = g
+    return out
+
+
+class _System:
+    """One spec's K, C, I and the matrices they come from (the model code of its source)."""
+
+    def __init__(self, spec):
+        self.spec = spec
+        self.model = model = spec.sections[SECTION]
+        self.planar = model.source == "planar"
+        self.data = data = planar_model(model, spec) if self.planar else spatial_model(model, spec)
+        r = model.response
+        self.signature = (self.planar, data["K"].shape, np.shape(data.get("W")), np.shape(data.get("J")),
+                          None if r is None else int(r.samples))
+
+
+def _solve_one(system: "_System", options: dict):
+    try:
+        return _solve([system], options)[0]
+    except Exception as exc:
+        return exc
+
+
+def _solve(systems: list, options: dict) -> list:
+    """The result groups (or NumericalErrors) of systems of one signature, solved as a stack."""
     eig_rtol = options.get("eigen_rtol", DEFAULT_EIGEN_RTOL)
     root_rtol = options.get("root_rtol", DEFAULT_ROOT_RTOL)
-    planar = model.source == "planar"
-    data = planar_model(model, spec) if planar else spatial_model(model, spec)
+    B = len(systems)
+    planar = systems[0].planar
+    K, C, I = (np.stack([s.data[name] for s in systems]) for name in ("K", "C", "I"))
+    n = K.shape[-1]
+    lam_K = np.linalg.eigvalsh(equilibrate(K))
+    defs = {"K": definiteness_batched(K, eig_rtol, lam_K), "C": definiteness_batched(C, eig_rtol),
+            "I": definiteness_batched(I, eig_rtol)}
+    sign = stiffness_sign(K, eig_rtol, lam_K)
+    ranks = [{} for _ in systems]
+    if not planar:
+        for name in ("W", "J", "G"):
+            if name in systems[0].data:
+                for rk, r in zip(ranks, numerical_rank_batched(np.stack([s.data[name] for s in systems]))):
+                    rk[name] = int(r)
+    out: list = [None] * B
+    heads = [_head(s, {k: (str(v[0][b]), int(v[1][b])) for k, v in defs.items()}, ranks[b], eig_rtol)
+             for b, s in enumerate(systems)]
+    for b, (root, messages) in enumerate(heads):
+        i_def = defs["I"][0][b]
+        if i_def != "positive definite":
+            out[b] = NumericalError(f"the inertia matrix I is {i_def}: a modal analysis needs I positive "
+                                    "definite (give object.mass and object.inertia)", path="object")
+    idx = np.array([b for b in range(B) if out[b] is None], int)
+    if idx.size == 0:
+        return out
+    Iv, Cv, Kv = I[idx], C[idx], K[idx]
+    normalised = mass_normalised(Iv, Cv, Kv, per_matrix=True)
+    lam, Y, paired = ordered_roots(Iv, Cv, Kv, normalised)
+    real = np.all(lam.imag == 0, axis=-1) if np.iscomplexobj(lam) else np.ones(idx.size, bool)
+    if np.any(real) and not np.all(real):
+        # numpy's eig gives a system whose roots are all real real arrays, but only when the
+        # whole stack's are: solved apart, each system's figures are those it has alone
+        for part in (idx[real], idx[~real]):
+            for b, g in zip(part, _solve([systems[b] for b in part], options)):
+                out[b] = g
+        return out
+    for b in idx[~paired]:
+        out[b] = NumericalError("the roots of eq. (49) do not pair up (an odd number of real roots)")
+    keep = np.flatnonzero(paired)
+    idx, lam, Y = idx[keep], lam[keep], Y[keep]
+    if idx.size == 0:
+        return out
+    Iv, Cv, Kv = Iv[keep], Cv[keep], Kv[keep]
+    normalised = tuple(M[keep] for M in normalised)
+    Y = _orthonormal_clusters_batched(lam, Y)
+    P = _fix_phase(np.swapaxes(normalised[0], -1, -2) @ Y)
+    rp = root_parameters(lam)
+    lp = lam.reshape(lam.shape[:-1] + (n, 2))
+    pp = pair_parameters(lp)
+    kind0, said0 = classify_batched(lam, Iv, Cv, Kv, root_rtol)
+    kind, said = energy_check_batched(kind0, said0, sign[idx])
+    response = None
+    if systems[idx[0]].model.response is not None:
+        rs = [systems[b].model.response for b in idx]
+        t = np.stack([np.linspace(0.0, r.duration, r.samples) for r in rs])
+        response = (t,) + free_response_batched(Iv, Cv, Kv, np.stack([r.displacement for r in rs]),
+                                                np.stack([r.velocity for r in rs]), t, lam, P, normalised)
+    for j, b in enumerate(idx):
+        if kind0[j] == "asymptotically stable":
+            slow = lam[j][np.argmax(lam[j].real)]
+            reason = (f"every root has Re λ < 0; slowest decay rate s = {-slow.real:.4g} 1/s "
+                      f"(τ = {-1.0 / slow.real:.4g} s)")
+        else:
+            reason = said0[j][len(kind0[j]) + 2:]
+        if kind[j] != kind0[j]:
+            reason = said[j][len(kind[j]) + 2:]
+        root, messages = heads[b]
+        fields = {"lam": lam[j], "P": P[j], "rp": {k: v[j] for k, v in rp.items()}, "lp": lp[j],
+                  "pp": {k: v[j] for k, v in pp.items()}, "classification": str(kind[j]), "reason": reason}
+        if response is not None:
+            fields["response"] = tuple(v[j] for v in response)
+        out[b] = _tail(systems[b], root, messages, str(defs["C"][0][b]), str(defs["K"][0][b]), fields, root_rtol)
+    return out
+
+
+def _head(system: "_System", defs: dict, ranks: dict, eig_rtol: float) -> tuple[Group, list]:
+    """The group's attributes, matrices and (spatial) grasp and sources or (planar) fingers."""
+    model, data, planar = system.model, system.data, system.planar
     K, C, I = data["K"], data["C"], data["I"]
     n = K.shape[-1]
     labels_q = POSE_LABELS if planar else SPATIAL_LABELS
-    units_q = _units_q(planar)
     lab2 = (labels_q, labels_q)
-
     root = Group(description={
         "joints": "spatial grasp, joint stiffness and damping: K = G K_θ Gᵀ, C = G C_θ Gᵀ (eqs. 28, 36)",
         "contacts": "spatial grasp, contact stiffness and damping: K = W K_c Wᵀ, C = W C_c Wᵀ (eqs. 27, 35)",
@@ -121,27 +280,31 @@ def analyze(spec, options: dict) -> Group:
         root.attrs["contact_model"] = model.contact_model
         root.attrs["equilibrium"] = data["balanced"]
     mats = root.group("matrices", "the disturbance equation I q̈ + C q̇ + K q = 0 (eq. 45)")
-    k_def = _add_definite(mats, "K", K, _pair_units(units_q, "K"), "stiffness", lab2, eig_rtol)
-    c_def = _add_definite(mats, "C", C, _pair_units(units_q, "C"), "damping", lab2, eig_rtol)
-    i_def = _add_definite(mats, "I", I, _pair_units(units_q, "I"), "inertia (eq. 37)", lab2, eig_rtol)
-    mats.add("I_object", data["I_object"], _pair_units(units_q, "I"), "the object's inertia", labels=lab2)
+    _add_definite(mats, "K", K, _pair_units(planar, "K"), "stiffness", lab2, defs["K"])
+    _add_definite(mats, "C", C, _pair_units(planar, "C"), "damping", lab2, defs["C"])
+    _add_definite(mats, "I", I, _pair_units(planar, "I"), "inertia (eq. 37)", lab2, defs["I"])
+    mats.add("I_object", data["I_object"], _pair_units(planar, "I"), "the object's inertia", labels=lab2)
     if data["I_fingers"] is not None:
-        mats.add("I_fingers", data["I_fingers"], _pair_units(units_q, "I"),
+        mats.add("I_fingers", data["I_fingers"], _pair_units(planar, "I"),
                  "the finger links' inertia moving with the object (eq. 37)", labels=lab2)
-    if i_def != "positive definite":
-        raise NumericalError(f"the inertia matrix I is {i_def}: a modal analysis needs I positive definite "
-                             "(give object.mass and object.inertia)", path="object")
-    messages = []
+    messages: list = []
+    if defs["I"][0] != "positive definite":
+        return root, messages  # a NumericalError: the rest is not built
     if not planar:
-        _spatial_groups(root, model, data, messages, eig_rtol)
+        _spatial_groups(root, model, data, messages, ranks)
     else:
         _planar_groups(root, data)
+    return root, messages
 
-    lam, P, Y = quadratic_eigen(I, C, K)
-    pairs = pair_roots(lam, Y)
-    order = pairs.reshape(-1)
-    lam, Y = lam[order], orthonormal_clusters(lam[order], Y[:, order])
-    P = _fix_phase(np.swapaxes(mass_normalised(I, C, K)[0], -1, -2) @ Y)
+
+def _tail(system: "_System", root: Group, messages: list, c_def: str, k_def: str, f: dict,
+          root_rtol: float) -> Group:
+    """The roots, pairs, verdict and free response of one system into its group."""
+    model, planar = system.model, system.planar
+    lam, P, rp, lp, pp = f["lam"], f["P"], f["rp"], f["lp"], f["pp"]
+    n = lp.shape[0]
+    labels_q = POSE_LABELS if planar else SPATIAL_LABELS
+    units_q = _units_q(planar)
     root_labels = tuple(f"λ{i + 1}" for i in range(2 * n))
     eig = root.group("roots", "the 2n roots of det(I λ² + C λ + K) = 0 (eq. 49), in pairs (eq. 56)")
     eig.add("eigenvalues", lam, "1/s", "λ; pair p is roots 2p−1, 2p", labels=(root_labels,))
@@ -150,7 +313,6 @@ def analyze(spec, options: dict) -> Group:
             "column i: the modal column p_i of root i (eq. 48), scaled to pᴴ I p = 1 (a displacement "
             "is p times an amplitude in √kg·m), largest entry real > 0",
             labels=(labels_q, root_labels))
-    rp = root_parameters(lam)
     eig.add("s", rp["s"], "1/s", "decay rate −Re λ", labels=(root_labels,))
     eig.add("omega_d", rp["omega_d"], "rad/s", "damped frequency |Im λ|", labels=(root_labels,))
     eig.add("omega_n", rp["omega_n"], "rad/s", "natural frequency |λ|", labels=(root_labels,))
@@ -158,8 +320,6 @@ def analyze(spec, options: dict) -> Group:
     eig.add("tau", rp["tau"], "s", "time constant 1/s (eq. 57 per root; inf for s = 0, < 0 growing)",
             labels=(root_labels,))
 
-    lp = lam.reshape(n, 2)
-    pp = pair_parameters(lp)
     weights = model.weights
     pair_labels = tuple(f"p{i + 1}" for i in range(n))
     pg = root.group("pairs", "eq. (56)–(59): λ_2p−1,2p = −s_p ± ω_p i; for a real (overdamped) pair s_p "
@@ -175,7 +335,7 @@ def analyze(spec, options: dict) -> Group:
     pg.add("F", np.array(F), "1/s", "F = −Σ ρ_p s_p (eq. 59)")
     root.attrs["F"] = F
 
-    classification, reason = energy_check(*classify(lam, I, C, K, root_rtol), stiffness_sign(K, eig_rtol))
+    classification, reason = f["classification"], f["reason"]
     dissipation = "complete" if c_def == "positive definite" else "incomplete"
     root.attrs.update(
         classification=classification, asymptotically_stable=classification == "asymptotically stable",
@@ -190,10 +350,9 @@ def analyze(spec, options: dict) -> Group:
 
     if model.response is not None:
         r = model.response
-        t = np.linspace(0.0, r.duration, r.samples)
-        q, qd, method, cond = free_response(I, C, K, r.displacement, r.velocity, t, lam, P)
+        t, q, qd, method, cond = f["response"]
         rg = root.group("response", "free response from the initial conditions (eqs. 50–55)",
-                        method=method, modal_condition=cond)
+                        method=str(method), modal_condition=float(cond))
         rg.add("t", t, "s", "time axis")
         rg.add("q", q, np.broadcast_to(units_q, q.shape), "q(t): row i at t[i]", labels=(None, labels_q))
         rg.add("qdot", qd, np.broadcast_to(np.char.add(units_q, "/s"), qd.shape), "q̇(t)", labels=(None, labels_q))
@@ -220,16 +379,28 @@ def analyze(spec, options: dict) -> Group:
     return root
 
 
+def _orthonormal_clusters_batched(lam: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """:func:`orthonormal_clusters` of each of a stack (B, 2n), (B, n, 2n): complex Y, with the
+    systems that have a cluster of equal roots given its orthonormal basis one by one (most
+    have none, and then it only changes the type)."""
+    Y = np.array(Y, dtype=complex)
+    scale = np.maximum(np.max(np.abs(lam), axis=-1), np.finfo(float).tiny)
+    near = np.abs(lam[:, :, None] - lam[:, None, :]) <= (1e-11 * scale)[:, None, None]
+    m = lam.shape[-1]
+    for b in np.flatnonzero(np.count_nonzero(near.reshape(len(lam), -1), axis=-1) > m):
+        Y[b] = orthonormal_clusters(lam[b], Y[b])
+    return Y
+
 
 def _fix_phase(P: np.ndarray) -> np.ndarray:
-    """Each column scaled by a unit complex number so that its largest-magnitude entry is real
-    and positive (deterministic mode shapes)."""
-    idx = np.argmax(np.abs(P), axis=0)
-    pivot = P[idx, np.arange(P.shape[1])]
-    return P * (np.abs(pivot) / np.where(pivot == 0, 1.0, pivot))
+    """Each column (of each matrix of a stack) scaled by a unit complex number so that its
+    largest-magnitude entry is real and positive (deterministic mode shapes)."""
+    idx = np.argmax(np.abs(P), axis=-2)
+    pivot = np.take_along_axis(P, idx[..., None, :], axis=-2)[..., 0, :]
+    return P * (np.abs(pivot) / np.where(pivot == 0, 1.0, pivot))[..., None, :]
 
 
-def _spatial_groups(root: Group, model, data: dict, messages: list, rtol: float) -> None:
+def _spatial_groups(root: Group, model, data: dict, messages: list, ranks: dict) -> None:
     h = data["hand"]
     W = data["W"]
     k = W.shape[-1] // 3
@@ -237,7 +408,7 @@ def _spatial_groups(root: Group, model, data: dict, messages: list, rtol: float)
     contact_labels = tuple(f"{c}{ax}" for c in _contact_names(model, k) for ax in "xyz")
     W_units = np.array([["m"] * (3 * k)] * 3 + [["1"] * (3 * k)] * 3)
     g.add("W", W, W_units, "grasp matrix [[P_i×]; E_3] (eq. 3)", labels=(SPATIAL_LABELS, contact_labels))
-    rank_W = numerical_rank(W)
+    rank_W = ranks["W"]
     root.attrs["rank_W"] = rank_W
     if rank_W < 6:
         messages.append(f"W has rank {rank_W} < 6: the contacts cannot resist every wrench "
@@ -257,7 +428,7 @@ def _spatial_groups(root: Group, model, data: dict, messages: list, rtol: float)
                    "W J⁺ — the PRINTED variant of Sec. 12 (a reproduction aid; contradicts eq. 17)")
         g.add("G", G, gu, f"grasp map G = {variant}", labels=(SPATIAL_LABELS, joint_labels))
         g.attrs["grasp_map"] = model.grasp_map
-        rank_J, rank_G = numerical_rank(J), numerical_rank(G)
+        rank_J, rank_G = ranks["J"], ranks["G"]
         root.attrs.update(rank_J=rank_J, rank_G=rank_G)
         if rank_J < min(J.shape):
             messages.append(f"J has rank {rank_J} < {min(J.shape)} (a singular finger configuration or too few "
@@ -303,10 +474,10 @@ def _planar_groups(root: Group, data: dict) -> None:
         g.add("joint_damping", np.array([j.damping for j in f.joints]),
               np.array(["N·s/m" if j.kind == "prismatic" else "N·m·s/rad" for j in f.joints]),
               "joint damping gains", labels=(joint_labels,))
-        g.add("damping", p["C"], _pair_units(POSE_UNITS, "C"), "C_i = (∂q/∂ε)ᵀ C_θ (∂q/∂ε)",
+        g.add("damping", p["C"], _pair_units(True, "C"), "C_i = (∂q/∂ε)ᵀ C_θ (∂q/∂ε)",
               labels=(POSE_LABELS, POSE_LABELS))
         if p["I"] is not None:
-            g.add("inertia", p["I"], _pair_units(POSE_UNITS, "I"), "link point masses moving with ε (eq. 37)",
+            g.add("inertia", p["I"], _pair_units(True, "I"), "link point masses moving with ε (eq. 37)",
                   labels=(POSE_LABELS, POSE_LABELS))
 
 

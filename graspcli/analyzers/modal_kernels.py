@@ -186,18 +186,26 @@ def definiteness(M, rtol: float = DEFAULT_EIGEN_RTOL) -> tuple[str, int]:
     """"positive definite", "positive semidefinite", "indefinite", "negative semidefinite",
     "negative definite" or "zero", and the rank, of one symmetric matrix (equilibrated first;
     eigenvalues within rtol · max|λ| of zero count as zero)."""
-    lam = np.linalg.eigvalsh(equilibrate(M))
-    scale = float(np.max(np.abs(lam))) if lam.size else 0.0
-    if scale == 0.0:
-        return "zero", 0
-    tol = rtol * scale
-    pos, neg = int(np.sum(lam > tol)), int(np.sum(lam < -tol))
-    n = lam.size
-    if neg == 0:
-        return ("positive definite" if pos == n else "positive semidefinite"), pos
-    if pos == 0:
-        return ("negative definite" if neg == n else "negative semidefinite"), neg
-    return "indefinite", pos + neg
+    kinds, ranks = definiteness_batched(np.asarray(M, float)[None], rtol)
+    return str(kinds[0]), int(ranks[0])
+
+
+def definiteness_batched(M, rtol: float = DEFAULT_EIGEN_RTOL, lam=None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`definiteness` of each of a stack of symmetric matrices (B, n, n): (B,) kinds and
+    ranks. ``lam``: the eigenvalues of the equilibrated matrices, when already computed."""
+    if lam is None:
+        lam = np.linalg.eigvalsh(equilibrate(M))
+    n = lam.shape[-1]
+    scale = np.max(np.abs(lam), axis=-1, initial=0.0)
+    tol = (rtol * scale)[..., None]
+    pos, neg = np.sum(lam > tol, axis=-1), np.sum(lam < -tol, axis=-1)
+    kind = np.where(neg == 0, np.where(pos == n, "positive definite", "positive semidefinite"),
+                    np.where(pos == 0, np.where(neg == n, "negative definite", "negative semidefinite"),
+                             "indefinite")).astype(object)
+    rank = np.where(neg == 0, pos, np.where(pos == 0, neg, pos + neg))
+    zero = scale == 0.0
+    kind[zero], rank = "zero", np.where(zero, 0, rank)
+    return kind.astype(str), rank
 
 
 def numerical_rank(A, rtol: float = 1e-10) -> int:
@@ -216,26 +224,67 @@ def numerical_rank(A, rtol: float = 1e-10) -> int:
     return int(np.sum(sv > rtol * sv[0]))
 
 
+def numerical_rank_batched(A, rtol: float = 1e-10) -> np.ndarray:
+    """:func:`numerical_rank` of each of a stack of matrices (B, r, c), ``(B,)`` ints. Matrices
+    with a zero row or column (which numerical_rank drops) are ranked one by one."""
+    A = np.asarray(A, float)
+    out = np.zeros(A.shape[0], int)
+    if A.size == 0:
+        return out
+    r = np.linalg.norm(A, axis=-1)
+    full = np.all(r > 0, axis=-1)
+    As = A[full] / r[full][..., :, None]
+    c = np.linalg.norm(As, axis=-2)
+    dense = np.all(c > 0, axis=-1)
+    idx = np.flatnonzero(full)
+    if np.any(dense):
+        sv = np.linalg.svd(As[dense] / c[dense][..., None, :], compute_uv=False)
+        out[idx[dense]] = np.sum(sv > rtol * sv[..., :1], axis=-1)
+    for b in np.concatenate([np.flatnonzero(~full), idx[~dense]]).astype(int):
+        out[b] = numerical_rank(A[b], rtol)
+    return out
+
+
 # --------------------------------------------------------------------------------------------
 # The quadratic eigenproblem (eqs. 46–49)
 
-def mass_normalised(I, C, K) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def mass_normalised(I, C, K, per_matrix: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """L⁻¹ (I = L Lᵀ, Cholesky), C̃ = L⁻¹ C L⁻ᵀ (1/s) and K̃ = L⁻¹ K L⁻ᵀ (1/s²): the system in
     coordinates y = Lᵀ q, ÿ + C̃ ẏ + K̃ y = 0, free of the rad/m unit mix. Raises
-    NumericalError when I is not positive definite."""
+    NumericalError when I is not positive definite.
+
+    L⁻¹ comes from a triangular solve per matrix for one system and with ``per_matrix``
+    (the analyzer's stacks: every system's figures as analyzing it alone gives them), else from
+    one stacked inverse (sweeps: 10⁵ points)."""
     try:
         L = np.linalg.cholesky(I)
     except np.linalg.LinAlgError:
         raise NumericalError("the inertia matrix I is not positive definite (Cholesky failed)") from None
-    n = L.shape[-1]
-    if L.ndim == 2:
-        import scipy.linalg  # imported when used: it costs ~0.1 s of start-up for every command
-
-        Li = scipy.linalg.solve_triangular(L, np.eye(n), lower=True)
+    if L.ndim == 2 or per_matrix:
+        Li = _triangular_inverse(L)
     else:
         Li = np.linalg.inv(L)
     Lit = np.swapaxes(Li, -1, -2)
     return Li, Li @ C @ Lit, Li @ K @ Lit
+
+
+def _triangular_inverse(L) -> np.ndarray:
+    """L⁻¹ of lower-triangular L (..., n, n), one LAPACK trtrs per matrix: what
+    scipy.linalg.solve_triangular(L, E, lower=True) gives for each, without its checks."""
+    from scipy.linalg import lapack  # imported when used: scipy costs ~0.1 s of start-up
+
+    n = L.shape[-1]
+    flat = L.reshape((-1, n, n))
+    out = np.empty(flat.shape)
+    E = np.eye(n)
+    trtrs = lapack.dtrtrs
+    for b in range(flat.shape[0]):
+        # C-ordered L is Fortran-ordered Lᵀ: solve Lᵀᵀ X = E, as solve_triangular does
+        x, info = trtrs(flat[b].T, E, lower=False, trans=True, unitdiag=False, overwrite_b=False)
+        if info > 0:
+            raise np.linalg.LinAlgError(f"singular matrix: resolution failed at diagonal {info - 1}")
+        out[b] = x
+    return out.reshape(L.shape)
 
 
 def companion(Ct, Kt) -> np.ndarray:
@@ -249,15 +298,18 @@ def companion(Ct, Kt) -> np.ndarray:
     return A
 
 
-def quadratic_eigen(I, C, K) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def quadratic_eigen(I, C, K, normalised=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """All 2n roots λ of det(I λ² + C λ + K) = 0 (eq. 49) with their modal columns.
 
     Returns λ (..., 2n) in 1/s, the mode shapes P (..., n, 2n) with (I-weighted) unit norm
     pᴴ I p = 1 (eq. 48), and the mass-normalised shapes Y = Lᵀ P (unit 2-norm). The
     companion matrix is solved for μ = λ/γ with γ = √‖K̃‖ (Fan–Lin–Van Dooren scaling), which
-    keeps the slow roots accurate when stiffnesses spread over many decades.
+    keeps the slow roots accurate when stiffnesses spread over many decades. ``normalised``:
+    (L⁻¹, C̃, K̃) of :func:`mass_normalised`, when already computed.
+
+    On a stack, λ and the shapes are real when every root of every system is (numpy's eig).
     """
-    Li, Ct, Kt = mass_normalised(I, C, K)
+    Li, Ct, Kt = mass_normalised(I, C, K) if normalised is None else normalised
     gamma = np.sqrt(np.maximum(np.linalg.norm(Kt, ord=2, axis=(-2, -1)), np.finfo(float).tiny))
     g = gamma[..., None, None]
     mu, Z = np.linalg.eig(companion(Ct / g, Kt / (g * g)))
@@ -267,6 +319,17 @@ def quadratic_eigen(I, C, K) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     Y = Y / np.linalg.norm(Y, axis=-2, keepdims=True)
     P = np.swapaxes(Li, -1, -2) @ Y
     return lam, P, Y
+
+
+def ordered_roots(I, C, K, normalised=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The roots of a stack of systems (B, n, n) in the pair order of eq. (56): λ (B, 2n),
+    the mass-normalised shapes Y (B, n, 2n) in the same order, and whether each system's roots
+    pair up (:func:`pair_roots_batched`; where not, the order is meaningless). The stacked core
+    of :func:`graspcli.analyzers.modal.analyze_stack` and of :func:`sweep_figures`."""
+    lam, _, Y = quadratic_eigen(I, C, K, normalised)
+    pairs, ok = pair_roots_batched(lam, Y)
+    order = pairs.reshape(lam.shape)
+    return np.take_along_axis(lam, order, -1), np.take_along_axis(Y, order[..., None, :], -1), ok
 
 
 def orthonormal_clusters(lam: np.ndarray, Y: np.ndarray, rtol: float = 1e-11) -> np.ndarray:
@@ -356,10 +419,12 @@ def classify(lam, I, C, K, rtol: float = DEFAULT_ROOT_RTOL) -> tuple[str, str]:
     return kind, f"every root has Re λ < 0; slowest decay rate s = {-slow.real:.4g} 1/s (τ = {-1.0 / slow.real:.4g} s)"
 
 
-def stiffness_sign(K, rtol: float = DEFAULT_EIGEN_RTOL) -> np.ndarray:
+def stiffness_sign(K, rtol: float = DEFAULT_EIGEN_RTOL, lam=None) -> np.ndarray:
     """+1 where K ≻ 0, −1 where K has a negative eigenvalue, 0 where it is only semidefinite
-    (equilibrated; eigenvalues within rtol · max|λ| count as zero), ``(...)``."""
-    lam = np.linalg.eigvalsh(equilibrate(K))
+    (equilibrated; eigenvalues within rtol · max|λ| count as zero), ``(...)``. ``lam``: the
+    eigenvalues of the equilibrated K, when already computed."""
+    if lam is None:
+        lam = np.linalg.eigvalsh(equilibrate(K))
     tol = (rtol * np.max(np.abs(lam), axis=-1))[..., None]
     return np.where(np.all(lam > tol, axis=-1), 1, np.where(np.any(lam < -tol, axis=-1), -1, 0))
 
@@ -425,39 +490,58 @@ def free_response(I, C, K, q0, qd0, t, lam=None, P=None) -> tuple[np.ndarray, np
     The modal matrix is ill-conditioned when roots are defective (critical damping) or nearly
     so; above MODAL_COND_LIMIT the first-order system's matrix exponential e^{At} is used
     instead. Returns (q, q̇, method, condition number of the mass-normalised modal matrix).
+    :func:`free_response_batched` of a stack of one.
     """
-    t = np.asarray(t, float)
-    q0, qd0 = np.asarray(q0, float), np.asarray(qd0, float)
-    Li, Ct, Kt = mass_normalised(I, C, K)
-    L_T = np.linalg.inv(Li).T  # Lᵀ: y = Lᵀ q
-    n = Kt.shape[-1]
-    z0 = np.concatenate([L_T @ q0, L_T @ qd0])
+    I, C, K = (np.asarray(M, float) for M in (I, C, K))
     if lam is None or P is None:
         lam, P, _ = quadratic_eigen(I, C, K)
+    q, qd, method, cond = free_response_batched(I[None], C[None], K[None], np.asarray(q0, float)[None],
+                                                np.asarray(qd0, float)[None], np.asarray(t, float)[None],
+                                                np.asarray(lam)[None], np.asarray(P)[None])
+    return q[0], qd[0], str(method[0]), float(cond[0])
+
+
+def free_response_batched(I, C, K, q0, qd0, t, lam, P, normalised=None):
+    """:func:`free_response` of each of a stack of B systems: I, C, K (B, n, n), q0, qd0 (B, n)
+    (m, rad and per s), t (B, T) s, λ (B, 2n) and P (B, n, 2n) as from :func:`quadratic_eigen`
+    (in any column order), ``normalised`` as there. Returns q, q̇ (B, T, n), the methods (B,)
+    and the condition numbers (B,). The matrix exponential is taken system by system (the
+    defective or nearly defective ones only)."""
+    t = np.asarray(t, float)
+    q0, qd0 = np.asarray(q0, float), np.asarray(qd0, float)
+    Li, Ct, Kt = mass_normalised(I, C, K, per_matrix=True) if normalised is None else normalised
+    L_T = np.swapaxes(np.linalg.inv(Li), -1, -2)  # Lᵀ: y = Lᵀ q
+    B, n = Kt.shape[0], Kt.shape[-1]
+    z0 = np.concatenate([(L_T @ q0[..., None])[..., 0], (L_T @ qd0[..., None])[..., 0]], axis=-1)
     Y = L_T @ P
     # [P; PΛ] in mass-normalised coordinates, velocities scaled by γ = √‖K̃‖ and columns
     # normalised: its condition number then measures how close the modes are to parallel
     # (defective), not the spread of the frequencies
-    gamma = float(np.sqrt(max(np.linalg.norm(Kt, 2), np.finfo(float).tiny)))
-    Z = np.concatenate([Y, Y * (lam / gamma)], axis=0)
-    norms = np.linalg.norm(Z, axis=0)
-    Z = Z / norms
-    cond = float(np.linalg.cond(Z))
-    if np.isfinite(cond) and cond <= MODAL_COND_LIMIT:
-        zs = np.concatenate([z0[:n], z0[n:] / gamma])
-        c = np.linalg.solve(Z, zs.astype(complex)) / norms
-        e = np.exp(np.outer(t, lam)) * c  # (T, 2n)
-        q = (e @ P.T).real
-        qd = ((e * lam) @ P.T).real
-        return q, qd, "modal", cond
-    A = companion(Ct, Kt)
-    z = np.empty((t.size, 2 * n))
-    for lo in range(0, t.size, 512):  # chunks bound the memory of the stacked exponentials
+    gamma = np.sqrt(np.maximum(np.linalg.norm(Kt, 2, axis=(-2, -1)), np.finfo(float).tiny))
+    Z = np.concatenate([Y, Y * (lam / gamma[:, None])[:, None, :]], axis=-2)
+    norms = np.linalg.norm(Z, axis=-2)
+    Z = Z / norms[:, None, :]
+    cond = np.linalg.cond(Z)
+    modal = np.isfinite(cond) & (cond <= MODAL_COND_LIMIT)
+    q = np.empty(t.shape + (n,))
+    qd = np.empty(t.shape + (n,))
+    if np.any(modal):
+        zs = np.concatenate([z0[modal, :n], z0[modal, n:] / gamma[modal, None]], axis=-1)
+        c = np.linalg.solve(Z[modal], zs.astype(complex)[..., None])[..., 0] / norms[modal]
+        lm = lam[modal]
+        e = np.exp(t[modal, :, None] * lm[:, None, :]) * c[:, None, :]  # (B, T, 2n)
+        PT = np.swapaxes(P[modal], -1, -2)
+        q[modal] = (e @ PT).real
+        qd[modal] = ((e * lm[:, None, :]) @ PT).real
+    for b in np.flatnonzero(~modal):
         import scipy.linalg
 
-        z[lo:lo + 512] = scipy.linalg.expm(t[lo:lo + 512, None, None] * A) @ z0
-    Lit = Li.T
-    return z[:, :n] @ Lit.T, z[:, n:] @ Lit.T, "matrix exponential", cond
+        A = companion(Ct[b], Kt[b])
+        z = np.empty((t.shape[-1], 2 * n))
+        for lo in range(0, t.shape[-1], 512):  # chunks bound the memory of the stacked exponentials
+            z[lo:lo + 512] = scipy.linalg.expm(t[b, lo:lo + 512, None, None] * A) @ z0[b]
+        q[b], qd[b] = z[:, :n] @ Li[b], z[:, n:] @ Li[b]
+    return q, qd, np.where(modal, "modal", "matrix exponential"), cond
 
 
 # --------------------------------------------------------------------------------------------
@@ -636,12 +720,11 @@ def sweep_figures(I, C, K, usable, eig_rtol: float = DEFAULT_EIGEN_RTOL, root_rt
     if idx.size == 0:
         return verdict.astype(str), stable, margin, None, why.astype(str)
     try:
-        lam, _, Y = quadratic_eigen(I[idx], C[idx], K[idx])
+        lam, _, paired = ordered_roots(I[idx], C[idx], K[idx])
     except (NumericalError, np.linalg.LinAlgError):
         return None
-    pairs, paired = pair_roots_batched(lam, Y)
     verdict[idx[~paired]], why[idx[~paired]] = "failed", "the roots of eq. (49) do not pair up"
-    lam = np.take_along_axis(lam, pairs.reshape(len(idx), 2 * n), axis=-1)[paired]
+    lam = lam[paired]
     idx = idx[paired]
     roots = np.full((P, 2 * n), np.nan, dtype=lam.dtype)
     roots[idx] = lam
