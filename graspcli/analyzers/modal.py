@@ -36,7 +36,7 @@ from graspcli.analyzers.modal_kernels import (  # noqa: F401 (re-exported)
     classify_batched, companion, congruence, definiteness, definiteness_batched, energy_check,
     energy_check_batched, free_response_batched, numerical_rank_batched, ordered_roots,
     equilibrate, free_response, grasp_map, headline, mass_normalised, numerical_rank, objective, orthonormal_clusters,
-    pair_parameters, pair_roots, pair_roots_batched, planar_damping, planar_link_inertia,
+    orthonormal_clusters_batched, pair_parameters, pair_roots, pair_roots_batched, planar_damping, planar_link_inertia,
     planar_object_inertia, positive_definite, quadratic_eigen, root_parameters, series_combination,
     series_contact_stiffness, series_stiffness, series_stiffness_dense, spatial_object_inertia,
     stiffness_sign, sweep_figures,
@@ -228,7 +228,7 @@ def _solve(systems: list, options: dict) -> list:
         return out
     Iv, Cv, Kv = Iv[keep], Cv[keep], Kv[keep]
     normalised = tuple(M[keep] for M in normalised)
-    Y = _orthonormal_clusters_batched(lam, Y)
+    Y = orthonormal_clusters_batched(lam, Y)
     P = _fix_phase(np.swapaxes(normalised[0], -1, -2) @ Y)
     rp = root_parameters(lam)
     lp = lam.reshape(lam.shape[:-1] + (n, 2))
@@ -377,19 +377,6 @@ def _tail(system: "_System", root: Group, messages: list, c_def: str, k_def: str
                  f"{root.attrs['slowest_decay_rate']:.3g} 1/s (τ = {1 / root.attrs['slowest_decay_rate']:.3g} s)"
             ).write(root)
     return root
-
-
-def _orthonormal_clusters_batched(lam: np.ndarray, Y: np.ndarray) -> np.ndarray:
-    """:func:`orthonormal_clusters` of each of a stack (B, 2n), (B, n, 2n): complex Y, with the
-    systems that have a cluster of equal roots given its orthonormal basis one by one (most
-    have none, and then it only changes the type)."""
-    Y = np.array(Y, dtype=complex)
-    scale = np.maximum(np.max(np.abs(lam), axis=-1), np.finfo(float).tiny)
-    near = np.abs(lam[:, :, None] - lam[:, None, :]) <= (1e-11 * scale)[:, None, None]
-    m = lam.shape[-1]
-    for b in np.flatnonzero(np.count_nonzero(near.reshape(len(lam), -1), axis=-1) > m):
-        Y[b] = orthonormal_clusters(lam[b], Y[b])
-    return Y
 
 
 def _fix_phase(P: np.ndarray) -> np.ndarray:

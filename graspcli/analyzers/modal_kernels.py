@@ -340,20 +340,42 @@ def orthonormal_clusters(lam: np.ndarray, Y: np.ndarray, rtol: float = 1e-11) ->
     Within a cluster any basis is as good, so the eigen-solver's choice differs from machine to
     machine; an orthonormal one makes what depends on the basis only through the cluster's span —
     the condition number of [P; PΛ], the free response — the same everywhere.
+    :func:`orthonormal_clusters_batched` of a stack of one.
     """
+    return orthonormal_clusters_batched(np.asarray(lam)[None], np.asarray(Y)[None], rtol)[0]
+
+
+def orthonormal_clusters_batched(lam: np.ndarray, Y: np.ndarray, rtol: float = 1e-11) -> np.ndarray:
+    """:func:`orthonormal_clusters` of each of a stack: λ (B, 2n), Y (B, n, 2n); complex Y back.
+
+    A cluster is found as the one-system rule finds it — in root order, root i and every root
+    not yet taken within rtol·max|λ| of it — and the clusters of one size are tested (SVD) and
+    given their bases (QR) as one stack."""
     lam = np.asarray(lam)
     Y = np.array(Y, dtype=complex)
-    scale = max(float(np.max(np.abs(lam))), np.finfo(float).tiny)
-    done = np.zeros(lam.shape[-1], dtype=bool)
-    for i in range(lam.shape[-1]):
-        if done[i]:
-            continue
-        cluster = np.flatnonzero(~done & (np.abs(lam - lam[i]) <= rtol * scale))
-        done[cluster] = True
-        if 1 < cluster.size <= Y.shape[0]:
-            sv = np.linalg.svd(Y[:, cluster], compute_uv=False)
-            if sv[-1] > 1e-8 * sv[0]:  # semisimple: a basis to replace (a defective cluster has none)
-                Y[:, cluster] = np.linalg.qr(Y[:, cluster])[0]
+    B, m = lam.shape
+    n = Y.shape[-2]
+    scale = np.maximum(np.max(np.abs(lam), axis=-1), np.finfo(float).tiny)
+    near = np.abs(lam[:, :, None] - lam[:, None, :]) <= (rtol * scale)[:, None, None]
+    if not np.any(np.count_nonzero(near.reshape(B, m * m), axis=-1) > m):
+        return Y  # no two roots of any system are equal: every cluster is one root
+    done = np.zeros((B, m), bool)
+    clusters: dict[int, list] = {}  # size → [(system, member indices)]
+    for i in range(m):
+        members = ~done[:, i, None] & ~done & near[:, i, :]
+        done |= members
+        size = members.sum(axis=-1)
+        for b in np.flatnonzero((size > 1) & (size <= n)):
+            clusters.setdefault(int(size[b]), []).append((b, np.flatnonzero(members[b])))
+    for found in clusters.values():
+        systems = np.array([b for b, _ in found])
+        cols = np.stack([c for _, c in found])
+        V = Y[systems[:, None, None], np.arange(n)[None, :, None], cols[:, None, :]]  # (Q, n, size)
+        sv = np.linalg.svd(V, compute_uv=False)
+        semisimple = sv[:, -1] > 1e-8 * sv[:, 0]  # a basis to replace (a defective cluster has none)
+        if np.any(semisimple):
+            s_, c_ = systems[semisimple], cols[semisimple]
+            Y[s_[:, None, None], np.arange(n)[None, :, None], c_[:, None, :]] = np.linalg.qr(V[semisimple])[0]
     return Y
 
 
