@@ -43,6 +43,7 @@ from graspcli.analyzers.modal_kernels import (  # noqa: F401 (re-exported)
 )
 from graspcli.analyzers.modal_models import (  # noqa: F401 (re-exported)
     _padded, finger_frames, finger_jacobian, finger_joint_inertia, planar_model, spatial_model,
+    stacked_finger_jacobians,
 )
 from graspcli.analyzers.modal_sweep import sweep  # noqa: F401 (the sweep hook)
 from graspcli.spatial import (  # noqa: F401 (re-exported)
@@ -80,6 +81,12 @@ def _pair_units_table(planar: bool, kind: str) -> np.ndarray:
 
 
 def _joint_units(n: int, kinds, kind: str) -> np.ndarray:
+    """Units of K_θ, C_θ or M_θ entries over joints of the given kinds (revolute, prismatic)."""
+    return _joint_units_table(n, None if kinds is None else tuple(kinds), kind).copy()
+
+
+@functools.lru_cache(maxsize=256)
+def _joint_units_table(n: int, kinds, kind: str) -> np.ndarray:
     per = {"K": {"revolute": "N·m/rad", "prismatic": "N/m"},
            "C": {"revolute": "N·m·s/rad", "prismatic": "N·s/m"},
            "M": {"revolute": "kg·m²/rad²", "prismatic": "kg"}}[kind]
@@ -139,9 +146,10 @@ def analyze_stack(specs, options: dict) -> list:
     """
     out: list = [None] * len(specs)
     stacks: dict = {}
+    jacobians = _stacked_jacobians(specs)
     for i, spec in enumerate(specs):
         try:
-            system = _System(spec)
+            system = _System(spec, jacobians[i])
         except Exception as exc:  # the spec's own error (a SpecError with its field path)
             out[i] = exc
             continue
@@ -160,14 +168,40 @@ def analyze_stack(specs, options: dict) -> list:
     return out
 
 
+def _stacked_jacobians(specs) -> list:
+    """Per spec its fingers' contact Jacobians computed as stacks (the spatial specs whose
+    fingers are alike: one D–H chain stack per contact), or None (computed spec by spec)."""
+    out: list = [None] * len(specs)
+    alike: dict = {}
+    for i, spec in enumerate(specs):
+        try:
+            model = spec.sections[SECTION]
+            if model.source == "planar" or model.jacobian is not None or not model.contacts:
+                continue
+            key = tuple(None if c.finger is None else (c.finger.kinds, c.finger.frames is None) for c in model.contacts)
+        except Exception:  # noqa: BLE001 (analyzed spec by spec, where its error is raised)
+            continue
+        alike.setdefault(key, []).append(i)
+    for members in alike.values():
+        if len(members) < 2:
+            continue
+        try:
+            got = stacked_finger_jacobians([specs[i].sections[SECTION] for i in members])
+        except Exception:  # noqa: BLE001 (a spec the stack cannot take: spec by spec)
+            got = None
+        for i, J in zip(members, got or ()):
+            out[i] = J
+    return out
+
+
 class _System:
     """One spec's K, C, I and the matrices they come from (the model code of its source)."""
 
-    def __init__(self, spec):
+    def __init__(self, spec, jacobians=None):
         self.spec = spec
         self.model = model = spec.sections[SECTION]
         self.planar = model.source == "planar"
-        self.data = data = planar_model(model, spec) if self.planar else spatial_model(model, spec)
+        self.data = data = planar_model(model, spec) if self.planar else spatial_model(model, spec, jacobians)
         r = model.response
         self.signature = (self.planar, data["K"].shape, np.shape(data.get("W")), np.shape(data.get("J")),
                           None if r is None else int(r.samples))
@@ -199,7 +233,7 @@ def _solve(systems: list, options: dict) -> list:
                 for rk, r in zip(ranks, numerical_rank_batched(np.stack([s.data[name] for s in systems]))):
                     rk[name] = int(r)
     out: list = [None] * B
-    heads = [_head(s, {k: (str(v[0][b]), int(v[1][b])) for k, v in defs.items()}, ranks[b], eig_rtol)
+    heads = [_head(s, {k: (str(v[0][b]), int(v[1][b])) for k, v in defs.items()}, ranks[b])
              for b, s in enumerate(systems)]
     for b, (root, messages) in enumerate(heads):
         i_def = defs["I"][0][b]
@@ -259,7 +293,7 @@ def _solve(systems: list, options: dict) -> list:
     return out
 
 
-def _head(system: "_System", defs: dict, ranks: dict, eig_rtol: float) -> tuple[Group, list]:
+def _head(system: "_System", defs: dict, ranks: dict) -> tuple[Group, list]:
     """The group's attributes, matrices and (spatial) grasp and sources or (planar) fingers."""
     model, data, planar = system.model, system.data, system.planar
     K, C, I = data["K"], data["C"], data["I"]
@@ -392,25 +426,23 @@ def _spatial_groups(root: Group, model, data: dict, messages: list, ranks: dict)
     W = data["W"]
     k = W.shape[-1] // 3
     g = root.group("grasp", "grasp matrix, hand Jacobian and grasp map (eqs. 3, 6, 17)")
+    kinds = _joint_kinds(model)
     contact_labels = tuple(f"{c}{ax}" for c in _contact_names(model, k) for ax in "xyz")
-    W_units = np.array([["m"] * (3 * k)] * 3 + [["1"] * (3 * k)] * 3)
+    W_units, ju, gu = (u.copy() for u in _grasp_units(k, None if "J" not in data else data["J"].shape[-1],
+                                                      None if kinds is None else tuple(kinds)))
     g.add("W", W, W_units, "grasp matrix [[P_i×]; E_3] (eq. 3)", labels=(SPATIAL_LABELS, contact_labels))
     rank_W = ranks["W"]
     root.attrs["rank_W"] = rank_W
     if rank_W < 6:
         messages.append(f"W has rank {rank_W} < 6: the contacts cannot resist every wrench "
                         "(contact points on one line?), K = W K_c Wᵀ is singular")
-    kinds = _joint_kinds(model)
     if "J" in data:
         J = data["J"]
         nj = J.shape[-1]
         joint_labels = tuple(f"θ{j + 1}" for j in range(nj))
-        ju = np.array([["m/rad" if (kinds is None or kinds[j] == "revolute") else "1" for j in range(nj)]] * (3 * k))
         g.add("J", J, ju, "hand Jacobian: contact velocities (object frame) from joint rates (eqs. 6, 8)",
               labels=(contact_labels, joint_labels))
         G = data["G"]
-        gu = np.array([["rad" if (kinds is None or kinds[j] == "revolute") else "m" for j in range(nj)]] * 3
-                      + [["rad/m" if (kinds is None or kinds[j] == "revolute") else "1" for j in range(nj)]] * 3)
         variant = ("W J⁺ᵀ (eq. 17)" if model.grasp_map == "theory" else
                    "W J⁺ — the PRINTED variant of Sec. 12 (a reproduction aid; contradicts eq. 17)")
         g.add("G", G, gu, f"grasp map G = {variant}", labels=(SPATIAL_LABELS, joint_labels))
@@ -443,6 +475,18 @@ def _spatial_groups(root: Group, model, data: dict, messages: list, ranks: dict)
     if "contact_series_stiffness" in data:
         src.add("contact_series_stiffness", data["contact_series_stiffness"], "N/m",
                 "per contact (K_c,i⁻¹ + J_i K_q,i⁻¹ J_iᵀ)⁻¹ in the object frame")
+
+
+@functools.lru_cache(maxsize=256)
+def _grasp_units(k: int, nj: int | None, kinds) -> tuple:
+    """Units of W (6 × 3k), and of J (3k × nj) and G (6 × nj) over joints of the given kinds."""
+    W_units = np.array([["m"] * (3 * k)] * 3 + [["1"] * (3 * k)] * 3)
+    if nj is None:
+        return W_units, np.array([]), np.array([])
+    revolute = [kinds is None or kinds[j] == "revolute" for j in range(nj)]
+    ju = np.array([["m/rad" if r else "1" for r in revolute]] * (3 * k))
+    gu = np.array([["rad" if r else "m" for r in revolute]] * 3 + [["rad/m" if r else "1" for r in revolute]] * 3)
+    return W_units, ju, gu
 
 
 def _planar_groups(root: Group, data: dict) -> None:

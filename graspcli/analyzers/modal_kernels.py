@@ -321,15 +321,17 @@ def quadratic_eigen(I, C, K, normalised=None) -> tuple[np.ndarray, np.ndarray, n
     return lam, P, Y
 
 
-def ordered_roots(I, C, K, normalised=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def ordered_roots(I, C, K, normalised=None, shapes: bool = True):
     """The roots of a stack of systems (B, n, n) in the pair order of eq. (56): λ (B, 2n),
-    the mass-normalised shapes Y (B, n, 2n) in the same order, and whether each system's roots
-    pair up (:func:`pair_roots_batched`; where not, the order is meaningless). The stacked core
-    of :func:`graspcli.analyzers.modal.analyze_stack` and of :func:`sweep_figures`."""
+    the mass-normalised shapes Y (B, n, 2n) in the same order (None without ``shapes``), and
+    whether each system's roots pair up (:func:`pair_roots_batched`; where not, the order is
+    meaningless). The stacked core of :func:`graspcli.analyzers.modal.analyze_stack` and of
+    :func:`sweep_figures`."""
     lam, _, Y = quadratic_eigen(I, C, K, normalised)
     pairs, ok = pair_roots_batched(lam, Y)
     order = pairs.reshape(lam.shape)
-    return np.take_along_axis(lam, order, -1), np.take_along_axis(Y, order[..., None, :], -1), ok
+    return (np.take_along_axis(lam, order, -1),
+            np.take_along_axis(Y, order[..., None, :], -1) if shapes else None, ok)
 
 
 def orthonormal_clusters(lam: np.ndarray, Y: np.ndarray, rtol: float = 1e-11) -> np.ndarray:
@@ -533,7 +535,7 @@ def free_response_batched(I, C, K, q0, qd0, t, lam, P, normalised=None):
     q0, qd0 = np.asarray(q0, float), np.asarray(qd0, float)
     Li, Ct, Kt = mass_normalised(I, C, K, per_matrix=True) if normalised is None else normalised
     L_T = np.swapaxes(np.linalg.inv(Li), -1, -2)  # Lᵀ: y = Lᵀ q
-    B, n = Kt.shape[0], Kt.shape[-1]
+    n = Kt.shape[-1]
     z0 = np.concatenate([(L_T @ q0[..., None])[..., 0], (L_T @ qd0[..., None])[..., 0]], axis=-1)
     Y = L_T @ P
     # [P; PΛ] in mass-normalised coordinates, velocities scaled by γ = √‖K̃‖ and columns
@@ -742,7 +744,7 @@ def sweep_figures(I, C, K, usable, eig_rtol: float = DEFAULT_EIGEN_RTOL, root_rt
     if idx.size == 0:
         return verdict.astype(str), stable, margin, None, why.astype(str)
     try:
-        lam, _, paired = ordered_roots(I[idx], C[idx], K[idx])
+        lam, _, paired = ordered_roots(I[idx], C[idx], K[idx], shapes=False)
     except (NumericalError, np.linalg.LinAlgError):
         return None
     verdict[idx[~paired]], why[idx[~paired]] = "failed", "the roots of eq. (49) do not pair up"

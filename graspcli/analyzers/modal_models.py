@@ -19,8 +19,9 @@ from graspcli.spatial import block_diagonal, contact_jacobian, dh_frames, grasp_
 SECTION = "modal"  # the spec section the models come from
 
 
-def _hand_matrices(model) -> dict:
-    """W, J, K_θ, C_θ, M_θ, K_c, C_c (whatever the model gives) and the per-contact blocks."""
+def _hand_matrices(model, jacobians=None) -> dict:
+    """W, J, K_θ, C_θ, M_θ, K_c, C_c (whatever the model gives) and the per-contact blocks;
+    ``jacobians``: the fingers' contact Jacobians when already computed (a stack of specs)."""
     contacts = model.contacts
     out: dict = {}
     if model.grasp_matrix is not None:
@@ -35,7 +36,7 @@ def _hand_matrices(model) -> dict:
     if model.jacobian is not None:
         out["J"] = model.jacobian
     elif fingers:
-        out["J_blocks"] = [finger_jacobian(f) for f in fingers]
+        out["J_blocks"] = list(jacobians) if jacobians is not None else [finger_jacobian(f) for f in fingers]
         out["J"] = block_diagonal(out["J_blocks"])
     for key, hand, per in (("K_theta", model.joint_stiffness, "stiffness"),
                            ("C_theta", model.joint_damping, "damping")):
@@ -66,6 +67,29 @@ def finger_jacobian(finger) -> np.ndarray:
     return contact_jacobian(finger_frames(finger), finger.tip, finger.prismatic)
 
 
+def stacked_finger_jacobians(models) -> list | None:
+    """:func:`finger_jacobian` of every contact's finger of each of a stack of spatial models,
+    one D–H chain (or given frames) stack per contact (eqs. 6, 8): per model the list of its
+    (3, N_i) blocks. None where the models' fingers are not all alike — each given by a D–H
+    table (frames given, for URDF chains), with the same joint kinds per contact."""
+    per_contact = []
+    for fingers in zip(*(tuple(c.finger for c in m.contacts) for m in models)):
+        first = fingers[0]
+        if any(f is None or f.jacobian is not None for f in fingers):
+            return None
+        if any(f.kinds != first.kinds or f.n_joints != first.n_joints for f in fingers):
+            return None
+        if all(f.frames is not None for f in fingers):
+            frames = np.stack([f.frames for f in fingers])
+        elif all(f.frames is None and f.dh is not None and f.base is not None for f in fingers):
+            dh = np.stack([f.dh for f in fingers])  # (P, N, 4): a, α, d, θ
+            frames = dh_frames(np.stack([f.base for f in fingers]), dh[..., 0], dh[..., 1], dh[..., 2], dh[..., 3])
+        else:
+            return None
+        per_contact.append(contact_jacobian(frames, np.stack([f.tip for f in fingers]), first.prismatic))
+    return [[J[b] for J in per_contact] for b in range(len(models))]
+
+
 def finger_frames(finger) -> np.ndarray:
     """Frames 0…N of a D–H finger (or of a URDF chain, given) in the object frame."""
     if finger.frames is not None:
@@ -85,9 +109,10 @@ def finger_joint_inertia(finger) -> np.ndarray | None:
                                finger.link_inertias, finger.prismatic)
 
 
-def spatial_model(model, spec) -> dict:
-    """K, C, I and the matrices they come from, for the spatial sources (eqs. 17–37)."""
-    h = _hand_matrices(model)
+def spatial_model(model, spec, jacobians=None) -> dict:
+    """K, C, I and the matrices they come from, for the spatial sources (eqs. 17–37);
+    ``jacobians`` as :func:`stacked_finger_jacobians` gives them for the model's fingers."""
+    h = _hand_matrices(model, jacobians)
     W = h["W"]
     J = h.get("J")
     out = {"W": W, "hand": h}

@@ -202,3 +202,17 @@ def test_systems_of_different_shapes_in_one_call_are_solved_apart():
     assert isinstance(modal.analyze_stack([specs[1]], {})[0], Group)
     with pytest.raises(NumericalError):
         modal.analyze(spatial_stack()[4], {})
+
+
+def test_stacked_finger_jacobians_are_each_fingers_own_bit_for_bit():
+    from graspcli.analyzers.modal_models import finger_jacobian, stacked_finger_jacobians
+
+    for stems in (SPATIAL[:2], SPATIAL[2:]):  # D–H tables; a URDF hand's frames
+        models = [_spec(_scaled(_doc(stems[k % len(stems)]), f), "j").sections["modal"] for k, f in enumerate(FACTORS)]
+        got = stacked_finger_jacobians(models)
+        assert got is not None
+        for model, blocks in zip(models, got):
+            for contact, J in zip(model.contacts, blocks):
+                assert np.array_equal(J, finger_jacobian(contact.finger))
+    mixed = [_spec(_doc(s), "j").sections["modal"] for s in (SPATIAL[0], SPATIAL[2])]
+    assert stacked_finger_jacobians(mixed) is None  # a D–H finger beside given frames: one by one
