@@ -20,6 +20,14 @@ Modules: :mod:`graspcli.spatial` (grasp matrix, D–H kinematics), :mod:`.modal_
 pairing, classification, free response, on one system and on stacks), :mod:`.modal_models`
 (K, C, I from each source), :mod:`.modal_sweep` (the sweep hook), and this one: the analyzer
 and its result group. The kernels' names are re-exported here for callers of ``modal.<name>``.
+
+Stacks of specs (graspcli/analyzers/__init__.py): :func:`analyze_stack` assembles each spec's
+K, C, I with the model code of its source (the fingers' contact Jacobians of a stack as one
+chain stack per contact) and solves the systems of one shape together — the roots and pairs
+through :func:`~.modal_kernels.ordered_roots`, the sweep hook's core too; :func:`analyze` is its
+stack of one. Every spec's group is bit for bit what it gets alone (numpy's eig gives real
+arrays for a stack only when every root of every system is real, so all-real systems are
+solved apart).
 """
 
 from __future__ import annotations
