@@ -36,6 +36,7 @@ import functools
 
 import numpy as np
 
+from graspcli.analyzers import stack_of_one
 from graspcli.errors import NumericalError
 from graspcli.results import POSE_LABELS, POSE_UNITS, Group, stiffness_units
 from graspcli.verdict import Verdict, signed_margin
@@ -135,10 +136,7 @@ def stack_key(spec) -> tuple:
 def analyze(spec, options: dict) -> Group:
     """Assemble I q̈ + C q̇ + K q = 0 from ``spec.sections["modal"]`` and solve it; returns ``/modal``.
     The stack of one of :func:`analyze_stack` (raises the spec's error)."""
-    (out,) = analyze_stack([spec], options)
-    if isinstance(out, Exception):
-        raise out
-    return out
+    return stack_of_one(analyze_stack, spec, options)
 
 
 def analyze_stack(specs, options: dict) -> list:
