@@ -203,8 +203,10 @@ def main(n: int = 200) -> None:
         for stage, seconds in profile.items():
             print(f"  {stage:<38} {seconds * 1e3:7.2f}  {seconds / total:5.1%}")
         print(f"  {'total':<38} {total * 1e3:7.2f}  -> at most {2 / total:.0f} specs/s on 2 cores; 500 specs/s needs "
-              f"{2 / 500 * 1e3:.1f} ms a spec a core ({total / (2 / 500):.1f}x less): every stage above is per-spec "
-              f"Python work, so the rest needs analyzers and section builders on stacks of specs (issue 11)")
+              f"{2 / 500 * 1e3:.1f} ms a spec a core ({total / (2 / 500):.1f}x less)")
+        print("  per spec: YAML, schema and model (each file is read and built on its own); per chunk: the analyzers "
+              "(one stack per structure and analyzer); per structure: results.h5 (one HDF5 object per array and "
+              "attribute, so its share falls as a batch grows)")
 
         for other in ["jobs2", "dask-warm", "per-spec"]:
             if (tmp / other).exists():
