@@ -121,9 +121,21 @@ def _stacks(module, specs, plans, name) -> list[tuple[list[int], dict]]:
             structure = key_of(specs[i]) if key_of is not None else ("spec", i)
         except Exception:  # a spec the key cannot describe is analyzed on its own (and fails there)
             structure = ("spec", i)
-        key = (repr(sorted(options.items())), structure)
+        key = (_options_key(options), structure)
         groups.setdefault(key, ([], options))[0].append(i)
     return list(groups.values())
+
+
+def _options_key(value):
+    """A hashable, exact form of an analyzer's options (numbers, strings, lists, arrays), so
+    that only specs with equal options share a stack (``repr`` would abbreviate large arrays)."""
+    if isinstance(value, dict):
+        return tuple(sorted((k, _options_key(v)) for k, v in value.items()))
+    if isinstance(value, (list, tuple)):
+        return tuple(_options_key(v) for v in value)
+    if isinstance(value, np.ndarray):
+        return ("array", value.shape, str(value.dtype), value.tobytes())
+    return (type(value).__name__, repr(value))
 
 
 def _run_stack(module, name: str, specs: list[GraspSpec], options: dict) -> list[Group | Exception]:

@@ -182,3 +182,27 @@ def test_each_grasp_of_a_stack_is_judged_in_equilibrium_by_its_own_reach():
     together = pl.balanced(np.repeat(G, 2, axis=0), stacked, 1e-9)
     assert together[0] == alone[0]
     assert not alone[0] and together[1]
+
+
+def test_specs_with_other_options_are_not_stacked_together():
+    """Equal structure, different analyzer options (rolling's weights): two stacks, each spec
+    analyzed with its own options."""
+    a, b = cases.case_data("example1"), cases.case_data("example1")
+    b["analyses"]["rolling"]["weights"] = [0.002, 0.001, 0.01]
+    specs = [cases.load_data(a, "a.yaml"), cases.load_data(b, "b.yaml"), cases.load_data(a, "c.yaml")]
+    module = ANALYZERS["rolling"]
+    seen = []
+    original = module.analyze_stack
+
+    def spy(stack, options):
+        seen.append(([s.source for s in stack], options.get("weights")))
+        return original(stack, options)
+
+    module.analyze_stack = spy
+    try:
+        roots = pipeline.analyze_many(specs)
+    finally:
+        module.analyze_stack = original
+    assert sorted(names for names, _ in seen) == [["a.yaml", "c.yaml"], ["b.yaml"]]
+    for spec, root in zip(specs, roots):
+        assert_same_tree(root, pipeline.analyze(spec))
