@@ -22,6 +22,19 @@ A sweep over a field path (as in error messages; ``[*]`` for every index):
 >>> grid["sweep/rolling/stable"].data.all(), grid["sweep/rolling/margin"].units
 (np.True_, 'mixed (N/m, N/rad, N·m/rad)')
 
+Many specs at once — specs of one structure go to each analyzer as one stack (as ``graspcli
+batch`` analyzes a folder); a spec's error comes back in its place instead of being raised:
+
+>>> from pathlib import Path
+>>> text = Path("specs/example1.yaml").read_text()
+>>> grips = [api.load(f"grip-{f}.yaml", text.replace("normal_force: 10", f"normal_force: {f}")) for f in (5, 10, 40)]
+>>> [round(api.verdicts(r)["rolling"].margin, 3) for r in api.analyze_many(grips)]
+[3.61, 3.349, 1.757]
+>>> unbalanced = api.load("bad.yaml", text.replace("normal_force: 10", "normal_force: 12", 1))
+>>> failed = api.analyze_many([grips[0], unbalanced])[1]
+>>> type(failed).__name__, failed.path
+('SpecError', 'planar.fingers')
+
 An optimisation (``graspcli optimize``): the result tree and the optimised spec's text:
 
 >>> best, text = api.optimize(spec, "rolling.margin", vary=["fingers[*].joints[*].stiffness=1:50"])
@@ -40,7 +53,7 @@ from graspcli.results import Group
 from graspcli.spec import load_spec
 from graspcli.spec.model import GraspSpec
 
-__all__ = ["load", "analyze", "verdicts", "sweep", "optimize", "read", "write", "to_dict"]
+__all__ = ["load", "analyze", "analyze_many", "verdicts", "sweep", "optimize", "read", "write", "to_dict"]
 
 
 def load(source: Union[str, Path], text: str | None = None) -> GraspSpec:
@@ -52,6 +65,14 @@ def analyze(spec: GraspSpec, analyzers: tuple[str, ...] = ()) -> Group:
     """Run the spec's analyzers (or the ones named) and return the result tree: one group per
     analyzer, every array with its units (``result["rolling/grasp/stiffness"].units``)."""
     return pipeline.analyze(spec, tuple(analyzers))
+
+
+def analyze_many(specs, analyzers: tuple[str, ...] = ()) -> list:
+    """:func:`analyze` of each spec, the specs of one structure analyzed as one stack per
+    analyzer (array operations instead of a loop; the results are those of :func:`analyze`).
+    Returns, in order, each spec's result tree or the exception analyzing it raised
+    (SpecError, NumericalError), so one bad spec does not stop the rest."""
+    return pipeline.analyze_many(list(specs), tuple(analyzers))
 
 
 def verdicts(result: Group) -> dict[str, _verdict.Verdict]:
