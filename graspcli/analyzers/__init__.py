@@ -64,6 +64,22 @@ def each_alone(analyze, specs, options: dict) -> list:
     return out
 
 
+def outcomes(specs, verdict, error, error_path, name: str, tree) -> list:
+    """Each spec's outcome from a stacked evaluation's per-point record: its SpecError (verdict
+    "invalid": ``error`` at ``error_path``), its NumericalError ("failed"), else ``tree(i)``."""
+    from graspcli.errors import NumericalError, SpecError
+
+    out = []
+    for i, spec in enumerate(specs):
+        if verdict[i] == "invalid":
+            out.append(SpecError(error[i], file=spec.source, path=error_path[i]))
+        elif verdict[i] == "failed":
+            out.append(NumericalError(error[i], path=name))
+        else:
+            out.append(tree(i))
+    return out
+
+
 def stacked(module) -> bool:
     """Whether an analyzer module analyzes stacks of specs (``stack_key`` and ``analyze_stack``)."""
     return callable(getattr(module, "stack_key", None)) and callable(getattr(module, "analyze_stack", None))

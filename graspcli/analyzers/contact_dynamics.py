@@ -26,11 +26,10 @@ import itertools
 
 import numpy as np
 
-from graspcli.analyzers import each_alone, stack_of_one
+from graspcli.analyzers import each_alone, outcomes, stack_of_one
 from graspcli.analyzers import tolerance as tol
 from graspcli.figures import SweepFigures
 from graspcli.spec.paths import parse_path
-from graspcli.errors import NumericalError, SpecError
 from graspcli.results import Group
 from graspcli.spec.checks import Rejections
 from graspcli.verdict import Verdict, signed_margin
@@ -323,15 +322,8 @@ def analyze_stack(specs, options: dict) -> list:
             raise
         return each_alone(analyze, specs, options)
     row = {int(i): j for j, i in enumerate(np.flatnonzero(ev.decided))}
-    out = []
-    for i, (spec, grasp) in enumerate(zip(specs, grasps)):
-        if ev.verdict[i] == "invalid":
-            out.append(SpecError(ev.error[i], file=spec.source, path=ev.error_path[i]))
-        elif ev.verdict[i] == "failed":
-            out.append(NumericalError(ev.error[i], path=NAME))
-        else:
-            out.append(_tree(grasp, i, {key: v[row[i]] for key, v in figures.items()}, ev, opts))
-    return out
+    return outcomes(specs, ev.verdict, ev.error, ev.error_path, NAME,
+                    lambda i: _tree(grasps[i], i, {key: v[row[i]] for key, v in figures.items()}, ev, opts))
 
 
 

@@ -25,11 +25,10 @@ from functools import lru_cache
 
 import numpy as np
 
-from graspcli.analyzers import each_alone, stack_of_one
+from graspcli.analyzers import each_alone, outcomes, stack_of_one
 from graspcli.analyzers import tolerance as tol
 from graspcli.analyzers.eigen import definiteness_tolerance, definiteness_verdicts, sorted_eigh
 from graspcli.figures import SweepFigures
-from graspcli.errors import NumericalError, SpecError
 from graspcli.spec import gravity_spring as sec
 from graspcli.spec.checks import Rejections
 from graspcli.results import Group, stiffness_units
@@ -392,15 +391,8 @@ def analyze_stack(specs, options: dict) -> list:
             raise
         return each_alone(analyze, specs, options)
     row = {int(i): j for j, i in enumerate(ok)}
-    out = []
-    for i, (spec, grasp) in enumerate(zip(specs, grasps)):
-        if ev.verdict[i] == "invalid":
-            out.append(SpecError(ev.error[i], file=spec.source, path=ev.error_path[i]))
-        elif ev.verdict[i] == "failed":
-            out.append(NumericalError(ev.error[i], path=NAME))
-        else:
-            out.append(_tree(grasp, i, row[i], ev, figures, opts))
-    return out
+    return outcomes(specs, ev.verdict, ev.error, ev.error_path, NAME,
+                    lambda i: _tree(grasps[i], i, row[i], ev, figures, opts))
 
 
 

@@ -8,6 +8,7 @@ the others.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 
 import numpy as np
@@ -54,6 +55,23 @@ def _each(analyzer: str, specs) -> list:
         except (SpecError, NumericalError) as exc:
             out.append(exc)
     return out
+
+
+@contextlib.contextmanager
+def _stack_calls(module):
+    """The (stack, options) of every ``analyze_stack`` call of ``module`` inside the block
+    (stacks of one included: ``analyze`` goes through it too)."""
+    calls, original = [], module.analyze_stack
+
+    def spy(stack, options):
+        calls.append((list(stack), options))
+        return original(stack, options)
+
+    module.analyze_stack = spy
+    try:
+        yield calls
+    finally:
+        module.analyze_stack = original
 
 
 def _assert_same_outcomes(stacked, single) -> None:
@@ -125,20 +143,9 @@ def test_analyze_many_stacks_specs_by_structure_and_keeps_their_order():
     specs = []
     for a, b in zip(_variants("example1", (1.0, 0.5, 2.0)), _variants("gravity_concave_redundant", (1.0, 0.5, 2.0))):
         specs += [a, b]
-    calls = []
-    module = ANALYZERS["sliding"]
-    original = module.analyze_stack
-
-    def spy(stack, options):
-        calls.append(len(stack))
-        return original(stack, options)
-
-    module.analyze_stack = spy
-    try:
+    with _stack_calls(ANALYZERS["sliding"]) as calls:
         roots = pipeline.analyze_many(specs)
-    finally:
-        module.analyze_stack = original
-    assert sorted(calls) == [3, 3]
+    assert sorted(len(stack) for stack, _ in calls) == [3, 3]
     for spec, root in zip(specs, roots):
         assert_same_tree(root, pipeline.analyze(spec))
 
@@ -190,19 +197,8 @@ def test_specs_with_other_options_are_not_stacked_together():
     a, b = cases.case_data("example1"), cases.case_data("example1")
     b["analyses"]["rolling"]["weights"] = [0.002, 0.001, 0.01]
     specs = [cases.load_data(a, "a.yaml"), cases.load_data(b, "b.yaml"), cases.load_data(a, "c.yaml")]
-    module = ANALYZERS["rolling"]
-    seen = []
-    original = module.analyze_stack
-
-    def spy(stack, options):
-        seen.append(([s.source for s in stack], options.get("weights")))
-        return original(stack, options)
-
-    module.analyze_stack = spy
-    try:
+    with _stack_calls(ANALYZERS["rolling"]) as calls:
         roots = pipeline.analyze_many(specs)
-    finally:
-        module.analyze_stack = original
-    assert sorted(names for names, _ in seen) == [["a.yaml", "c.yaml"], ["b.yaml"]]
+    assert sorted([s.source for s in stack] for stack, _ in calls) == [["a.yaml", "c.yaml"], ["b.yaml"]]
     for spec, root in zip(specs, roots):
         assert_same_tree(root, pipeline.analyze(spec))
