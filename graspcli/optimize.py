@@ -168,13 +168,22 @@ def figure_values(spec: GraspSpec, doc: Document, analyzer: str, figure: str, ov
             out["verdict"][idx] = figs.verdict
             out["messages"][idx] = figs.messages if figs.messages is not None else ""
             return {k: (v.astype(str) if v.dtype == object else v) for k, v in out.items()}
+    variants = {}
     for i in np.flatnonzero(ok):
-        values = {path: float(v[i]) for path, v in overrides.items()}
         try:
-            group = analyze_variant(spec, doc, analyzer, values, validate)
-        except (SpecError, NumericalError, np.linalg.LinAlgError) as exc:
-            out["messages"][i] = f"{exc.path}: {exc.message}" if getattr(exc, "path", None) else str(exc)
+            variants[i] = build_variant(spec, doc, {path: float(v[i]) for path, v in overrides.items()}, validate)
+        except (SpecError, NumericalError) as exc:
+            out["messages"][i] = _point_message(exc)
+    # the variants share the spec's structure: the analyzer takes them as stacks (pipeline.analyze_many)
+    from graspcli import pipeline
+
+    for i, root in zip(variants, pipeline.analyze_many(list(variants.values()), (analyzer,))):
+        if isinstance(root, (SpecError, NumericalError)):
+            out["messages"][i] = _point_message(root)
             continue
+        if isinstance(root, Exception):
+            raise root
+        group = root.children[analyzer]
         record = read_verdict(group)
         value = group.attrs.get(figure)
         out["objective"][i] = float(value)
@@ -225,10 +234,18 @@ def unbounded_numbers(paths) -> bool:
 
 def analyze_variant(spec: GraspSpec, doc: Document, analyzer: str, values: dict[str, float],
                     validate: bool = True) -> Group:
-    """The analyzer's group for the spec with the fields at concrete paths set to ``values``;
+    """The analyzer's group for the spec with the fields at concrete paths set to ``values``
+    (see :func:`build_variant`)."""
+    from graspcli.analyzers import ANALYZERS
+
+    variant = build_variant(spec, doc, values, validate)
+    return ANALYZERS[analyzer].analyze(variant, dict(variant.analyses.get(analyzer, {})))
+
+
+def build_variant(spec: GraspSpec, doc: Document, values: dict[str, float], validate: bool = True) -> GraspSpec:
+    """The model of the spec with the fields at concrete paths set to ``values``;
     ``validate=False`` skips the JSON Schema (the section builder's checks still run) where
     :func:`unbounded_numbers` says it cannot refuse the variant."""
-    from graspcli.analyzers import ANALYZERS
     from graspcli import sweep as sw
     from graspcli.spec.build import Builder
 
@@ -236,9 +253,13 @@ def analyze_variant(spec: GraspSpec, doc: Document, analyzer: str, values: dict[
     for path, value in values.items():
         sw.set_value(data, path, value)
     variant_doc = Document(data=data, positions=doc.positions)
-    variant = (spec_from_document(variant_doc, spec.source, spec.text) if validate
-               else Builder(variant_doc, spec.source).spec(spec.text))
-    return ANALYZERS[analyzer].analyze(variant, dict(variant.analyses.get(analyzer, {})))
+    return (spec_from_document(variant_doc, spec.source, spec.text) if validate
+            else Builder(variant_doc, spec.source).spec(spec.text))
+
+
+def _point_message(exc: Exception) -> str:
+    """A rejected point's message as a sweep records it: ``<field path>: <message>``."""
+    return f"{exc.path}: {exc.message}" if getattr(exc, "path", None) else str(exc)
 
 
 def check_objective(spec: GraspSpec, objective: str) -> tuple[str, str]:
