@@ -233,14 +233,6 @@ def take_reduction(red: pl.FingerReduction, p: int) -> pl.FingerReduction:
     return out
 
 
-def _raise_first(rej: Rejections, spec) -> None:
-    from graspcli.errors import SpecError
-
-    if rej.first():
-        path, message = rej.first()
-        raise SpecError(message, file=spec.source, path=path)
-
-
 def contact_model_checks(rej: Rejections, spec, inputs: list[pl.FingerInputs], contact: str) -> None:
     """No tangential force under sliding contact (eq. 35 has none), on a stack of len(rej) points."""
     if contact != "sliding":
