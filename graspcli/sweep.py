@@ -41,6 +41,9 @@ from graspcli.spec.paths import parse_path
 from graspcli.verdict import read as read_verdict
 
 CHUNK = 50_000  # points per vectorized evaluation: bounds the memory of the stacked matrices
+#: points analyzed together where no hook takes the fields (each a built spec and its result
+#: tree in memory until the chunk's figures are read)
+POINT_CHUNK = 256
 MAX_POINTS = MAX_SWEEP_POINTS  # a grid larger than this would not fit the figures in memory
 BISECTION_STEPS = 40
 
@@ -257,26 +260,46 @@ def _variant(doc: Document, values: dict[str, float]) -> Document:
     return Document(data=data, positions=doc.positions)
 
 
-def _point_figures(doc: Document, name: str, text: str, analyzer: str, values: dict[str, float]) -> dict:
-    """Analyze one variant: verdict, stable, margin, eigenvalues (or None), message, and the
-    names/units of margin and eigenvalues. A point the spec builder or the analyzer rejects
-    is verdict "invalid", a numerical breakdown "failed"; the message says why."""
-    from graspcli.analyzers import ANALYZERS
+def _points_figures(doc: Document, name: str, text: str, analyzer: str, rows: list[dict[str, float]]) -> list[dict]:
+    """Analyze the variants ``rows`` (concrete path → value each): per point verdict, stable,
+    margin, eigenvalues (or None), message, and the names/units of margin and eigenvalues. A
+    point the spec builder or the analyzer rejects is verdict "invalid", a numerical breakdown
+    "failed"; the message says why, in the words ``graspcli analyze`` uses for that spec. The
+    variants are built one by one and analyzed together (:func:`graspcli.pipeline.analyze_many`:
+    variants of one structure as one stack)."""
+    from graspcli import pipeline
 
+    if len(rows) > POINT_CHUNK:  # bounded memory: a chunk's specs and trees at a time
+        return [r for start in range(0, len(rows), POINT_CHUNK)
+                for r in _points_figures(doc, name, text, analyzer, rows[start:start + POINT_CHUNK])]
+    out: list = [None] * len(rows)
+    built = {}
+    for i, values in enumerate(rows):
+        try:
+            built[i] = spec_from_document(_variant(doc, values), name, text)
+        except SpecError as exc:
+            out[i] = _rejected(exc)
+    for i, root in zip(built, pipeline.analyze_many(list(built.values()), (analyzer,))):
+        if isinstance(root, (SpecError, NumericalError, np.linalg.LinAlgError)):
+            out[i] = _rejected(root)
+            continue
+        if isinstance(root, Exception):
+            raise root
+        group = root.children[analyzer]
+        lam, lam_units = key_eigenvalues(group, with_units=True)
+        record = read_verdict(group)  # the analyzer's verdict record, as every analyzer writes it
+        out[i] = {"verdict": record.verdict, "stable": record.stable, "margin": record.margin, "eigenvalues": lam,
+                  "message": "", "eigen_units": lam_units, "deciding": str(group.attrs.get("deciding", "")),
+                  "margin_name": record.margin_name, "margin_units": record.margin_units}
+    return out
+
+
+def _rejected(exc: Exception) -> dict:
+    """The figures of a point that was not analyzed: "invalid" (SpecError) or "failed"."""
     out = {"verdict": "invalid", "stable": False, "margin": math.nan, "eigenvalues": None, "message": ""}
-    try:
-        spec = spec_from_document(_variant(doc, values), name, text)
-        options = dict(spec.analyses.get(analyzer, {}))
-        group = ANALYZERS[analyzer].analyze(spec, options)
-    except SpecError as exc:
+    if isinstance(exc, SpecError):
         return {**out, "message": f"{exc.path}: {exc.message}" if exc.path else exc.message}
-    except (NumericalError, np.linalg.LinAlgError) as exc:
-        return {**out, "verdict": "failed", "message": str(exc)}
-    lam, lam_units = key_eigenvalues(group, with_units=True)
-    record = read_verdict(group)  # the analyzer's verdict record, as every analyzer writes it
-    return {"verdict": record.verdict, "stable": record.stable, "margin": record.margin, "eigenvalues": lam,
-            "message": "", "eigen_units": lam_units, "deciding": str(group.attrs.get("deciding", "")),
-            "margin_name": record.margin_name, "margin_units": record.margin_units}
+    return {**out, "verdict": "failed", "message": str(exc)}
 
 
 def key_eigenvalues(group: Group, with_units: bool = False):
@@ -295,7 +318,7 @@ def key_eigenvalues(group: Group, with_units: bool = False):
 
 def _chunk_task(args):
     doc, name, text, analyzer, rows = args
-    return [_point_figures(doc, name, text, analyzer, row) for row in rows]
+    return _points_figures(doc, name, text, analyzer, rows)
 
 
 def evaluate(spec: GraspSpec, doc: Document, analyzer: str, axes: list[Axis], points: np.ndarray,
@@ -329,7 +352,7 @@ def evaluate(spec: GraspSpec, doc: Document, analyzer: str, axes: list[Axis], po
     elif executor is not None:
         results = _run_chunks(executor, spec, doc, analyzer, rows, jobs)
     else:
-        results = [_point_figures(doc, spec.source, spec.text, analyzer, row) for row in rows]
+        results = _points_figures(doc, spec.source, spec.text, analyzer, rows)
     return _figures_from_points(results), False
 
 

@@ -29,7 +29,7 @@ def _both(spec, ranges, lists=()):
     points = np.stack([m.ravel() for m in mesh], axis=-1)
     fast, vectorized = sw.evaluate(spec, doc, "closure", axes, points)
     rows = [{t: float(points[i, k]) for k, a in enumerate(axes) for t in a.targets} for i in range(len(points))]
-    slow = [sw._point_figures(doc, spec.source, spec.text, "closure", r) for r in rows]
+    slow = [sw._points_figures(doc, spec.source, spec.text, "closure", [r])[0] for r in rows]  # one by one
     return fast, vectorized, slow
 
 
