@@ -51,7 +51,8 @@ from graspcli.analyzers.modal_kernels import (  # noqa: F401 (re-exported)
     stiffness_sign, sweep_figures,
 )
 from graspcli.analyzers.modal_models import (  # noqa: F401 (re-exported)
-    _padded, finger_frames, finger_jacobian, finger_joint_inertia, planar_model, spatial_model,
+    PLANAR_UNBALANCED, _padded, finger_frames, finger_jacobian, finger_joint_inertia, planar_model, planar_options,
+    spatial_model,
     stacked_finger_jacobians,
 )
 from graspcli.analyzers.modal_sweep import sweep  # noqa: F401 (the sweep hook)
@@ -153,9 +154,10 @@ def analyze_stack(specs, options: dict) -> list:
     out: list = [None] * len(specs)
     stacks: dict = {}
     jacobians = _stacked_jacobians(specs)
+    setups = _stacked_planar_setups(specs)
     for i, spec in enumerate(specs):
         try:
-            system = _System(spec, jacobians[i])
+            system = _System(spec, jacobians[i], setups[i])
         except Exception as exc:  # the spec's own error (a SpecError with its field path)
             out[i] = exc
             continue
@@ -200,14 +202,48 @@ def _stacked_jacobians(specs) -> list:
     return out
 
 
+def _stacked_planar_setups(specs) -> list:
+    """Per spec of a planar source its planar setup (or the error it raises) made as one stack
+    with the specs alike (:func:`graspcli.analyzers.planar_result.setup_stack`: the reduction,
+    G and H of eqs. 37–56 on the stack), or None (made spec by spec)."""
+    from graspcli.analyzers import planar_result as pr
+
+    out: list = [None] * len(specs)
+    alike: dict = {}
+    for i, spec in enumerate(specs):
+        try:
+            model = spec.sections[SECTION]
+            if model.source != "planar":
+                continue
+            key = (pr.stack_key(spec), model.contact_model, model.equilibrium_rtol, model.allow_unbalanced)
+        except Exception:  # noqa: BLE001 (made spec by spec, where its error is raised)
+            continue
+        alike.setdefault(key, []).append(i)
+    for members in alike.values():
+        if len(members) < 2:
+            continue
+        model = specs[members[0]].sections[SECTION]
+        try:
+            setup, failures = pr.setup_stack([specs[i] for i in members], planar_options(model), model.contact_model,
+                                             PLANAR_UNBALANCED)
+        except Exception:  # noqa: BLE001 (a stack that cannot be made: spec by spec)
+            continue
+        if setup is None:  # a breakdown at some spec: spec by spec, each its own outcome
+            continue
+        for k, i in enumerate(members):
+            out[i] = failures[k] if failures[k] is not None else pr.take_setup(setup, k)
+    return out
+
+
 class _System:
     """One spec's K, C, I and the matrices they come from (the model code of its source)."""
 
-    def __init__(self, spec, jacobians=None):
+    def __init__(self, spec, jacobians=None, planar_setup=None):
         self.spec = spec
         self.model = model = spec.sections[SECTION]
         self.planar = model.source == "planar"
-        self.data = data = planar_model(model, spec) if self.planar else spatial_model(model, spec, jacobians)
+        self.data = data = (planar_model(model, spec, planar_setup) if self.planar
+                            else spatial_model(model, spec, jacobians))
         r = model.response
         self.signature = (self.planar, data["K"].shape, np.shape(data.get("W")), np.shape(data.get("J")),
                           None if r is None else int(r.samples))

@@ -179,12 +179,26 @@ def _padded(J_blocks, K_blocks) -> tuple[np.ndarray, np.ndarray]:
     return J, Kq
 
 
-def planar_model(model, spec) -> dict:
-    """K = H of the sliding/rolling reduction, C = Σ_i (∂q_i/∂ε)ᵀ C_θ,i (∂q_i/∂ε), I on ε."""
+def planar_options(model) -> dict:
+    """The planar setup's options of the modal section's planar source."""
+    return {"equilibrium_rtol": model.equilibrium_rtol, "allow_unbalanced": model.allow_unbalanced}
 
+
+#: The field that allows an unbalanced planar source, named in the equilibrium message.
+PLANAR_UNBALANCED = f"{SECTION}.allow_unbalanced"
+
+
+def planar_model(model, spec, setup=None) -> dict:
+    """K = H of the sliding/rolling reduction, C = Σ_i (∂q_i/∂ε)ᵀ C_θ,i (∂q_i/∂ε), I on ε.
+
+    ``setup``: the spec's planar setup when already made on a stack of specs
+    (:func:`graspcli.analyzers.planar_result.setup_stack`), or the error it raises for the spec.
+    """
     grasp = spec.planar
-    options = {"equilibrium_rtol": model.equilibrium_rtol, "allow_unbalanced": model.allow_unbalanced}
-    setup = planar_setup(spec, options, model.contact_model, unbalanced_option=f"{SECTION}.allow_unbalanced")
+    if isinstance(setup, Exception):
+        raise setup
+    if setup is None:
+        setup = planar_setup(spec, planar_options(model), model.contact_model, unbalanced_option=PLANAR_UNBALANCED)
     inputs, reds, Gw, balanced = setup.inputs, setup.reds, setup.G, setup.balanced
     K = setup.H
     per = []
