@@ -575,7 +575,9 @@ class _BatchDisplay:
     """Progress of a batch on stderr: a rich progress bar on a terminal, else a plain line per spec."""
 
     def __init__(self, env: Environment):
-        self.console = env.stderr
+        # a line per spec costs rich ~0.4 ms in the coordinator, which shares the cores with the
+        # workers: where it is not a terminal the same lines go out without rich
+        self.console = env.plain_stderr()
         self.progress = None
         self.total = self.ok = self.failed = 0
         self.t0 = 0.0
@@ -584,7 +586,7 @@ class _BatchDisplay:
         import time
 
         self.total, self.t0 = total, time.monotonic()
-        if self.console.is_terminal:
+        if getattr(self.console, "is_terminal", False):  # a PlainConsole is never one
             from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
             self.progress = Progress(
