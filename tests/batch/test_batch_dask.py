@@ -28,7 +28,7 @@ from graspcli import batch as batching
 from graspcli.cli import Environment, run
 from graspcli.diff import diff_paths
 
-N = 30
+N = 80  # enough that the batch is still running when the worker is killed
 START_TIMEOUT = 60  # seconds for a scheduler or worker to come up
 
 

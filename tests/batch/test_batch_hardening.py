@@ -34,7 +34,7 @@ def call(*argv: str):
 @linux_only
 def test_workers_exit_by_themselves_when_the_coordinator_is_killed(tmp_path):
     specs = tmp_path / "specs"
-    write_variants(specs, 60)
+    write_variants(specs, 200)  # still running when the coordinator is killed (batches are fast)
     proc = graspcli_process("batch", str(specs), "-o", str(tmp_path / "out"), "--jobs", "2",
                             start_new_session=True)
     workers: list[int] = []

@@ -17,7 +17,7 @@ from graspcli.cli import Environment, run
 from graspcli.diff import diff_paths
 from graspcli.io.hdf5 import read_result
 
-N = 40
+N = 120  # enough that a batch 250 specs/s fast is still running when the signal comes
 
 pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 
