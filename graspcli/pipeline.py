@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from graspcli import FORMAT_VERSION, __version__
-from graspcli.analyzers import ANALYZERS, stacked
+from graspcli.analyzers import ANALYZERS, each_alone, stacked
 from graspcli.errors import NumericalError, SpecError
 from graspcli.results import Group
 from graspcli.spec.model import GraspSpec
@@ -76,19 +76,31 @@ def analyze_many(specs: Sequence[GraspSpec], names: tuple[str, ...] = ()) -> lis
     order = list(dict.fromkeys(name for plan in plans for name in plan))
     for name in order:
         module = ANALYZERS[name]
-        for members, options in _stacks(module, specs, plans, name):
+        # a spec whose analyzer before this one (in its own order) failed is done: that is its error
+        live = [plan if not _failed_before(plan, results[i], name) else {} for i, plan in enumerate(plans)]
+        for members, options in _stacks(module, specs, live, name):
             for i, out in zip(members, _run_stack(module, name, [specs[i] for i in members], options)):
                 results[i][name] = locate(out, specs[i]) if isinstance(out, SpecError) else out
     for i, plan in enumerate(plans):
         if isinstance(roots[i], Exception):
             continue
-        failed = next((results[i][n] for n in plan if isinstance(results[i][n], Exception)), None)
+        failed = next((results[i][n] for n in plan if isinstance(results[i].get(n), Exception)), None)
         if failed is not None:
             roots[i] = failed
             continue
         for n in plan:
             roots[i].children[n] = results[i][n]
     return roots
+
+
+def _failed_before(plan: dict, results: dict, name: str) -> bool:
+    """Whether an analyzer ahead of ``name`` in the spec's ``plan`` has failed already."""
+    for n in plan:
+        if n == name:
+            return False
+        if isinstance(results.get(n), Exception):
+            return True
+    return False
 
 
 def _root(spec: GraspSpec) -> Group:
@@ -147,13 +159,9 @@ def _run_stack(module, name: str, specs: list[GraspSpec], options: dict) -> list
                     for out in module.analyze_stack(specs, options)]
         except Exception:  # isolate: whatever broke the stack is found (and kept) spec by spec
             pass
-    out = []
-    for spec in specs:
-        try:
-            out.append(module.analyze(spec, options))
-        except Exception as exc:  # the spec's own outcome; analyze() raises it again, batch records it
-            out.append(_numerical(name, exc))
-    return out
+    # each spec's own outcome: analyze() raises it again, a batch records it
+    return [_numerical(name, out) if isinstance(out, Exception) else out
+            for out in each_alone(module.analyze, specs, options)]
 
 
 def _numerical(name: str, exc: Exception) -> Exception:

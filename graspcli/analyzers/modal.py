@@ -179,20 +179,13 @@ def analyze_stack(specs, options: dict) -> list:
 def _stacked_jacobians(specs) -> list:
     """Per spec its fingers' contact Jacobians computed as stacks (the spatial specs whose
     fingers are alike: one D–H chain stack per contact), or None (computed spec by spec)."""
+    def key(model, spec):
+        if model.source == "planar" or model.jacobian is not None or not model.contacts:
+            return None
+        return tuple(None if c.finger is None else (c.finger.kinds, c.finger.frames is None) for c in model.contacts)
+
     out: list = [None] * len(specs)
-    alike: dict = {}
-    for i, spec in enumerate(specs):
-        try:
-            model = spec.sections[SECTION]
-            if model.source == "planar" or model.jacobian is not None or not model.contacts:
-                continue
-            key = tuple(None if c.finger is None else (c.finger.kinds, c.finger.frames is None) for c in model.contacts)
-        except Exception:  # noqa: BLE001 (analyzed spec by spec, where its error is raised)
-            continue
-        alike.setdefault(key, []).append(i)
-    for members in alike.values():
-        if len(members) < 2:
-            continue
+    for members in _alike(specs, key):
         try:
             got = stacked_finger_jacobians([specs[i].sections[SECTION] for i in members])
         except Exception:  # noqa: BLE001 (a spec the stack cannot take: spec by spec)
@@ -208,20 +201,13 @@ def _stacked_planar_setups(specs) -> list:
     G and H of eqs. 37–56 on the stack), or None (made spec by spec)."""
     from graspcli.analyzers import planar_result as pr
 
+    def key(model, spec):
+        if model.source != "planar":
+            return None
+        return pr.stack_key(spec), model.contact_model, model.equilibrium_rtol, model.allow_unbalanced
+
     out: list = [None] * len(specs)
-    alike: dict = {}
-    for i, spec in enumerate(specs):
-        try:
-            model = spec.sections[SECTION]
-            if model.source != "planar":
-                continue
-            key = (pr.stack_key(spec), model.contact_model, model.equilibrium_rtol, model.allow_unbalanced)
-        except Exception:  # noqa: BLE001 (made spec by spec, where its error is raised)
-            continue
-        alike.setdefault(key, []).append(i)
-    for members in alike.values():
-        if len(members) < 2:
-            continue
+    for members in _alike(specs, key):
         model = specs[members[0]].sections[SECTION]
         try:
             setup, failures = pr.setup_stack([specs[i] for i in members], planar_options(model), model.contact_model,
@@ -233,6 +219,22 @@ def _stacked_planar_setups(specs) -> list:
         for k, i in enumerate(members):
             out[i] = failures[k] if failures[k] is not None else pr.take_setup(setup, k)
     return out
+
+
+def _alike(specs, key) -> list[list[int]]:
+    """The indices of the specs with equal ``key(modal section, spec)``, groups of two or more in
+    order of first appearance; a key of None, or one that raises, leaves the spec to be made on
+    its own (where its error is raised)."""
+    alike: dict = {}
+    for i, spec in enumerate(specs):
+        try:
+            model = spec.sections[SECTION]
+            k = key(model, spec)
+        except Exception:  # noqa: BLE001 (made spec by spec, where its error is raised)
+            continue
+        if k is not None:
+            alike.setdefault(k, []).append(i)
+    return [members for members in alike.values() if len(members) > 1]
 
 
 class _System:

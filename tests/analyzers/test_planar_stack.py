@@ -202,3 +202,18 @@ def test_specs_with_other_options_are_not_stacked_together():
     assert sorted([s.source for s in stack] for stack, _ in calls) == [["a.yaml", "c.yaml"], ["b.yaml"]]
     for spec, root in zip(specs, roots):
         assert_same_tree(root, pipeline.analyze(spec))
+
+
+def test_a_spec_whose_first_analyzer_fails_is_not_analyzed_further():
+    """As analyze stops at a spec's first failing analyzer, analyze_many does not run the later
+    ones for it (rolling never sees the spec that sliding refused); the error is sliding's."""
+    bad = cases.case_data("example1")
+    bad["planar"]["fingers"][1]["contact"]["tangential_force"] = 1.0
+    specs = _variants("example1", (1.0, 2.0)) + [cases.load_data(bad, "bad.yaml")]
+    with _stack_calls(ANALYZERS["rolling"]) as calls:
+        roots = pipeline.analyze_many(specs)
+    assert [s.source for stack, _ in calls for s in stack] == ["example1-0.yaml", "example1-1.yaml"]
+    assert isinstance(roots[2], SpecError) and roots[2].path == "planar.fingers[1].contact.tangential_force"
+    with pytest.raises(SpecError) as single:
+        pipeline.analyze(specs[2])
+    assert str(single.value) == str(roots[2])
