@@ -52,6 +52,30 @@ def stack_of_one(analyze_stack, spec, options: dict) -> Group:
     return out
 
 
+def stacked_sweep(figures):
+    """The ``sweep(spec, options, overrides)`` hook of an analyzer from ``figures(stack, options)
+    -> SweepFigures``, where ``stack`` is the spec rebuilt with the swept fields as (P,) arrays
+    (:func:`graspcli.spec.stack.build_stack`: the section builders' own checks give each point's
+    rejection). ``figures`` raises :class:`~graspcli.spec.stack.NotStackable` for swept leaves
+    its stacked core does not take; the hook then returns None (the sweep goes point by point)."""
+    def sweep(spec, options: dict, overrides: dict):
+        import numpy as np
+
+        from graspcli.spec.stack import NotStackable, build_stack
+
+        if not overrides:
+            return None
+        # what rejected points compute is discarded; non-finite values there are expected
+        with np.errstate(all="ignore"):
+            try:
+                return figures(build_stack(spec, overrides), options)
+            except NotStackable:
+                return None
+
+    sweep.__doc__ = figures.__doc__
+    return sweep
+
+
 def each_alone(analyze, specs, options: dict) -> list:
     """Each spec through ``analyze`` on its own, its exception in its place: what a stack that
     broke down as a whole (a singular system at one spec) falls back to."""

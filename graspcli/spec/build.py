@@ -18,6 +18,7 @@ import numpy as np
 from graspcli import kinematics as kin
 from graspcli.errors import SpecError
 from graspcli.limits import MAX_SPEC_BYTES, READ_CHUNK
+from graspcli.spec.checks import Message
 from graspcli.spec.expr import ExpressionError, parse_quantity
 from graspcli.spec.load import Document, join_path, parse_yaml
 from graspcli.spec import sections
@@ -96,13 +97,25 @@ def available(section, models: dict) -> bool:
 class Builder:
     """Turns validated plain data into model values, raising SpecError with field paths."""
 
+    #: A stack of one: checks raise on the first failure (see :class:`graspcli.spec.stack.StackBuilder`).
+    stacked = False
+
     def __init__(self, doc: Document, file: str):
         self.doc = doc
         self.file = file
+        self.section = None  # the section module being built (None: the common part)
 
     def error(self, message: str, path: str) -> SpecError:
         line, col = self.doc.position(path)
         return SpecError(message, file=self.file, path=path, line=line, column=col)
+
+    def check(self, ok, path: str, message: Message) -> None:
+        """A semantic check stated on values that may be stacked (see :mod:`graspcli.spec.checks`):
+        here, one spec, it raises SpecError at ``path`` with ``message`` (a string, or a function
+        of the point index that formats the offending value) if ``ok`` is false anywhere."""
+        bad = np.flatnonzero(~np.atleast_1d(np.asarray(ok, bool)))
+        if bad.size:
+            raise self.error(message if isinstance(message, str) else message(int(bad[0])), path)
 
     def number(self, value: Any, path: str, kind: str | None = None, *, gt: float | None = None,
                ge: float | None = None) -> float:
@@ -170,17 +183,21 @@ class Builder:
         if "hand" in d:  # finger chains from a URDF file, for the sections that name them
             from graspcli.spec import hand
 
+            self.section = hand
             common["hand"] = hand.build(self, d["hand"], hand.KEY)
+            self.section = None
         models = {}
         for section in sections.SECTIONS:
             if section.KEY in d:
+                self.section = section
                 models[section.KEY] = section.build(self, d[section.KEY], section.KEY, common)
+        self.section = None
         self.require_model(models)
         analyses = self.analyses(d, models)
         return GraspSpec(
             name=d["name"], description=d.get("description", ""), source=self.file, text=text,
             sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(), gravity=gravity, object=body,
-            analyses=analyses, sections=models, positions=self.doc.positions,
+            analyses=analyses, sections=models, positions=self.doc.positions, data=d,
             notes=common["hand"].notes if common["hand"] is not None else (),
             files=((common["hand"].file, common["hand"].robot.sha256, common["hand"].robot.text),)
             if common["hand"] is not None else (),

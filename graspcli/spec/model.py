@@ -100,6 +100,8 @@ class GraspSpec:
     analyses: Mapping[str, Mapping[str, Any]]  # analyzer name -> options
     sections: Mapping[str, Any] = field(default_factory=dict)  # section key -> its model
     positions: Mapping[str, tuple[int, int]] = field(default_factory=dict, repr=False)  # field path -> (line, col)
+    #: the validated plain data the model was built from (what a sweep's stacked build starts from)
+    data: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
     notes: tuple[str, ...] = ()  # what the reader should know that is not an error (e.g. from hand.urdf)
     #: other files the spec read: (path as shown, sha256, text), e.g. hand.urdf
     files: tuple[tuple[str, str, str], ...] = ()

@@ -1,0 +1,137 @@
+"""One spec's model with swept leaves: the section builders run once on (P,) arrays.
+
+A sweep varies a few numeric fields of one spec over P points. Instead of building P specs,
+:func:`build_stack` runs the spec's own builder once with a :class:`StackBuilder`: every swept
+field reads as its (P,) array of values (SI), every other field as the spec gives it, and each
+semantic check a section states with ``b.check`` records, per point, the first check that point
+fails — the same field path and words :class:`~graspcli.spec.build.Builder` raises for a spec
+with that value. What comes out is the section models with a leading stack axis on the leaves
+that depend on a swept field (and no axis on the others: use :func:`full` to broadcast).
+
+The common part (``object``, ``gravity``) is always built stacked. A section opts in with
+``STACKABLE = True`` once its builder states every value-dependent check
+with ``b.check`` and computes with numpy on values that may be arrays. A swept field that a
+section not stackable reads, that no ``number`` reads (a field the builder reads otherwise) or
+that feeds a construction the stacked build cannot express raises :class:`NotStackable`: the
+sweep is then evaluated point by point, which is always right, only slower.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from graspcli.errors import SpecError
+from graspcli.spec.build import Builder
+from graspcli.spec.checks import Message, Rejections, bound_message
+from graspcli.spec.load import Document
+from graspcli.spec.model import GraspSpec
+
+
+class NotStackable(Exception):
+    """The swept fields cannot be built as one stack; evaluate the sweep point by point."""
+
+
+@dataclass(frozen=True)
+class StackedSpec:
+    """One spec's model at P points: ``spec`` with stacked leaves, and each point's rejection."""
+
+    spec: GraspSpec
+    rejections: Rejections
+    size: int  # P
+
+    @property
+    def valid(self) -> np.ndarray:
+        """(P,) bool: the points the builder accepts."""
+        return self.rejections.valid
+
+
+class StackBuilder(Builder):
+    """A :class:`Builder` whose swept fields read as (P,) arrays and whose checks record per point."""
+
+    stacked = True
+
+    def __init__(self, doc: Document, file: str, overrides: dict[str, np.ndarray]):
+        super().__init__(doc, file)
+        self.overrides = {path: np.asarray(v, float) for path, v in overrides.items()}
+        self.size = len(next(iter(self.overrides.values())))
+        self.rejections = Rejections(self.size)
+        self.read: set[str] = set()
+
+    def check(self, ok, path: str, message: Message) -> None:
+        ok = np.asarray(ok, bool)
+        if ok.size == 1 and not isinstance(message, str):  # one value for every point: one message
+            message = message(0) if not ok.all() else ""
+        self.rejections.check(ok.reshape(-1) if ok.size == self.size and ok.ndim else ok, path, message)
+
+    def number(self, value: Any, path: str, kind: str | None = None, *, gt: float | None = None,
+               ge: float | None = None):
+        if path not in self.overrides:
+            return super().number(value, path, kind, gt=gt, ge=ge)
+        if self.section is not None and not getattr(self.section, "STACKABLE", False):
+            raise NotStackable(f"{path}: its section is built one spec at a time")
+        self.read.add(path)
+        v = self.overrides[path]
+        self.check(np.isfinite(v), path, lambda i: f"expected a finite number, got {float(v[i])!r}")
+        if gt is not None:
+            self.check(v > gt, path, bound_message(v, gt=gt))
+        if ge is not None:
+            self.check(v >= ge, path, bound_message(v, ge=ge))
+        return v
+
+    def vector(self, values: list, path: str, kind: str | None = None) -> np.ndarray:
+        """(n,) as one spec gives it, or (P, n) when an entry is swept."""
+        return _stack_last([self.number(v, f"{path}[{i}]", kind) for i, v in enumerate(values)], self.size)
+
+    def matrix(self, rows: list, path: str, kind: str | None = None) -> np.ndarray:
+        """(n, m), or (P, n, m) when an entry is swept."""
+        got = [self.vector(r, f"{path}[{i}]", kind) for i, r in enumerate(rows)]
+        if all(np.ndim(r) == 1 for r in got):
+            return np.array(got)
+        return np.stack([np.broadcast_to(r, (self.size, np.shape(r)[-1])) for r in got], axis=-2)
+
+    def square_or_diagonal(self, value: list, path: str, kind: str | None = None) -> np.ndarray:
+        if any(isinstance(v, list) for v in value):
+            return super().square_or_diagonal(value, path, kind)
+        d = self.vector(value, path, kind)
+        return np.diag(d) if d.ndim == 1 else d[..., :, None] * np.eye(d.shape[-1])
+
+    def transform(self, steps: list, path: str) -> np.ndarray:
+        if any(p.startswith(path + "[") for p in self.overrides):
+            raise NotStackable(f"{path}: a swept frame is built point by point")
+        return super().transform(steps, path)
+
+
+def _stack_last(items: list, size: int) -> np.ndarray:
+    if all(np.ndim(v) == 0 for v in items):
+        return np.array(items, dtype=float)
+    return np.stack([np.broadcast_to(v, (size,)) for v in items], axis=-1)
+
+
+def build_stack(spec: GraspSpec, overrides: dict[str, np.ndarray]) -> StackedSpec:
+    """``spec`` rebuilt with the fields ``overrides`` maps (field path → (P,) values, SI) swept.
+
+    Raises :class:`NotStackable` when the stacked build cannot take these fields.
+    """
+    builder = StackBuilder(Document(data=spec.data, positions=dict(spec.positions)), spec.source, overrides)
+    try:
+        stacked = builder.spec(spec.text)
+    except SpecError as exc:  # a check that is not stated on stacks: each point is built on its own
+        raise NotStackable(f"{exc.path}: {exc.message}") from None
+    except (TypeError, ValueError) as exc:  # a stacked common leaf (object.mass) in a scalar-only builder
+        raise NotStackable(f"a builder took a swept value as one number: {exc}") from None
+    unread = set(builder.overrides) - builder.read
+    if unread:
+        raise NotStackable(f"{sorted(unread)[0]}: not read as a number by its section's builder")
+    return StackedSpec(spec=stacked, rejections=builder.rejections, size=builder.size)
+
+
+def full(leaf, size: int, shape: tuple = ()) -> np.ndarray:
+    """A model leaf as (P, *shape): a stacked leaf as it is, an unstacked one repeated (a view).
+
+    >>> full(2.0, 3).tolist(), full(np.array([[1.0], [2.0]]), 2, (1,)).tolist()
+    ([2.0, 2.0, 2.0], [[1.0], [2.0]])
+    """
+    return np.broadcast_to(np.asarray(leaf, float), (size,) + tuple(shape))
