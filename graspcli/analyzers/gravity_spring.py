@@ -12,25 +12,24 @@ Kernels are pure numpy on stacks: leading batch shape ``(...)``, fingers on the 
 per-finger inputs (``r``, ``alpha`` ``(..., n)``; ``k``, ``delta`` ``(..., n, 3)``).
 One stacked core, :func:`evaluate`, judges the grasp at P points: ``analyze`` is
 ``analyze_stack`` of one spec, ``analyze_stack`` takes P specs of one :func:`stack_key`, and
-``sweep`` (end of the module), the vectorized hook of ``graspcli sweep``, stacks the grid points of
-swept stiffnesses, states, contacts, COG and mass (:func:`swept_grasp`) and reads its verdicts.
+``sweep`` (end of the module), the vectorized hook of ``graspcli sweep``, takes the section as
+the spec builder builds it once for all grid points (:func:`graspcli.spec.stack.build_stack`:
+swept leaves as (P,) arrays, the builder's checks as per-point rejections) and reads its verdicts.
 """
 
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
-from graspcli.analyzers import each_alone, outcomes, stack_of_one
+from graspcli.analyzers import each_alone, outcomes, stack_of_one, stacked_sweep
 from graspcli.analyzers import tolerance as tol
 from graspcli.analyzers.eigen import definiteness_tolerance, definiteness_verdicts, sorted_eigh
 from graspcli.figures import SweepFigures
-from graspcli.spec import gravity_spring as sec
-from graspcli.spec.checks import Rejections
+from graspcli.spec.checks import NotStackable, Rejections
+from graspcli.spec.leaves import full
 from graspcli.results import Group, stiffness_units
 from graspcli.verdict import Verdict, signed_margin
 
@@ -636,19 +635,11 @@ def _sweep(root: Group, grasp, j: int, fig: dict) -> None:
 
 # --- the stacked grasp, and the sweep hook's inputs (``graspcli sweep``) -------------------------
 #
-# The hook stacks the sweep's P points along the kernels' leading batch axis (swept_grasp: the
-# builder's checks as masks, "invalid") and hands the valid ones to evaluate, analyze's core: the
-# same equilibrium test (with solve_delta_z, δ_z re-solved at each point's COG, mass,
-# stiffnesses and contacts), the same Theorem 1 and eigenvalue verdicts, the same breakdowns
-# ("failed") as graspcli.sweep's point-by-point path (spec rebuilt, then analyze).
-
-#: The fields the hook stacks; any other field (or one given in the other form, e.g. cog.r when
-#: the COG is a point) makes it return None, and the sweep runs point by point.
-_SWEPT_FIELD = re.compile(
-    r"^gravity_spring\.(?:fingers\[(?P<i>\d+)\]\.(?:(?P<vec>stiffness|displacement|force)\[(?P<j>\d+)\]"
-    r"|contact\.(?:(?P<polar>r|alpha)|point\[(?P<pj>\d+)\]))"
-    r"|cog\.(?:(?P<cog>r|alpha|beta)|point\[(?P<cj>\d+)\]))$")
-MASS_FIELD = "object.mass"
+# The hook stacks the sweep's P points along the kernels' leading batch axis (the section built
+# once with the swept leaves as arrays: the builder's checks as masks, "invalid") and hands the
+# valid ones to evaluate, analyze's core: the same equilibrium test (with solve_delta_z, δ_z
+# re-solved at each point's COG, mass, stiffnesses and contacts), the same Theorem 1 and
+# eigenvalue verdicts, the same breakdowns ("failed") as graspcli.sweep's point-by-point path.
 #: How the equilibrium rejection begins (:func:`equilibrium_check` gives the residual after it).
 NOT_BALANCED = f"{SECTION}.fingers: the grasp is not in equilibrium (eqs. 5–6)"
 NOT_FINITE = "the Hessian or the Schur complement is not finite"
@@ -689,160 +680,25 @@ class SweptGrasp:
         return SweptGrasp(**{name: v[idx] for name, v in vars(self).items()})
 
 
-def stacked_grasp(grasps) -> SweptGrasp:
-    """The built models (:class:`GravitySpringGrasp`) of P specs of one :func:`stack_key` as one
-    stack; the builder accepted each, so every point is valid."""
-    column = lambda attr: np.array([getattr(g, attr) for g in grasps], dtype=float)  # noqa: E731
-    return SweptGrasp(r=column("r"), alpha=column("alpha"), k=column("stiffness"), delta=column("displacement"),
-                      mass=column("mass"), cog_r=column("cog_r"), cog_alpha=column("cog_alpha"),
-                      cog_beta=column("cog_beta"), g=column("g"), message=np.full(len(grasps), "", dtype=object))
+def stacked_grasp(grasps, size: int | None = None, message=None) -> SweptGrasp:
+    """Built models (:class:`GravitySpringGrasp`) as one stack: P specs of one :func:`stack_key`
+    (``size`` None, one point each), or one model built for a sweep's ``size`` points (its swept
+    leaves carry that leading axis, :mod:`graspcli.spec.stack`). ``message``: each point's
+    rejection by the builder ("" where accepted; default every point accepted)."""
+    n = 1 if size is None else size
 
+    def column(attr: str, shape: tuple = ()) -> np.ndarray:
+        return np.concatenate([full(getattr(g, attr), n, shape) for g in grasps])
 
-def _merge(message: np.ndarray, rej: Rejections) -> None:
-    """A section check's rejections into the hook's messages, where no earlier reason stands."""
-    bad = ~rej.valid & (message == "")
-    if bad.any():
-        message[bad] = rej.text()[bad]
+    def fingers(attr: str, shape: tuple = ()) -> np.ndarray:
+        return np.concatenate([np.stack([full(getattr(f, attr), n, shape) for f in g.fingers], axis=1)
+                               for g in grasps])
 
-
-def _raw_vector(items: list, size: int, kind: str | None) -> np.ndarray:
-    """Spec items in SI as the builder reads them, zero-padded to ``size``."""
-    from graspcli.spec.expr import parse_quantity
-
-    v = np.zeros(size)
-    for j, item in enumerate(items):
-        v[j] = parse_quantity(item, kind)
-    return v
-
-
-@lru_cache(maxsize=8)
-def _document(text: str, source: str):
-    """The spec's parsed document, read-only (the bisection of a sweep asks for it ~40 times)."""
-    from graspcli.spec.load import parse_yaml
-
-    return parse_yaml(text, source)
-
-
-def swept_grasp(grasp, data: dict, overrides: dict[str, np.ndarray]) -> SweptGrasp | None:
-    """The grasp ``grasp`` (the built model of ``data``, the spec's plain data) with the fields
-    ``overrides`` maps to (P,) value arrays; None when a field is not one the hook stacks.
-
-    Forces given in the spec stay the given quantity: δ̄_i = −K_i⁻¹ R_giᵀ f_i is recomputed
-    wherever k_i, α_i or f_i change, as the builder would.
-    """
-    n_pts = len(next(iter(overrides.values())))
-    raw_fingers, raw_cog = data[SECTION]["fingers"], data[SECTION]["cog"]
-    n = len(grasp.fingers)
-    r, alpha = np.tile(grasp.r, (n_pts, 1)), np.tile(grasp.alpha, (n_pts, 1))
-    k, delta = np.tile(grasp.stiffness, (n_pts, 1, 1)), np.tile(grasp.displacement, (n_pts, 1, 1))
-    mass = np.full(n_pts, grasp.mass)
-    cog_r, cog_alpha, cog_beta = (np.full(n_pts, v) for v in (grasp.cog_r, grasp.cog_alpha, grasp.cog_beta))
-    message = np.full(n_pts, "", dtype=object)
-
-    def reject(bad, why: str) -> None:  # the first reason a point fails is the one it keeps
-        message[bad & (message == "")] = why
-
-    points: dict[int, np.ndarray] = {}  # contacts given as points, (P, 2)
-    forces: dict[int, np.ndarray] = {}  # states given as forces, (P, 3)
-    restate: set[int] = set()  # fingers whose δ̄ follows from a changed force, k or α
-    moved = False
-    cog_p = None
-    for path, values in overrides.items():
-        values = np.asarray(values, float)
-        reject(~np.isfinite(values), f"{path}: expected a finite number")
-        if path == MASS_FIELD:
-            mass = values.copy()
-            _merge(message, sec.mass_check(Rejections(n_pts), mass))
-            continue
-        m = _SWEPT_FIELD.match(path)
-        if m is None:
-            return None
-        if m["i"] is not None:
-            i = int(m["i"])
-            if i >= n:
-                return None
-            raw = raw_fingers[i]
-            state = "displacement" if "displacement" in raw else "force"
-            if m["vec"] == "stiffness":
-                j = int(m["j"])
-                if j > 2:
-                    return None
-                k[:, i, j] = values
-                reject(~(values > 0), f"{path}: must be > 0")
-                restate.add(i)
-            elif m["vec"] is not None:
-                j = int(m["j"])
-                if m["vec"] != state or j >= len(raw[state]):
-                    return None
-                if state == "displacement":
-                    delta[:, i, j] = values
-                else:
-                    if i not in forces:
-                        forces[i] = np.tile(_raw_vector(raw["force"], 3, None), (n_pts, 1))
-                    forces[i][:, j] = values
-                    restate.add(i)
-            elif m["polar"] is not None:
-                if "point" in raw["contact"]:
-                    return None
-                if m["polar"] == "r":
-                    r[:, i] = values
-                    reject(~(values > 0), f"{path}: must be > 0")
-                else:
-                    alpha[:, i] = values
-                restate.add(i)
-                moved = True
-            else:
-                j = int(m["pj"])
-                if "point" not in raw["contact"] or j > 1:
-                    return None
-                if i not in points:
-                    points[i] = np.tile(_raw_vector(raw["contact"]["point"], 2, "length"), (n_pts, 1))
-                points[i][:, j] = values
-                restate.add(i)
-                moved = True
-        elif m["cog"] is not None:
-            if "point" in raw_cog:
-                return None
-            if m["cog"] == "r":
-                cog_r = values.copy()
-                reject(~(values > 0), f"{path}: must be > 0")
-            elif m["cog"] == "alpha":
-                cog_alpha = values.copy()
-            else:
-                _merge(message, sec.beta_check(Rejections(n_pts), path, values))
-                cog_beta = np.clip(values, 0.0, math.pi)
-        else:
-            j = int(m["cj"])
-            if "point" not in raw_cog or j > 2:
-                return None
-            if cog_p is None:
-                cog_p = np.tile(_raw_vector(raw_cog["point"], 3, "length"), (n_pts, 1))
-            cog_p[:, j] = values
-    for i, p in points.items():
-        r[:, i], alpha[:, i] = np.hypot(p[:, 0], p[:, 1]), np.arctan2(p[:, 1], p[:, 0])
-        reject(~(r[:, i] > 0), f"{SECTION}.fingers[{i}].contact.point: the contact must not be at the common "
-               "point C of the radial springs (r_i > 0)")
-    for i in restate:
-        raw = raw_fingers[i]
-        if "force" not in raw:
-            continue  # a given displacement stays as given
-        f = forces[i] if i in forces else np.tile(_raw_vector(raw["force"], 3, None), (n_pts, 1))
-        local = f if raw.get("force_frame", "base") == "spring" else \
-            np.einsum("...ji,...j->...i", spring_rotations(alpha[:, i]), f)
-        delta[:, i] = -local / k[:, i]
-        if len(raw["force"]) == 2:
-            delta[:, i, 2] = 0.0  # solved by the analyzer
-    if cog_p is not None:
-        cog_r = np.linalg.norm(cog_p, axis=-1)
-        reject(~(cog_r > 0), f"{SECTION}.cog.point: the centre of gravity must not be at C (r_g > 0)")
-        rho = np.hypot(cog_p[:, 0], cog_p[:, 1])
-        cog_alpha = np.where(rho > 0, np.arctan2(cog_p[:, 1], cog_p[:, 0]), 0.0)
-        cog_beta = np.arctan2(rho, cog_p[:, 2])
-    if moved:  # the builder's collinearity check, on the points that pass the others
-        _merge(message, sec.collinear_check(Rejections(n_pts), f"{SECTION}.fingers", r, alpha,
-                                                 where=message == ""))
-    return SweptGrasp(r=r, alpha=alpha, k=k, delta=delta, mass=mass, cog_r=cog_r, cog_alpha=cog_alpha,
-                      cog_beta=cog_beta, g=np.full(n_pts, grasp.g), message=message)
+    p = n * len(grasps)
+    return SweptGrasp(r=fingers("r"), alpha=fingers("alpha"), k=fingers("stiffness", (3,)),
+                      delta=fingers("displacement", (3,)), mass=column("mass"), cog_r=column("cog_r"),
+                      cog_alpha=column("cog_alpha"), cog_beta=column("cog_beta"), g=column("g"),
+                      message=np.full(p, "", dtype=object) if message is None else np.asarray(message, dtype=object))
 
 
 def equilibrium_tolerances(forces, r, cog_r, mass, g, rtol: float) -> tuple[np.ndarray, np.ndarray]:
@@ -1019,39 +875,37 @@ def evaluate(sg: SweptGrasp, solve: bool, opts: dict) -> Evaluation:
                       hverdict=hverdict, eig_tol=eig_tol, lam=lam)
 
 
-def sweep(spec, options: dict, overrides: dict):
-    """Vectorized figures over swept stiffnesses, initial states (displacements, forces), contacts,
-    the COG and the object mass; None when another field is swept (then point by point).
+def _sweep_figures(stack, options: dict) -> SweepFigures:
+    """Vectorized figures over the swept leaves of the section (stiffnesses, initial states —
+    displacements or forces —, contacts, the COG, the object mass, gravity), built once for all
+    points by the spec builder (:func:`graspcli.spec.stack.build_stack`).
 
-    The points the builder accepts (:func:`swept_grasp`) go through :func:`evaluate`, analyze's
-    own core: per point the verdict ("invalid" where the spec builder or the equilibrium check
-    would reject it, "failed" where the analyzer would raise NumericalError), ``stable``, the
-    ``margin`` attr (the smallest eigenvalue of ∇²U(0)) and ``hessian/eigenvalues``. The builder's
-    messages name the field and the rule, not verbatim the builder's text.
+    The points the builder accepts go through :func:`evaluate`, analyze's own core: per point the
+    verdict ("invalid" where the builder or the equilibrium check rejects it, with the builder's
+    words and field path; "failed" where the analyzer would raise NumericalError), ``stable``, the
+    ``margin`` attr (the smallest eigenvalue of ∇²U(0)) and ``hessian/eigenvalues``.
     """
     from graspcli.spec.gravity_spring import DEFAULT_OPTIONS
 
-    if not overrides:
-        return None
-    grasp = spec.sections[SECTION]
-    # non-finite sums and bad points are expected here: each becomes an invalid or failed point
-    with np.errstate(all="ignore"):
-        sg = swept_grasp(grasp, _document(spec.text, spec.source).data, overrides)
-        if sg is None:
-            return None
-        message = sg.message.copy()
-        valid = sg.valid
-        verdict = np.where(valid, "", "invalid").astype("U18")
-        lam = np.full((len(message), 6), np.nan)
-        idx = np.flatnonzero(valid)
-        if idx.size:
-            try:
-                ev = evaluate(sg.take(idx), grasp.solve_delta_z, {**DEFAULT_OPTIONS, **options})
-            except np.linalg.LinAlgError:
-                return None
-            verdict[idx], lam[idx], message[idx] = ev.verdict, ev.lam, ev.messages()
+    grasp = stack.spec.sections[SECTION]
+    sg = stacked_grasp([grasp], stack.size, stack.rejections.text().astype(object))
+    message = sg.message.copy()
+    valid = sg.valid
+    verdict = np.where(valid, "", "invalid").astype("U18")
+    lam = np.full((len(message), 6), np.nan)
+    idx = np.flatnonzero(valid)
+    if idx.size:
+        try:
+            ev = evaluate(sg.take(idx), grasp.solve_delta_z, {**DEFAULT_OPTIONS, **options})
+        except np.linalg.LinAlgError:
+            raise NotStackable("a singular system in the stack") from None
+        verdict[idx], lam[idx], message[idx] = ev.verdict, ev.lam, ev.messages()
     verdict = verdict.astype(str)
     return SweepFigures(verdict=verdict, stable=verdict == "stable", eigenvalues=lam,
                         margin=signed_margin(np.min(lam, axis=-1), verdict == "stable"),
                         margin_name=MARGIN_NAME, margin_units=EIGVAL_UNITS,
                         eigen_units=EIGVAL_UNITS, messages=message.astype(str))
+
+
+#: ``graspcli sweep``'s vectorized hook (None where the swept fields do not stack).
+sweep = stacked_sweep(_sweep_figures)

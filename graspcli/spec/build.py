@@ -109,6 +109,11 @@ class Builder:
         line, col = self.doc.position(path)
         return SpecError(message, file=self.file, path=path, line=line, column=col)
 
+    @property
+    def valid(self) -> np.ndarray:
+        """The points that passed every check so far: one spec that got this far passed them."""
+        return np.ones(1, dtype=bool)
+
     def check(self, ok, path: str, message: Message) -> None:
         """A semantic check stated on values that may be stacked (see :mod:`graspcli.spec.checks`):
         here, one spec, it raises SpecError at ``path`` with ``message`` (a string, or a function

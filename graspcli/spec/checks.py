@@ -23,6 +23,11 @@ import numpy as np
 Message = Union[str, Callable[[int], str]]
 
 
+class NotStackable(Exception):
+    """Swept fields a stacked build or core cannot take as (P,) arrays (a frame, a field read
+    other than as a number, …): evaluate those points one by one instead."""
+
+
 class Rejections:
     """The first failed check of each of P points: its field path and message ("" where none)."""
 

@@ -21,11 +21,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from graspcli.limits import MAX_FINGERS
-from graspcli.spec.checks import Rejections
 from graspcli.spec.fields import ANGLE, LENGTH, obj, quantity, vector
 from graspcli.spec.load import join_path
+from graspcli.spec.leaves import number as _number, stack_last
 
 KEY = "gravity_spring"
+#: The builder states its checks with ``b.check`` and computes on leaves that may be (P,) arrays
+#: (:mod:`graspcli.spec.stack`): a sweep builds the section once for all its points.
+STACKABLE = True
 ANALYZER = "gravity-spring"
 #: g (m/s²) when the spec gives no ``gravity``: the paper's value.
 DEFAULT_G = 9.8
@@ -106,13 +109,15 @@ class SpringFinger:
     alpha: float  # rad, angle of the contact (and of the radial spring) from the x-axis
     stiffness: np.ndarray  # (3,) N/m: k_x (radial), k_y (tangential), k_z (vertical)
     displacement: np.ndarray  # (3,) m: δ̄ in the spring frame, > 0 compression (δ_z 0 when to be solved)
+    # (in a stacked model, :mod:`graspcli.spec.stack`, a swept leaf carries a leading axis of P)
     given: str  # "displacement" or "force": how the spec gave the initial state
     path: str = ""
 
 
 @dataclass(frozen=True)
 class GravitySpringGrasp:
-    """The grasp of the ``gravity_spring`` section, SI units."""
+    """The grasp of the ``gravity_spring`` section, SI units (in a stacked model the numbers that
+    depend on a swept field are (P,) arrays, the vectors (P, 3))."""
 
     fingers: tuple[SpringFinger, ...]
     mass: float  # kg, > 0
@@ -179,8 +184,8 @@ def _mass(b, raw: dict, body) -> float:
     if not given:
         raise b.error("the gravity-spring model needs the object's mass: set object.mass (kg, > 0)",
                       "object" if "object" in raw else "gravity_spring")
-    _raise_first(b, mass_check(Rejections(1), body.mass))
-    return float(body.mass)
+    mass_check(b, body.mass)
+    return body.mass if np.ndim(body.mass) else float(body.mass)
 
 
 def _gravity(b, raw: dict, gravity: np.ndarray) -> tuple[float, str]:
@@ -189,18 +194,18 @@ def _gravity(b, raw: dict, gravity: np.ndarray) -> tuple[float, str]:
     gv = np.asarray(gravity, float)
     expected = "expected [0, 0, -g] with g > 0 (gravity perpendicular to the grasp plane S), or omit gravity for " \
                f"g = {DEFAULT_G:g} m/s²"
-    if gv.shape != (3,):
+    if gv.shape[-1:] != (3,):
         raise b.error(f"the gravity-spring model needs a 3-component gravity: {expected}; got {gv.tolist()}",
                       "gravity")
-    g = -gv[2]
-    if not g > 0 or abs(gv[0]) > 1e-12 * g or abs(gv[1]) > 1e-12 * g:
-        raise b.error(f"{expected}; got {gv.tolist()}", "gravity")
-    return float(g), "gravity"
+    g = -gv[..., 2]
+    b.check((g > 0) & ~(np.abs(gv[..., 0]) > 1e-12 * g) & ~(np.abs(gv[..., 1]) > 1e-12 * g), "gravity",
+            lambda i: f"{expected}; got {np.reshape(gv, (-1, 3))[i].tolist()}")
+    return (g if g.ndim else float(g)), "gravity"
 
 
 def _finger(b, f: dict, path: str, default_name: str, solve: bool) -> SpringFinger:
-    k = np.array([b.number(v, join_path(join_path(path, "stiffness"), j), gt=0.0)
-                  for j, v in enumerate(f["stiffness"])])
+    k = stack_last([b.number(v, join_path(join_path(path, "stiffness"), j), gt=0.0)
+                    for j, v in enumerate(f["stiffness"])])
     r, alpha = _contact(b, f["contact"], join_path(path, "contact"))
     has_d, has_f = "displacement" in f, "force" in f
     if has_d and has_f:
@@ -215,16 +220,15 @@ def _finger(b, f: dict, path: str, default_name: str, solve: bool) -> SpringFing
     if len(values) == 2 and not solve:
         raise b.error(f"expected [{'δ_x, δ_y, δ_z' if has_d else 'f_x, f_y, f_z'}] (3 items), got 2; or set "
                       "gravity_spring.solve_delta_z: true to solve the vertical part for equilibrium", kpath)
-    v = np.zeros(3)
-    for j, item in enumerate(values):
-        v[j] = b.number(item, join_path(kpath, j), "length" if has_d else None)
+    v = stack_last([b.number(item, join_path(kpath, j), "length" if has_d else None)
+                    for j, item in enumerate(values)] + [0.0] * (3 - len(values)))
     if has_d:
         delta = v
     else:
-        local = v if f.get("force_frame", "base") == "spring" else _rz(alpha).T @ v
+        local = v if f.get("force_frame", "base") == "spring" else np.einsum("...ji,...j->...i", rz(alpha), v)
         delta = -local / k  # f = −R_g K δ̄  ⇒  δ̄ = −K⁻¹ R_gᵀ f
         if len(values) == 2:
-            delta[2] = 0.0  # solved later
+            delta[..., 2] = 0.0  # solved later
     return SpringFinger(name=str(f.get("name", default_name)), r=r, alpha=alpha, stiffness=k,
                         displacement=delta, given=key, path=path)
 
@@ -235,11 +239,10 @@ def _contact(b, c: dict, path: str) -> tuple[float, float]:
         if polar:
             raise b.error("give the contact as r and alpha or as point, not both", path)
         x, y = (b.number(v, join_path(join_path(path, "point"), j), "length") for j, v in enumerate(c["point"]))
-        r = math.hypot(x, y)
-        if not r > 0:
-            raise b.error("the contact must not be at the common point C of the radial springs (r_i > 0)",
-                          join_path(path, "point"))
-        return r, math.atan2(y, x)
+        r = np.hypot(x, y)
+        b.check(r > 0, join_path(path, "point"),
+                "the contact must not be at the common point C of the radial springs (r_i > 0)")
+        return _number(r), _number(np.arctan2(y, x))
     if len(polar) != 2:
         missing = "alpha" if "r" in c else "r"
         raise b.error(f"missing {missing!r}: give the contact as r and alpha, or as point [x, y]", path)
@@ -252,27 +255,29 @@ def _cog(b, c: dict, path: str) -> tuple[float, float, float]:
     if "point" in c:
         if polar:
             raise b.error("give the centre of gravity as (r, alpha, beta) or as point, not both", path)
-        p = np.array([b.number(v, join_path(join_path(path, "point"), j), "length") for j, v in enumerate(c["point"])])
-        r = float(np.linalg.norm(p))
-        if not r > 0:
-            raise b.error("the centre of gravity must not be at C (r_g > 0)", join_path(path, "point"))
-        rho = math.hypot(p[0], p[1])
-        return r, (math.atan2(p[1], p[0]) if rho > 0 else 0.0), math.atan2(rho, p[2])
+        p = b.vector(c["point"], join_path(path, "point"), "length")
+        r = np.linalg.norm(p, axis=-1)
+        b.check(r > 0, join_path(path, "point"), "the centre of gravity must not be at C (r_g > 0)")
+        rho = np.hypot(p[..., 0], p[..., 1])
+        alpha = np.where(rho > 0, np.arctan2(p[..., 1], p[..., 0]), 0.0)
+        return _number(r), _number(alpha), _number(np.arctan2(rho, p[..., 2]))
     for key in ("r", "beta"):
         if key not in c:
             raise b.error(f"missing {key!r}: give the centre of gravity as r, beta (and alpha) or as point [x, y, z]",
                           path)
     r = b.number(c["r"], join_path(path, "r"), "length", gt=0.0)
     beta = b.number(c["beta"], join_path(path, "beta"), "angle")
-    _raise_first(b, beta_check(Rejections(1), join_path(path, "beta"), beta))
+    beta_check(b, join_path(path, "beta"), beta)
     alpha = b.number(c.get("alpha", 0.0), join_path(path, "alpha"), "angle")
-    return r, alpha, min(max(beta, 0.0), math.pi)
+    return r, alpha, _number(np.clip(beta, 0.0, math.pi))
 
 
 def _check_not_collinear(b, fingers: list[SpringFinger], path: str) -> None:
-    r = np.array([[f.r for f in fingers]])
-    alpha = np.array([[f.alpha for f in fingers]])
-    _raise_first(b, collinear_check(Rejections(1), path, r, alpha))
+    r, alpha = stack_last([f.r for f in fingers]), stack_last([f.alpha for f in fingers])
+    if r.ndim > 1 or alpha.ndim > 1:  # swept contacts: judged on the points the earlier checks accept
+        collinear_check(b, path, r, alpha, where=b.valid)
+    else:
+        collinear_check(b, path, r, alpha)
 
 
 # --- the section's checks on stacks (the builder is a stack of one; sweeps use them as masks) ---
@@ -281,7 +286,7 @@ def _check_not_collinear(b, fingers: list[SpringFinger], path: str) -> None:
 BETA_SLACK = 1e-12
 
 
-def mass_check(rej: Rejections, mass) -> Rejections:
+def mass_check(rej, mass):
     """The object's mass (kg) must be > 0: M = r_g m g normalises the Hessian."""
     m = np.atleast_1d(np.asarray(mass, float))
     rej.check(m > 0, "object.mass", lambda i: f"must be > 0 for the gravity-spring model (M = r_g m g normalises "
@@ -289,7 +294,7 @@ def mass_check(rej: Rejections, mass) -> Rejections:
     return rej
 
 
-def beta_check(rej: Rejections, path: str, beta) -> Rejections:
+def beta_check(rej, path: str, beta):
     """0 ≤ β_g ≤ π (rad) within BETA_SLACK: the polar angle from the upward vertical."""
     v = np.atleast_1d(np.asarray(beta, float))
     rej.check((v >= -BETA_SLACK) & (v <= math.pi + BETA_SLACK), path,
@@ -298,10 +303,10 @@ def beta_check(rej: Rejections, path: str, beta) -> Rejections:
     return rej
 
 
-def collinear_check(rej: Rejections, path: str, r, alpha, where=None) -> Rejections:
+def collinear_check(rej, path: str, r, alpha, where=None):
     """The n ≥ 3 contacts (polar r (P, n) m, α (P, n) rad) must not lie on one line: the vertical
     forces could not balance a moment about it. ``where``: the points to judge (default all)."""
-    r, alpha = np.atleast_2d(r), np.atleast_2d(alpha)
+    r, alpha = np.broadcast_arrays(np.atleast_2d(r), np.atleast_2d(alpha))
     sel = np.arange(r.shape[0]) if where is None else np.flatnonzero(where)
     ok = np.ones(r.shape[0], dtype=bool)
     if sel.size:
@@ -313,11 +318,12 @@ def collinear_check(rej: Rejections, path: str, r, alpha, where=None) -> Rejecti
     return rej
 
 
-def _raise_first(b, rej: Rejections) -> None:
-    if rej.first():
-        raise b.error(rej.first()[1], rej.first()[0])
+def rz(alpha) -> np.ndarray:
+    """R_z(α): the spring frame g_i in Σ_P, (..., 3, 3) for α (...,) rad.
 
-
-def _rz(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    >>> np.round(rz(np.pi / 2), 12).tolist()
+    [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+    """
+    c, s = np.cos(alpha), np.sin(alpha)
+    zero, one = np.zeros_like(c), np.ones_like(c)
+    return np.stack([np.stack([c, -s, zero], -1), np.stack([s, c, zero], -1), np.stack([zero, zero, one], -1)], -2)

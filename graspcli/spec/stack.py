@@ -25,13 +25,13 @@ import numpy as np
 
 from graspcli.errors import SpecError
 from graspcli.spec.build import Builder
-from graspcli.spec.checks import Message, Rejections, bound_message
+from graspcli.spec.checks import Message, NotStackable, Rejections, bound_message
+from graspcli.spec.leaves import full, stack_last
 from graspcli.spec.load import Document
 from graspcli.spec.model import GraspSpec
 
 
-class NotStackable(Exception):
-    """The swept fields cannot be built as one stack; evaluate the sweep point by point."""
+__all__ = ["NotStackable", "StackBuilder", "StackedSpec", "build_stack", "full", "stack_last"]
 
 
 @dataclass(frozen=True)
@@ -60,6 +60,10 @@ class StackBuilder(Builder):
         self.rejections = Rejections(self.size)
         self.read: set[str] = set()
 
+    @property
+    def valid(self) -> np.ndarray:
+        return self.rejections.valid
+
     def check(self, ok, path: str, message: Message) -> None:
         ok = np.asarray(ok, bool)
         if ok.size == 1 and not isinstance(message, str):  # one value for every point: one message
@@ -70,8 +74,9 @@ class StackBuilder(Builder):
                ge: float | None = None):
         if path not in self.overrides:
             return super().number(value, path, kind, gt=gt, ge=ge)
-        if self.section is not None and not getattr(self.section, "STACKABLE", False):
-            raise NotStackable(f"{path}: its section is built one spec at a time")
+        if path.startswith("analyses.") or (self.section is not None and not getattr(self.section, "STACKABLE", False)):
+            # an analyzer's options are one set per stack; a section not stackable reads numbers one by one
+            raise NotStackable(f"{path}: built one spec at a time")
         self.read.add(path)
         v = self.overrides[path]
         self.check(np.isfinite(v), path, lambda i: f"expected a finite number, got {float(v[i])!r}")
@@ -83,7 +88,7 @@ class StackBuilder(Builder):
 
     def vector(self, values: list, path: str, kind: str | None = None) -> np.ndarray:
         """(n,) as one spec gives it, or (P, n) when an entry is swept."""
-        return _stack_last([self.number(v, f"{path}[{i}]", kind) for i, v in enumerate(values)], self.size)
+        return stack_last([self.number(v, f"{path}[{i}]", kind) for i, v in enumerate(values)])
 
     def matrix(self, rows: list, path: str, kind: str | None = None) -> np.ndarray:
         """(n, m), or (P, n, m) when an entry is swept."""
@@ -104,12 +109,6 @@ class StackBuilder(Builder):
         return super().transform(steps, path)
 
 
-def _stack_last(items: list, size: int) -> np.ndarray:
-    if all(np.ndim(v) == 0 for v in items):
-        return np.array(items, dtype=float)
-    return np.stack([np.broadcast_to(v, (size,)) for v in items], axis=-1)
-
-
 def build_stack(spec: GraspSpec, overrides: dict[str, np.ndarray]) -> StackedSpec:
     """``spec`` rebuilt with the fields ``overrides`` maps (field path → (P,) values, SI) swept.
 
@@ -126,12 +125,3 @@ def build_stack(spec: GraspSpec, overrides: dict[str, np.ndarray]) -> StackedSpe
     if unread:
         raise NotStackable(f"{sorted(unread)[0]}: not read as a number by its section's builder")
     return StackedSpec(spec=stacked, rejections=builder.rejections, size=builder.size)
-
-
-def full(leaf, size: int, shape: tuple = ()) -> np.ndarray:
-    """A model leaf as (P, *shape): a stacked leaf as it is, an unstacked one repeated (a view).
-
-    >>> full(2.0, 3).tolist(), full(np.array([[1.0], [2.0]]), 2, (1,)).tolist()
-    ([2.0, 2.0, 2.0], [[1.0], [2.0]])
-    """
-    return np.broadcast_to(np.asarray(leaf, float), (size,) + tuple(shape))

@@ -21,6 +21,7 @@ from graspcli.spec import load_spec
 from graspcli.spec.build import spec_from_document
 from graspcli.spec.expr import parse_quantity
 from graspcli.spec.load import parse_yaml
+from graspcli.spec.stack import build_stack
 from conftest import SPECS
 
 NAME = "gravity-spring"
@@ -248,7 +249,8 @@ def test_solved_delta_z_at_each_point_is_the_analyzers_and_balances_the_grasp():
                  "gravity_spring.fingers[0].force[1]": rng.uniform(-1e-9, 1e-9, n),
                  "object.mass": rng.uniform(0.1, 20, n)}
     doc = parse_yaml(spec.text, spec.source)
-    sg = gs.swept_grasp(spec.sections[gs.SECTION], doc.data, overrides)
+    stack = build_stack(spec, overrides)
+    sg = gs.stacked_grasp([stack.spec.sections[gs.SECTION]], stack.size, stack.rejections.text())
     assert np.all(sg.valid)
     delta = gs.swept_delta(sg, True)
     # independent of the kernel: the vertical forces balance the weight and its tilting moments
@@ -294,8 +296,10 @@ def test_invalid_points_are_marked_by_the_hook_itself_not_raised():
     figs = gs.sweep(spec, dict(spec.analyses[NAME]), {"gravity_spring.fingers[1].stiffness[0]":
                                                       np.array([-5.0, 0.0, 600.0, np.inf])})
     assert list(figs.verdict) == ["invalid", "invalid", "stable", "invalid"]
-    assert list(figs.messages) == ["gravity_spring.fingers[1].stiffness[0]: must be > 0"] * 2 + [
-        "", "gravity_spring.fingers[1].stiffness[0]: expected a finite number"]
+    # in the builder's words, as analyze says them for a spec with that value
+    assert list(figs.messages) == ["gravity_spring.fingers[1].stiffness[0]: must be > 0, got -5",
+                                   "gravity_spring.fingers[1].stiffness[0]: must be > 0, got 0", "",
+                                   "gravity_spring.fingers[1].stiffness[0]: expected a finite number, got inf"]
     assert list(figs.stable) == [False, False, True, False]
     assert np.isnan(figs.margin[[0, 1, 3]]).all() and figs.margin[2] > 0
     assert np.isnan(figs.eigenvalues[[0, 1, 3]]).all() and np.isfinite(figs.eigenvalues[2]).all()
@@ -305,7 +309,7 @@ def test_invalid_points_are_marked_by_the_hook_itself_not_raised():
 
 
 @pytest.mark.parametrize("spec_name, path", [
-    (ALWAYS, "gravity[2]"),  # g: not stacked
+    (CONE, "analyses.gravity-spring.sweep_points"),  # an option: not read as a number by the builder
     (ALWAYS, "gravity_spring.cog.r"),  # the COG is given as a point
     (ALWAYS, "gravity_spring.fingers[0].contact.r"),  # the contact is given as a point
     (CONE, "gravity_spring.fingers[0].contact.point[0]"),  # the contact is given as (r, alpha)
@@ -318,12 +322,23 @@ def test_unsupported_fields_return_none(spec_name, path):
     assert gs.sweep(spec, dict(spec.analyses.get(NAME, {})), {path: np.array([1.0, 2.0])}) is None
 
 
-def test_an_unsupported_field_falls_back_to_point_by_point():
+def test_swept_gravity_is_built_by_the_section_once_and_matches_point_by_point(monkeypatch):
     spec = _allowing_unbalanced(ALWAYS)
-    axes = _axes(spec, {"gravity[2]": [-9.81, -1.0, 0.0]})
+    hooked, single, _ = _both(spec, {"gravity[2]": [-9.81, -1.0, 0.0], "gravity[0]": [0.0, 1.0]}, monkeypatch)
+    _assert_same(hooked, single)
+    assert list(hooked.verdict) == ["stable", "invalid", "not an equilibrium", "invalid", "invalid", "invalid"]
+    assert hooked.messages[1].startswith("gravity: expected [0, 0, -g] with g > 0") and "got [1.0, 0.0, -9.81]" in \
+        hooked.messages[1]
+
+
+def test_a_swept_option_falls_back_to_point_by_point():
+    path = SPECS / f"{CONE}.yaml"
+    spec = load_spec(str(path), text=path.read_text().replace("sweep_points: 181",
+                                                              "sweep_points: 181\n    equilibrium_rtol: 1e-6"))
+    axes = _axes(spec, {"analyses.gravity-spring.equilibrium_rtol": [1e-6, 1e-3]})
     figs, vectorized = sw.evaluate(spec, parse_yaml(spec.text, spec.source), NAME, axes, _grid(axes))
     assert not vectorized
-    assert list(figs.verdict) == ["stable", "not an equilibrium", "invalid"]
+    assert list(figs.verdict) == ["stable", "stable"]
 
 
 def test_batched_verdicts_equal_the_per_point_ones_on_random_grasps():
