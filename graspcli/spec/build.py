@@ -222,7 +222,9 @@ class Builder:
             if not available(section, models):
                 raise self.error(f"the {name} analyzer needs a " + " or ".join(
                     repr(k) for k in getattr(section, "ANALYZER_SECTIONS", (section.KEY,))) + " section", path)
+            self.section = section
             out[name] = section.build_options(self, name, dict(opts or {}), path)
+            self.section = None
         if not out:
             raise self.error("names no analyzer (expected one or more of: " + ", ".join(owner) + ")", "analyses")
         return out

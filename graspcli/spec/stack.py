@@ -9,7 +9,8 @@ with that value. What comes out is the section models with a leading stack axis 
 that depend on a swept field (and no axis on the others: use :func:`full` to broadcast).
 
 The common part (``object``, ``gravity``) is always built stacked. A section opts in with
-``STACKABLE = True`` once its builder states every value-dependent check
+``STACKABLE = True`` (and ``STACKABLE_OPTIONS = True`` for its analyzers' numeric options, when
+their hooks read the options of the stacked spec) once its builder states every value-dependent check
 with ``b.check`` and computes with numpy on values that may be arrays. A swept field that a
 section not stackable reads, that no ``number`` reads (a field the builder reads otherwise) or
 that feeds a construction the stacked build cannot express raises :class:`NotStackable`: the
@@ -18,6 +19,7 @@ sweep is then evaluated point by point, which is always right, only slower.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,6 +31,7 @@ from graspcli.spec.checks import Message, NotStackable, Rejections, bound_messag
 from graspcli.spec.leaves import full, stack_last
 from graspcli.spec.load import Document
 from graspcli.spec.model import GraspSpec
+from graspcli.spec.paths import parse_path
 
 
 __all__ = ["NotStackable", "StackBuilder", "StackedSpec", "build_stack", "full", "stack_last"]
@@ -74,8 +77,10 @@ class StackBuilder(Builder):
                ge: float | None = None):
         if path not in self.overrides:
             return super().number(value, path, kind, gt=gt, ge=ge)
-        if path.startswith("analyses.") or (self.section is not None and not getattr(self.section, "STACKABLE", False)):
-            # an analyzer's options are one set per stack; a section not stackable reads numbers one by one
+        if not getattr(self.section, "STACKABLE_OPTIONS" if path.startswith("analyses.") else "STACKABLE",
+                       self.section is None):
+            # a section not stackable reads numbers one by one; options are one set per stack unless the
+            # section's analyzers take them stacked (their hooks then read the stacked spec's options)
             raise NotStackable(f"{path}: built one spec at a time")
         self.read.add(path)
         v = self.overrides[path]
@@ -109,12 +114,41 @@ class StackBuilder(Builder):
         return super().transform(steps, path)
 
 
+def _with_leaves(data, overrides: dict) -> dict:
+    """``data`` with the swept leaves it lacks created (as the sweep's point-by-point path creates
+    them: a contact's own μ where the spec leaves it to the default); their values are read from
+    ``overrides``, so the placeholder is the first point's."""
+    missing = []
+    for path in overrides:
+        node = data
+        for part in parse_path(path):
+            try:
+                node = node[part]
+            except (KeyError, IndexError, TypeError):
+                missing.append(path)
+                break
+    if not missing:
+        return data
+    data = copy.deepcopy(data)
+    for path in missing:
+        *parents, leaf = parse_path(path)
+        node = data
+        try:
+            for part in parents:
+                node = node[part]
+            node[leaf] = float(overrides[path][0])
+        except (KeyError, IndexError, TypeError):
+            raise NotStackable(f"{path}: no such field to sweep") from None
+    return data
+
+
 def build_stack(spec: GraspSpec, overrides: dict[str, np.ndarray]) -> StackedSpec:
     """``spec`` rebuilt with the fields ``overrides`` maps (field path → (P,) values, SI) swept.
 
     Raises :class:`NotStackable` when the stacked build cannot take these fields.
     """
-    builder = StackBuilder(Document(data=spec.data, positions=dict(spec.positions)), spec.source, overrides)
+    builder = StackBuilder(Document(data=_with_leaves(spec.data, overrides), positions=dict(spec.positions)),
+                           spec.source, overrides)
     try:
         stacked = builder.spec(spec.text)
     except SpecError as exc:  # a check that is not stated on stacks: each point is built on its own

@@ -25,7 +25,7 @@ ALWAYS = "gravity_spring_always_stable.yaml"  # contacts and COG as points, disp
 
 
 def _spec(name: str, text: str | None = None):
-    return load_spec(name, text if text is not None else (SPECS / name).read_text())
+    return load_spec(str(SPECS / name), text if text is not None else (SPECS / name).read_text())
 
 
 def _point_spec(spec, overrides: dict, i: int):
@@ -119,10 +119,10 @@ def test_each_point_s_rejection_is_what_the_builder_raises_for_that_point_s_spec
 
 
 @pytest.mark.parametrize("name, path, why", [
-    (CONE, "gravity_spring.fingers[0].contact.point[0]", "not read"),  # the contact is given as (r, alpha)
-    (ALWAYS, "gravity_spring.cog.r", "not read"),  # the COG is given as a point
-    (CONE, "gravity_spring.fingers[0].force[2]", "not read"),  # a 2-item force
-    ("closure_three_finger_frictional.yaml", "contacts.mu", "one spec at a time"),  # a section not stackable
+    (CONE, "gravity_spring.fingers[0].contact.point[0]", "no such field"),  # the contact is given as (r, alpha)
+    (ALWAYS, "gravity_spring.cog.r", "or as point, not both"),  # a COG given as a point, and r created
+    (CONE, "gravity_spring.fingers[0].force[2]", "no such field"),  # a 2-item force
+    ("closure_urdf_three_finger_cylinder.yaml", "hand.joint_values.a_j2", "one spec at a time"),  # the URDF hand
 ])
 def test_fields_the_stacked_build_cannot_take_raise_not_stackable(name, path, why):
     with pytest.raises(NotStackable, match=why):
