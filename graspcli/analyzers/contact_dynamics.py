@@ -17,7 +17,8 @@ exactly by restricting A to the invariant complement of the left-invariant subsp
 Conventions and units: docs/contact-dynamics.md. Kernels below are pure numpy on stacks with a
 leading batch shape ``(...)``. One stacked core, :func:`evaluate`, judges the grasp at P points:
 ``analyze`` is ``analyze_stack`` of one spec, ``analyze_stack`` takes P specs, and the ``sweep``
-hook stacks a grid's points (:class:`_SweptSection`) and reads its verdicts.
+hook takes the section's model built once on a grid's points (the section builder on swept
+(P,) leaves); both reach it through one stacker, :func:`stacked_grasp`.
 """
 
 from __future__ import annotations
@@ -26,12 +27,12 @@ import itertools
 
 import numpy as np
 
-from graspcli.analyzers import each_alone, outcomes, stack_of_one
+from graspcli.analyzers import each_alone, outcomes, stack_of_one, stacked_sweep
 from graspcli.analyzers import tolerance as tol
 from graspcli.figures import SweepFigures
-from graspcli.spec.paths import parse_path
 from graspcli.results import Group
 from graspcli.spec.checks import Rejections
+from graspcli.spec.stack import NotStackable, full
 from graspcli.verdict import Verdict, signed_margin
 
 NAME = "contact-dynamics"
@@ -597,26 +598,32 @@ def add_special_class(root: Group, sc: dict, remaining: np.ndarray, opts: dict) 
 
 # --- the stacked core, and the sweep hook ----------------------------------------------------
 #
-# ``graspcli sweep`` over the section's physical leaves — curvatures (every form, the ellipsoid
-# form with its on-surface checks), forces, rolling resistances, the inertia (every form, masses
-# included) and the centre of mass — stacks all points (_SweptSection: the builder's checks as
-# masks, "invalid") and hands them to evaluate, analyze's core; the contact geometry (positions,
-# normals, tangents) fixes the frames, R0 and the structural zeros, and a sweep over it (or over
-# anything outside the section) is evaluated point by point. Each point gets what the per-point
-# path gives: the analyzer's SpecErrors "invalid", its NumericalErrors "failed", each with a message.
+# ``graspcli sweep`` rebuilds the spec once with the swept fields as (P,) arrays — the section's
+# own builder (graspcli.spec.stack.build_stack), whose checks give each point's rejection with
+# analyze's field path and words — and hands that stacked model to evaluate, analyze's core,
+# through stacked_grasp, the stacker of a batch of specs. The builder vectorizes the section's
+# physical leaves (curvatures of every form, forces, rolling resistances, the inertia of every
+# form with its masses, object.mass and object.inertia included, the centre of mass); the
+# contact geometry (positions, normals, tangents: the frames, R0 and the structural zeros), a
+# shape's surface and the analyzer's options are evaluated point by point. Each point gets what
+# the per-point path gives: the analyzer's SpecErrors "invalid", its NumericalErrors "failed",
+# each with a message.
 
 SWEEP_MARGIN = {"margin_name": MARGIN_NAME, "margin_units": "1/s", "eigen_units": "1/s"}
 
 
-def sweep(spec, options: dict, overrides: dict):
-    """SweepFigures of the analyzer at every point of ``overrides`` (field path → (P,) values),
-    or None when a path is not one of the leaves listed above."""
-
-    with np.errstate(all="ignore"):  # invalid points compute garbage that is masked out below
-        grasp = batched_grasp(spec, overrides)
-        if grasp is None:
-            return None
-        ev = evaluate(grasp, {**DEFAULTS, **options})
+def _stack_figures(stack, options: dict) -> SweepFigures:
+    """SweepFigures of the analyzer at the P points of ``stack`` (the spec rebuilt with its swept
+    fields as (P,) arrays, :class:`graspcli.spec.stack.StackedSpec`): verdict, margin −max Re λ
+    (1/s), the 8 eigenvalues of A (1/s) and why a point is invalid or failed."""
+    if any(np.ndim(v) for v in stack.spec.analyses.get(NAME, {}).values()):
+        raise NotStackable(f"analyses.{NAME}: a swept option is evaluated point by point")
+    messages = stack.rejections.text().astype(object)
+    if not stack.valid.any():  # nothing to evaluate: every point is the builder's "invalid"
+        return SweepFigures(verdict=np.full(stack.size, "invalid"), stable=np.zeros(stack.size, bool),
+                            margin=np.full(stack.size, np.nan), eigenvalues=np.full((stack.size, 8), np.nan, complex),
+                            messages=messages.astype(str), **SWEEP_MARGIN)
+    ev = evaluate(stacked_grasp([stack.spec.sections[SECTION]], [stack.size], messages), {**DEFAULTS, **options})
     verdict = ev.verdict.astype(str)
     stable = verdict == "stable"
     return SweepFigures(verdict=verdict, stable=stable, margin=np.where(ev.decided, signed_margin(-ev.max_re, stable),
@@ -624,11 +631,56 @@ def sweep(spec, options: dict, overrides: dict):
                         eigenvalues=ev.eigenvalues, messages=ev.messages().astype(str), **SWEEP_MARGIN)
 
 
+_stacked_hook = stacked_sweep(_stack_figures)
+
+
+def sweep(spec, options: dict, overrides: dict):
+    """SweepFigures of the analyzer at every point of ``overrides`` (field path → (P,) values,
+    SI), or None when the swept fields are evaluated point by point (see above)."""
+    spec = _with_swept_fields(spec, overrides)
+    return None if spec is None else _stacked_hook(spec, options, overrides)
+
+
+def _with_swept_fields(spec, overrides: dict):
+    """``spec`` with every swept field present in its data: the point-by-point path sets a field
+    the spec leaves out (a contact's own rolling resistance, an ellipsoid's centre, a solid's
+    mass), and the stacked build reads the fields the data holds. None: a field whose parent is
+    missing (the point-by-point path says why)."""
+    import copy
+    import dataclasses
+
+    from graspcli.spec.paths import parse_path
+
+    def has(data, path: str) -> bool:
+        node = data
+        for part in parse_path(path):
+            try:
+                node = node[part]
+            except (KeyError, IndexError, TypeError):
+                return False
+        return True
+
+    missing = [path for path in overrides if not has(spec.data, path)]
+    if not missing:
+        return spec
+    data = copy.deepcopy(spec.data)
+    for path in missing:
+        *parents, last = parse_path(path)
+        node = data
+        try:
+            for part in parents:
+                node = node[part]
+            node[last] = 0.0  # a placeholder: the stacked build reads the swept values
+        except (KeyError, IndexError, TypeError):
+            return None
+    return dataclasses.replace(spec, data=data)
+
+
 class BatchedGrasp:
     """The grasp at P points (SI units, as in
     :class:`graspcli.spec.contact_dynamics.ContactDynamicsGrasp`) and why a point is invalid
     input ("" where it is valid). The geometry is one for all points (leading axis 1, a sweep)
-    or one per point (P specs). Invalid points carry the spec's own values, so that every
+    or one per point (P specs). Invalid points carry a valid point's values, so that every
     kernel stays defined on the whole stack."""
 
     def __init__(self, frames, positions, K_object, K_finger, force, rolling_resistance, center_of_mass,
@@ -644,28 +696,37 @@ class BatchedGrasp:
         self.messages = messages  # (P,) object: the first check a point fails, "" if none
 
 
-def stacked_grasp(grasps) -> BatchedGrasp:
-    """The built models of P specs as one stack, each with its own geometry (every point valid)."""
-    contacts = lambda attr: np.array([[getattr(c, attr) for c in g.contacts] for g in grasps], float)  # noqa: E731
-    return BatchedGrasp(contacts("frame"), contacts("position"), contacts("K_object"), contacts("K_finger"),
-                        contacts("force"), contacts("rolling_resistance"),
-                        np.array([g.center_of_mass for g in grasps], float), np.array([g.inertia for g in grasps], float),
-                        np.full(len(grasps), "", dtype=object))
+def stacked_grasp(grasps, sizes=None, messages=None) -> BatchedGrasp:
+    """Built models of the section as one stack of P = Σ sizes points: P specs' models of one
+    point each (analyze_stack), or models whose leaves carry a leading axis of their size where
+    a swept field moves them (a sweep: one model, :func:`graspcli.spec.stack.build_stack`); a
+    leaf without that axis holds for each of its model's points. The geometry of a single model
+    that no swept field moves stays one for every point (leading axis 1). ``messages`` (P,) says
+    why a point is invalid ("" where valid, the default); an invalid point takes the first valid
+    point's leaves (there must be one), so that every kernel stays defined on the whole stack."""
+    sizes = [1] * len(grasps) if sizes is None else list(sizes)
+    P = sum(sizes)
+    n_contacts = len(grasps[0].contacts)
 
+    def points(values: list, shape: tuple, geometry: bool = False) -> np.ndarray:
+        if all(np.ndim(v) == len(shape) for v in values) and (len(values) == P or geometry and len(values) == 1):
+            return np.array(values, float)  # one value per point (P specs), or one geometry for all
+        return np.concatenate([full(v, n, shape) for v, n in zip(values, sizes)])
 
-def batched_grasp(spec, overrides: dict) -> BatchedGrasp | None:
-    """The section's model with the overridden leaves as (P,) arrays, checked point by point as
-    the section's builder checks them; None if a path is not a leaf that can be swept."""
+    def contacts(attr: str, shape: tuple, geometry: bool = False) -> np.ndarray:
+        return np.stack([points([getattr(g.contacts[j], attr) for g in grasps], shape, geometry)
+                         for j in range(n_contacts)], 1)
 
-    leaves = {}
-    for path, values in overrides.items():
-        parts = parse_path(path)
-        if parts[0] != SECTION:
-            return None
-        leaves[tuple(parts[1:])] = np.asarray(values, dtype=float)
-    if not leaves:
-        return None
-    return _SweptSection(spec, leaves).grasp()
+    leaves = [contacts("frame", (3, 3), True), contacts("position", (3,), True), contacts("K_object", (2, 2)),
+              contacts("K_finger", (2, 2)), contacts("force", (3,)), contacts("rolling_resistance", ()),
+              points([g.center_of_mass for g in grasps], (3,)), points([g.inertia for g in grasps], (3, 3))]
+    messages = np.full(P, "", dtype=object) if messages is None else messages
+    bad = messages != ""
+    if bad.any():
+        first = int(np.flatnonzero(~bad)[0])
+        leaves = [np.where(bad.reshape((P,) + (1,) * (v.ndim - 1)), v[first], v) if len(v) == P else v
+                  for v in leaves]
+    return BatchedGrasp(*leaves, messages)
 
 
 def _eigenvalues_rows(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -792,172 +853,3 @@ def evaluate(g: BatchedGrasp, opts: dict) -> Evaluation:
                       R0=R0, p0=p0, R22=R22, M=M, M11=M11, M22=M22, A=A, equilibrium=equilibrium, k=k, parts=parts,
                       invariance=invariance, eigenvalues=eigenvalues,
                       tolerance=tolerance, max_re=max_re)
-
-
-def _field_path(parts: tuple) -> str:
-    return SECTION + "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in parts)
-
-
-class _SweptSection:
-    """The raw section data of a spec with some leaves replaced by (P,) arrays, turned into a
-    :class:`BatchedGrasp` with the checks of :mod:`graspcli.spec.contact_dynamics`, in its
-    builder's order: the same field paths and messages at every point."""
-
-    def __init__(self, spec, leaves: dict):
-        from graspcli.spec.build import Builder
-        from graspcli.spec.load import parse_yaml
-
-        doc = parse_yaml(spec.text, spec.source)
-        self.builder = Builder(doc, spec.source)  # evaluates the raw values that are not swept
-        self.raw = doc.data[SECTION]
-        self.model = spec.sections[SECTION]
-        self.body = spec.object
-        self.leaves = leaves
-        self.used: set = set()
-        self.n = len(next(iter(leaves.values())))
-        self.rej = Rejections(self.n)
-
-    # -- leaves ---------------------------------------------------------------------------
-
-    def touched(self, *prefixes: tuple) -> bool:
-        return any(key[:len(p)] == p for key in self.leaves for p in prefixes)
-
-    def value(self, parts: tuple, kind: str | None = None, default: float | None = None) -> np.ndarray:
-        """(P,) values of the leaf at ``parts`` (below the section): swept, else as given, else
-        ``default``. A swept value that is not finite makes its point invalid."""
-        if parts in self.leaves:
-            self.used.add(parts)
-            v = self.leaves[parts]
-            finite = np.isfinite(v)
-            self.rej.check(finite, _field_path(parts), lambda i: f"expected a finite number, got {float(v[i])!r}")
-            return np.where(finite, v, 1.0)
-        node = self.raw
-        try:
-            for part in parts:
-                node = node[part]
-        except (KeyError, IndexError, TypeError):
-            return np.full(self.n, float(default))
-        return np.full(self.n, self.builder.number(node, _field_path(parts), kind))
-
-    def values(self, parts: tuple, k: int, kind: str | None = None, default: float | None = None) -> np.ndarray:
-        """(P, k) values of the vector leaf at ``parts``."""
-        return np.stack([self.value(parts + (j,), kind, default) for j in range(k)], -1)
-
-    def fit(self, values: np.ndarray, model) -> np.ndarray:
-        """``values`` at the points valid so far, the spec's own value elsewhere, so that every
-        kernel stays defined on the whole stack."""
-        ok = self.rej.valid
-        return np.where(ok.reshape(ok.shape + (1,) * (np.ndim(values) - 1)), values, model)
-
-    # -- the grasp, in the builder's order ------------------------------------------------
-
-    def grasp(self) -> BatchedGrasp | None:
-        from graspcli.spec import contact_dynamics as sec
-
-        m = self.model
-        n = self.n
-        inertia = self.inertia()
-        com = (self.values(("center_of_mass",), 3, "length") if self.touched(("center_of_mass",))
-               else np.broadcast_to(m.center_of_mass, (n, 3)))
-        K_o, K_f, F, kappa = [], [], [], []
-        for i, c in enumerate(m.contacts):
-            Ko = self.curvature(i, "object_curvature", c.K_object)
-            Kf = self.curvature(i, "finger_curvature", c.K_finger)
-            if self.touched(("contacts", i)):
-                sec.relative_curvature_check(self.rej, _field_path(("contacts", i, "finger_curvature")),
-                                             self.fit(Ko + Kf, c.K_r))
-            K_o.append(Ko)
-            K_f.append(Kf)
-            F.append(self.force(i, c.force))
-            kappa.append(self.rolling_resistance(i, c.rolling_resistance))
-        if inertia is None or self.used != set(self.leaves):
-            return None
-        C = np.stack([c.frame for c in m.contacts])[None]  # one geometry for every point
-        pos = np.stack([c.position for c in m.contacts])[None]
-        fit = lambda v, attr: self.fit(np.stack(v, 1), np.stack([getattr(c, attr) for c in m.contacts]))  # noqa: E731
-        return BatchedGrasp(C, pos, fit(K_o, "K_object"), fit(K_f, "K_finger"), fit(F, "force"),
-                            fit(kappa, "rolling_resistance"), self.fit(com, m.center_of_mass),
-                            self.fit(inertia, m.inertia), self.rej.text().astype(object))
-
-    def curvature(self, i: int, which: str, model: np.ndarray) -> np.ndarray:
-        """(P, 2, 2) curvature of contact i's object or finger surface, 1/m."""
-        from graspcli.spec import contact_dynamics as sec
-
-        key = ("contacts", i, which)
-        spec = self.raw["contacts"][i].get(which)  # absent: the object's from the section's shape
-        if not self.touched(key) or spec is None or isinstance(spec, str):
-            return np.broadcast_to(model, (self.n, 2, 2))
-        form = next(f for f in sec.CURVATURE_FORMS if f in spec)
-        v = lambda *p, kind=None, default=None: self.value(key + p, kind, default)  # noqa: E731
-        where = _field_path(key + (form,))
-        if form in ("sphere", "cylinder"):
-            R = v(form, kind="length")
-            sec.radius_check(self.rej, where, R)
-            R = np.where(R != 0, R, 1.0)
-            return (np.eye(2) / R[:, None, None] if form == "sphere"
-                    else sec.principal_curvature_matrix(0.0, 1.0 / R, v("axis", kind="angle", default=0.0)))
-        if form == "principal":
-            return sec.principal_curvature_matrix(v("principal", 0), v("principal", 1),
-                                                  v("direction", kind="angle", default=0.0))
-        if form == "matrix":
-            K = np.stack([self.values(key + ("matrix", a), 2) for a in range(2)], -2)
-            return sec.curvature_symmetry_check(self.rej, where, K)
-        if form == "ellipsoid":
-            c = self.model.contacts[i]
-            axes = self.values(key + ("ellipsoid",), 3, "length")
-            center = self.values(key + ("center",), 3, "length", default=0.0)
-            sec.ellipsoid_checks(self.rej, where, _field_path(key + ("ellipsoid",)),
-                                 _field_path(("contacts", i, "normal")), axes, center, c.position, c.frame[:, 2])
-            axes = np.where(np.all(axes > 0, axis=-1)[:, None], axes, 1.0)
-            return sec.ellipsoid_curvature(axes, center, c.position, c.frame)
-        return np.broadcast_to(model, (self.n, 2, 2))  # {flat: true} has no numeric leaf
-
-    def force(self, i: int, model: np.ndarray) -> np.ndarray:
-        """(P, 3) force of finger i on the object in C_i, N: F_z < 0 (or F_n > 0)."""
-        from graspcli.spec import contact_dynamics as sec
-
-        key = ("contacts", i)
-        c = self.raw["contacts"][i]
-        if not self.touched(key + ("force",), key + ("normal_force",), key + ("tangential_force",)):
-            return np.broadcast_to(model, (self.n, 3))
-        if "force" in c:  # a swept normal_force beside it is invalid everywhere: left unused
-            F = self.values(key + ("force",), 3)
-            sec.push_check(self.rej, _field_path(key), "force", F)
-            return F
-        Fn = self.value(key + ("normal_force",))
-        sec.positive_checks(self.rej, _field_path(key + ("normal_force",)), Fn[:, None], False)
-        Ft = (self.values(key + ("tangential_force",), 2) if "tangential_force" in c else np.zeros((self.n, 2)))
-        return np.concatenate([Ft, -Fn[:, None]], -1)
-
-    def rolling_resistance(self, i: int, model: float) -> np.ndarray:
-        """(P,) κ_f of contact i, m·s: its own, else the section's (the schema bounds it >= 0)."""
-        own = ("contacts", i, "rolling_resistance")
-        shared = ("rolling_resistance",)
-        if shared in self.leaves:
-            self.value(shared)  # the schema bounds it even where no contact uses it
-        key = own if own in self.leaves or "rolling_resistance" in self.raw["contacts"][i] else shared
-        return self.value(key) if key in self.leaves else np.full(self.n, model)
-
-    def inertia(self) -> np.ndarray | None:
-        """(P, 3, 3) inertia about the centre of mass, kg·m², symmetric positive definite."""
-        from graspcli.spec import contact_dynamics as sec
-
-        if not self.touched(("inertia",)):
-            return np.broadcast_to(self.model.inertia, (self.n, 3, 3))
-        spec = self.raw["inertia"]
-        key = ("inertia",)
-        where = _field_path(key)
-        if isinstance(spec, list) and not any(isinstance(r, list) for r in spec):  # the diagonal
-            M = self.values(key, 3)[:, :, None] * np.eye(3)
-        elif isinstance(spec, list):
-            M = np.stack([self.values(key + (a,), 3) for a in range(3)], -2)
-        else:
-            form = next(f for f in ("principal", "ellipsoid", "box") if f in spec)
-            d = self.values(key + (form,), 3, None if form == "principal" else "length")
-            if form != "principal":
-                sec.positive_checks(self.rej, f"{where}.{form}", d)
-                mass = self.value(key + ("mass",), default=self.body.mass)
-                a2 = d ** 2
-                d = mass[:, None] * (a2.sum(-1, keepdims=True) - a2) / (5.0 if form == "ellipsoid" else 12.0)
-            M = d[:, :, None] * np.eye(3)
-        return sec.inertia_checks(self.rej, where, self.fit(M, self.model.inertia))

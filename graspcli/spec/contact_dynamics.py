@@ -11,6 +11,14 @@ the object frame; the contact frame C_i has z_i = the object's outward normal, x
 given tangent, y_i = z_i × x_i; curvatures are 2×2 matrices on (x_i, y_i), each surface
 with its own outward normal (convex > 0); the force is the finger's force on the object in
 C_i.
+
+The builder is also the stacked builder of a sweep (:mod:`graspcli.spec.stack`): every check that
+depends on a value is stated once with ``b.check``, and the curvatures, forces, rolling
+resistances, the inertia and the centre of mass are computed with numpy on values that may
+carry a leading axis of P points (object.mass and object.inertia included, where they enter).
+The contact geometry (position, normal, tangent) and the surface of the section's ``shape``
+(its axes, sides and centre, which give the curvatures at the contacts) are built one spec at a
+time: swept, they raise NotStackable and the sweep goes point by point.
 """
 
 from __future__ import annotations
@@ -24,6 +32,8 @@ from graspcli.spec.fields import ANGLE, LENGTH, matrix, obj, quantity, square_or
 from graspcli.spec.load import join_path
 
 KEY = "contact_dynamics"
+#: The builder takes swept (P,) values (see the module docstring).
+STACKABLE = True
 
 #: |t·n| and the on-surface checks of the ellipsoid shorthand use this relative tolerance.
 GEOMETRY_TOL = 1e-6
@@ -223,11 +233,47 @@ def ellipsoid_curvature(semi_axes, center, position, frame) -> np.ndarray:
     return np.einsum("...ki,...k,...kj->...ij", T, D, T) / g
 
 
-def inertia_of_solid(kind: str, dims, mass: float) -> np.ndarray:
-    """Inertia about the centre, kg·m², of a solid ellipsoid (semi-axes) or box (side lengths)."""
+def inertia_of_solid(kind: str, dims, mass) -> np.ndarray:
+    """Inertia about the centre, kg·m², of a solid ellipsoid (semi-axes, m: I = m/5 diag(b²+c²,
+    a²+c², a²+b²)) or box (side lengths, m: I = m/12 diag(…)) of mass m (kg). Batched: dims
+    (..., 3), mass (...) → (..., 3, 3)."""
     a2 = np.asarray(dims, dtype=float) ** 2
-    s = a2.sum() - a2  # b²+c², a²+c², a²+b²
-    return np.diag(mass * s / (5.0 if kind == "ellipsoid" else 12.0))
+    s = a2.sum(-1, keepdims=True) - a2  # b²+c², a²+c², a²+b²
+    return diagonal(np.asarray(mass, dtype=float)[..., None] * s / (5.0 if kind == "ellipsoid" else 12.0))
+
+
+def diagonal(d) -> np.ndarray:
+    """The diagonal matrix of d (n,), or of each row of d (..., n) (same entries as np.diag)."""
+    d = np.asarray(d, dtype=float)
+    return np.diag(d) if d.ndim == 1 else d[..., :, None] * np.eye(d.shape[-1])
+
+
+def rows(value, core: int) -> np.ndarray:
+    """``value`` with a leading stack axis: a one-spec value (``core`` dimensions) as a stack of
+    one, a stacked one as it is — the shape the section's checks take."""
+    value = np.asarray(value, dtype=float)
+    return value[None] if value.ndim == core else value
+
+
+def one_or_rows(result: np.ndarray, value, core: int) -> np.ndarray:
+    """A check's result back in the shape of its input (no stack axis for a one-spec value)."""
+    return result[0] if np.ndim(value) == core else result
+
+
+def join_last(*parts) -> np.ndarray:
+    """Scalars or (P,) arrays as one vector (n,) or stack of vectors (P, n)."""
+    if all(np.ndim(v) == 0 for v in parts):
+        return np.array(parts, dtype=float)
+    shape = np.broadcast_shapes(*(np.shape(v) for v in parts))
+    return np.stack([np.broadcast_to(v, shape) for v in parts], -1)
+
+
+def one_spec_only(value, core: int, path: str, what: str) -> None:
+    """Raise NotStackable when ``value`` carries a stack axis: ``what`` is built point by point."""
+    if np.ndim(value) > core:
+        from graspcli.spec.stack import NotStackable  # not at import: spec.stack imports the sections
+
+        raise NotStackable(f"{path}: {what} is built one spec at a time")
 
 
 class _Section:
@@ -272,7 +318,7 @@ class _Section:
             raise self.error("missing the object's inertia: give contact_dynamics.inertia or object.inertia "
                              "(3×3, kg·m² about the centre of mass)", path)
         common = np.asarray(common, dtype=float)
-        if common.shape != (3, 3):
+        if common.shape[-2:] != (3, 3):
             raise self.error("the contact-dynamics model needs a 3×3 inertia, but object.inertia is a single "
                              "number (planar); give contact_dynamics.inertia", "object.inertia")
         return self.check_spd(common, "object.inertia"), "object.inertia"
@@ -286,34 +332,25 @@ class _Section:
         if form == "principal":
             if "mass" in spec:
                 raise self.error("'mass' goes with ellipsoid or box, not with principal moments", join_path(path, "mass"))
-            values = [self.number(v, join_path(join_path(path, form), i)) for i, v in enumerate(spec[form])]
-            return np.diag(values)
+            return diagonal(self.b.vector(spec[form], join_path(path, form)))
         dims = self.b.vector(spec[form], join_path(path, form), "length")
-        self.checked(positive_checks, join_path(path, form), dims[None])
+        positive_checks(self.b, join_path(path, form), rows(dims, 1))
         if "mass" in spec:
             mass = self.number(spec["mass"], join_path(path, "mass"), gt=0.0)
-        elif self.body.mass > 0:
+        else:  # object.mass, which a sweep may vary
             mass = self.body.mass
-        else:
-            raise self.error(f"the {form} inertia needs a mass: set {path}.mass or object.mass (kg, > 0)", path)
+            self.b.check(np.asarray(mass) > 0, path,
+                         f"the {form} inertia needs a mass: set {path}.mass or object.mass (kg, > 0)")
         return inertia_of_solid(form, dims, mass)
 
     def check_spd(self, M: np.ndarray, path: str) -> np.ndarray:
-        return self.checked(inertia_checks, path, M[None])[0]
-
-    def checked(self, check, *args):
-        """Run a section check on a stack of one; raise its rejection, else return its value."""
-        rej = Rejections(1)
-        value = check(rej, *args)
-        if rej.first():
-            raise self.error(rej.first()[1], rej.first()[0])
-        return value
+        return one_or_rows(inertia_checks(self.b, path, rows(M, 2)), M, 2)
 
     def center_of_mass(self, data: dict, path: str) -> np.ndarray:
         if "center_of_mass" in data:
             return self.b.vector(data["center_of_mass"], join_path(path, "center_of_mass"), "length")
         com = self.body.com
-        if com is not None and np.asarray(com).shape == (3,):
+        if com is not None and np.shape(com)[-1:] == (3,):  # (3,), or (P, 3) when swept
             return np.asarray(com, dtype=float)
         return np.zeros(3)
 
@@ -321,6 +358,8 @@ class _Section:
 
     def contact(self, c: dict, path: str, section: dict, spath: str, default_name: str) -> DynamicsContact:
         position = self.b.vector(c["position"], join_path(path, "position"), "length")
+        # the geometry fixes the frames, R0 and the structural zeros: a swept one goes point by point
+        one_spec_only(position, 1, join_path(path, "position"), "the contact's position")
         frame = self.frame(c, path)
         if "object_curvature" in c:
             K_o = self.curvature(c["object_curvature"], join_path(path, "object_curvature"), position, frame, True)
@@ -330,7 +369,8 @@ class _Section:
             raise self.error("missing 'object_curvature' (the object's surface at the contact): give it here, or "
                              "the object's shape once as contact_dynamics.shape", path)
         K_f = self.curvature(c["finger_curvature"], join_path(path, "finger_curvature"), position, frame, False)
-        self.checked(relative_curvature_check, join_path(path, "finger_curvature"), (K_o + K_f)[None])
+        K_r = K_o + K_f
+        relative_curvature_check(self.b, join_path(path, "finger_curvature"), rows(K_r, 2))
         force = self.force(c, path)
         if "rolling_resistance" in c:
             kappa = self.number(c["rolling_resistance"], join_path(path, "rolling_resistance"), ge=0.0)
@@ -345,6 +385,8 @@ class _Section:
     def frame(self, c: dict, path: str) -> np.ndarray:
         n = self.b.vector(c["normal"], join_path(path, "normal"))
         t = self.b.vector(c["tangent"], join_path(path, "tangent"))
+        one_spec_only(n, 1, join_path(path, "normal"), "the contact frame")
+        one_spec_only(t, 1, join_path(path, "tangent"), "the contact frame")
         for v, key in ((n, "normal"), (t, "tangent")):
             if not np.linalg.norm(v) > 0:
                 raise self.error("must be a nonzero vector", join_path(path, key))
@@ -375,17 +417,18 @@ class _Section:
             return np.zeros((2, 2))
         if form in ("sphere", "cylinder"):
             R = self.number(spec[form], fpath, "length")
-            self.checked(radius_check, fpath, np.array([R]))
+            radius_check(self.b, fpath, R)
             if form == "sphere":
-                return np.eye(2) / R
+                return np.eye(2) / np.asarray(R)[..., None, None]
             axis = self.number(spec.get("axis", 0.0), join_path(path, "axis"), "angle")
             return principal_curvature_matrix(0.0, 1.0 / R, axis)
         if form == "principal":
             k = self.b.vector(spec[form], fpath)
             direction = self.number(spec.get("direction", 0.0), join_path(path, "direction"), "angle")
-            return principal_curvature_matrix(k[0], k[1], direction)
+            return principal_curvature_matrix(k[..., 0], k[..., 1], direction)
         if form == "matrix":
-            return self.checked(curvature_symmetry_check, fpath, self.b.matrix(spec[form], fpath)[None])[0]
+            K = self.b.matrix(spec[form], fpath)
+            return one_or_rows(curvature_symmetry_check(self.b, fpath, rows(K, 2)), K, 2)
         # ellipsoid
         if not is_object:
             raise self.error("the ellipsoid form describes the object's surface (its axes are in the object "
@@ -393,9 +436,12 @@ class _Section:
         axes = self.b.vector(spec[form], fpath, "length")
         center = (self.b.vector(spec["center"], join_path(path, "center"), "length") if "center" in spec
                   else np.zeros(3))
-        self.checked(ellipsoid_checks, fpath, fpath if contact_path is None else join_path(contact_path, "position"),
-                     join_path(contact_path or path.rsplit(".", 1)[0], "normal"), axes[None], center[None],
-                     position, frame[:, 2])
+        if contact_path is not None:  # the section's shape: its surface is built one spec at a time
+            one_spec_only(axes, 1, fpath, "the object's shape")
+            one_spec_only(center, 1, join_path(path, "center"), "the object's shape")
+        ellipsoid_checks(self.b, fpath, fpath if contact_path is None else join_path(contact_path, "position"),
+                         join_path(contact_path or path.rsplit(".", 1)[0], "normal"), rows(axes, 1),
+                         rows(center, 1), position, frame[:, 2])
         return ellipsoid_curvature(axes, center, position, frame)
 
     def shape_curvature(self, shape: dict, spath: str, position: np.ndarray, frame: np.ndarray,
@@ -406,10 +452,12 @@ class _Section:
             # the checks (position on the surface, normal its normal) name the contact's fields
             return self.curvature(spec, spath, position, frame, True, contact_path=cpath)
         if "box" in shape and "ellipsoid" not in shape:
-            sides = np.array([self.number(v, join_path(join_path(spath, "box"), i), "length", gt=0.0)
-                              for i, v in enumerate(shape["box"])])
+            sides = join_last(*[self.number(v, join_path(join_path(spath, "box"), i), "length", gt=0.0)
+                                for i, v in enumerate(shape["box"])])
             center = (self.b.vector(shape["center"], join_path(spath, "center"), "length") if "center" in shape
                       else np.zeros(3))
+            one_spec_only(sides, 1, join_path(spath, "box"), "the object's shape")
+            one_spec_only(center, 1, join_path(spath, "center"), "the object's shape")
             q = (position - center) / (sides / 2)
             face = int(np.argmax(np.abs(q)))
             normal = np.zeros(3)
@@ -435,22 +483,23 @@ class _Section:
                 raise self.error(f"'tangential_force' goes with normal_force; with '{key}' give all three "
                                  "components", join_path(path, "tangential_force"))
             F = self.b.vector(c[key], join_path(path, key))
-            if key == "force_object":
-                F = self.frame(c, path).T @ F  # object-frame components onto (x_i, y_i, z_i)
-            self.checked(push_check, path, key, F[None])
+            if key == "force_object":  # object-frame components onto (x_i, y_i, z_i): Rᵀ F_o
+                F = self.frame(c, path).T @ F if F.ndim == 1 else F @ self.frame(c, path)
+            push_check(self.b, path, key, rows(F, 1))
             return F
         Fn = self.number(c["normal_force"], join_path(path, "normal_force"))
-        self.checked(positive_checks, join_path(path, "normal_force"), np.array([[Fn]]), False)
+        positive_checks(self.b, join_path(path, "normal_force"), np.asarray(Fn, float).reshape(-1, 1), False)
         Ft = (self.b.vector(c["tangential_force"], join_path(path, "tangential_force"))
               if "tangential_force" in c else np.zeros(2))
-        return np.array([Ft[0], Ft[1], -Fn])
+        return join_last(Ft[..., 0], Ft[..., 1], -np.asarray(Fn))
 
 
-# --- the section's checks on stacks (the builder is a stack of one; the sweep hook uses them) ---
+# --- the section's checks, stated once on stacks ------------------------------------------------
 #
-# Each takes a Rejections of P points and the values at them (leading axis P), records the
-# points that fail with the builder's field path and words (the value included), and returns
-# what the builder goes on with.
+# Each takes ``rej`` — the Builder (one spec: it raises the first failure), a StackBuilder (a
+# sweep: it records each point's first failure) or a Rejections — and the values at P points
+# (leading axis P; 1 for a value no swept field moves), checks them with the builder's field
+# path and words (the value included), and returns what the builder goes on with.
 
 
 def positive_checks(rej: Rejections, path: str, values, indexed: bool = True) -> None:
