@@ -643,9 +643,9 @@ def sweep(spec, options: dict, overrides: dict):
 
 def _with_swept_fields(spec, overrides: dict):
     """``spec`` with every swept field present in its data: the point-by-point path sets a field
-    the spec leaves out (a contact's own rolling resistance, an ellipsoid's centre, a solid's
-    mass), and the stacked build reads the fields the data holds. None: a field whose parent is
-    missing (the point-by-point path says why)."""
+    the spec leaves out (a contact's own rolling resistance, a solid inertia's own mass) in each
+    point's document, and the stacked build reads the fields the data holds. None: a field whose
+    parent is missing (the point-by-point path cannot set it either)."""
     import copy
     import dataclasses
 
@@ -706,20 +706,27 @@ def stacked_grasp(grasps, sizes=None, messages=None) -> BatchedGrasp:
     point's leaves (there must be one), so that every kernel stays defined on the whole stack."""
     sizes = [1] * len(grasps) if sizes is None else list(sizes)
     P = sum(sizes)
-    n_contacts = len(grasps[0].contacts)
 
-    def points(values: list, shape: tuple, geometry: bool = False) -> np.ndarray:
-        if all(np.ndim(v) == len(shape) for v in values) and (len(values) == P or geometry and len(values) == 1):
-            return np.array(values, float)  # one value per point (P specs), or one geometry for all
+    def points(leaf, shape: tuple, per_contact: bool = True, geometry: bool = False) -> np.ndarray:
+        """(P, [contacts,] *shape) of ``leaf(model)`` (a list over the contacts when ``per_contact``)."""
+        values = [leaf(g) for g in grasps]
+        if len(values) == P or geometry and len(values) == 1:  # no model may have a stack axis: try one array
+            try:
+                out = np.array(values, float)
+            except ValueError:  # ragged: a leaf carries a stack axis
+                out = None
+            if out is not None and out.shape[1:] == ((len(values[0]),) if per_contact else ()) + shape:
+                return out  # one value per point (P specs), or one geometry for all the points
+        if per_contact:
+            return np.concatenate([np.stack([full(c, n, shape) for c in v], 1) for v, n in zip(values, sizes)])
         return np.concatenate([full(v, n, shape) for v, n in zip(values, sizes)])
 
     def contacts(attr: str, shape: tuple, geometry: bool = False) -> np.ndarray:
-        return np.stack([points([getattr(g.contacts[j], attr) for g in grasps], shape, geometry)
-                         for j in range(n_contacts)], 1)
+        return points(lambda g: [getattr(c, attr) for c in g.contacts], shape, geometry=geometry)
 
     leaves = [contacts("frame", (3, 3), True), contacts("position", (3,), True), contacts("K_object", (2, 2)),
               contacts("K_finger", (2, 2)), contacts("force", (3,)), contacts("rolling_resistance", ()),
-              points([g.center_of_mass for g in grasps], (3,)), points([g.inertia for g in grasps], (3, 3))]
+              points(lambda g: g.center_of_mass, (3,), False), points(lambda g: g.inertia, (3, 3), False)]
     messages = np.full(P, "", dtype=object) if messages is None else messages
     bad = messages != ""
     if bad.any():
