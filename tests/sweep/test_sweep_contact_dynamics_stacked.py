@@ -127,6 +127,15 @@ def with_object(text: str, **obj) -> str:
     return yaml.safe_dump(data, sort_keys=False)
 
 
+def with_object_frame_forces(text: str) -> str:
+    """Example 6 with each push given in object-frame components (force_object)."""
+    data = yaml.safe_load(text)
+    for contact, sign in zip(data[SECTION]["contacts"], (1.0, -1.0)):
+        del contact["normal_force"]
+        contact["force_object"] = [-4.0 * sign, 0.0, 0.0]
+    return yaml.safe_dump(data, sort_keys=False)
+
+
 NEWLY_STACKED = {
     # fields the common part builds, entering the section's model
     "object.mass in a solid's inertia": (with_object(EXAMPLE6, mass=0.1), "object.mass=-0.1,0,0.05,0.1,0.4",
@@ -138,6 +147,9 @@ NEWLY_STACKED = {
     # the mass of the section's shape enters the inertia only
     "shape mass": (shape_once(EXAMPLE5), "shape.mass=0.05,0.2,1", {"stable"}),
     # fields the spec leaves out: set at every point, as the point-by-point path sets them
+    # turned into the contact frame on the stack (F = Rᵀ F_o); +1 pulls, -5 unbalances
+    "a force in object-frame components": (with_object_frame_forces(EXAMPLE6), "contacts[0].force_object[0]=-4,-5,1",
+                                           {"stable", "invalid"}),
     "a contact's own rolling resistance": (EXAMPLE6, "contacts[0].rolling_resistance=-0.001,0,0.003",
                                            {"stable", "invalid"}),
 }
