@@ -32,7 +32,7 @@ from graspcli.analyzers import tolerance as tol
 from graspcli.figures import SweepFigures
 from graspcli.results import Group
 from graspcli.spec.checks import Rejections
-from graspcli.spec.stack import NotStackable, full
+from graspcli.spec.leaves import full
 from graspcli.verdict import Verdict, signed_margin
 
 NAME = "contact-dynamics"
@@ -616,8 +616,6 @@ def _stack_figures(stack, options: dict) -> SweepFigures:
     """SweepFigures of the analyzer at the P points of ``stack`` (the spec rebuilt with its swept
     fields as (P,) arrays, :class:`graspcli.spec.stack.StackedSpec`): verdict, margin −max Re λ
     (1/s), the 8 eigenvalues of A (1/s) and why a point is invalid or failed."""
-    if any(np.ndim(v) for v in stack.spec.analyses.get(NAME, {}).values()):
-        raise NotStackable(f"analyses.{NAME}: a swept option is evaluated point by point")
     messages = stack.rejections.text().astype(object)
     if not stack.valid.any():  # nothing to evaluate: every point is the builder's "invalid"
         return SweepFigures(verdict=np.full(stack.size, "invalid"), stable=np.zeros(stack.size, bool),
@@ -631,49 +629,9 @@ def _stack_figures(stack, options: dict) -> SweepFigures:
                         eigenvalues=ev.eigenvalues, messages=ev.messages().astype(str), **SWEEP_MARGIN)
 
 
-_stacked_hook = stacked_sweep(_stack_figures)
-
-
-def sweep(spec, options: dict, overrides: dict):
-    """SweepFigures of the analyzer at every point of ``overrides`` (field path → (P,) values,
-    SI), or None when the swept fields are evaluated point by point (see above)."""
-    spec = _with_swept_fields(spec, overrides)
-    return None if spec is None else _stacked_hook(spec, options, overrides)
-
-
-def _with_swept_fields(spec, overrides: dict):
-    """``spec`` with every swept field present in its data: the point-by-point path sets a field
-    the spec leaves out (a contact's own rolling resistance, a solid inertia's own mass) in each
-    point's document, and the stacked build reads the fields the data holds. None: a field whose
-    parent is missing (the point-by-point path cannot set it either)."""
-    import copy
-    import dataclasses
-
-    from graspcli.spec.paths import parse_path
-
-    def has(data, path: str) -> bool:
-        node = data
-        for part in parse_path(path):
-            try:
-                node = node[part]
-            except (KeyError, IndexError, TypeError):
-                return False
-        return True
-
-    missing = [path for path in overrides if not has(spec.data, path)]
-    if not missing:
-        return spec
-    data = copy.deepcopy(spec.data)
-    for path in missing:
-        *parents, last = parse_path(path)
-        node = data
-        try:
-            for part in parents:
-                node = node[part]
-            node[last] = 0.0  # a placeholder: the stacked build reads the swept values
-        except (KeyError, IndexError, TypeError):
-            return None
-    return dataclasses.replace(spec, data=data)
+#: ``graspcli sweep``'s vectorized hook: SweepFigures at every point of the overrides (field path
+#: → (P,) values, SI), or None when the swept fields are evaluated point by point (see above).
+sweep = stacked_sweep(_stack_figures)
 
 
 class BatchedGrasp:
