@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from graspcli.spec.checks import Rejections, bound_message
+from graspcli.spec.checks import NotStackable, Rejections, bound_message
 from graspcli.spec.fields import ANGLE, LENGTH, matrix, obj, quantity, square_or_diagonal, vector
 from graspcli.spec.load import join_path
 
@@ -271,8 +271,6 @@ def join_last(*parts) -> np.ndarray:
 def one_spec_only(value, core: int, path: str, what: str) -> None:
     """Raise NotStackable when ``value`` carries a stack axis: ``what`` is built point by point."""
     if np.ndim(value) > core:
-        from graspcli.spec.stack import NotStackable  # not at import: spec.stack imports the sections
-
         raise NotStackable(f"{path}: {what} is built one spec at a time")
 
 
