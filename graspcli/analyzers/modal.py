@@ -52,8 +52,7 @@ from graspcli.analyzers.modal_kernels import (  # noqa: F401 (re-exported)
 )
 from graspcli.analyzers.modal_models import (  # noqa: F401 (re-exported)
     PLANAR_UNBALANCED, _padded, finger_frames, finger_jacobian, finger_joint_inertia, planar_model, planar_options,
-    spatial_model,
-    stacked_finger_jacobians,
+    spatial_model, stack_systems, stacked_finger_jacobians,
 )
 from graspcli.analyzers.modal_sweep import sweep  # noqa: F401 (the sweep hook)
 from graspcli.spatial import (  # noqa: F401 (re-exported)
@@ -264,7 +263,7 @@ def _solve(systems: list, options: dict) -> list:
     root_rtol = options.get("root_rtol", DEFAULT_ROOT_RTOL)
     B = len(systems)
     planar = systems[0].planar
-    K, C, I = (np.stack([s.data[name] for s in systems]) for name in ("K", "C", "I"))
+    K, C, I = stack_systems([s.data for s in systems])
     n = K.shape[-1]
     lam_K = np.linalg.eigvalsh(equilibrate(K))
     defs = {"K": definiteness_batched(K, eig_rtol, lam_K), "C": definiteness_batched(C, eig_rtol),

@@ -160,6 +160,19 @@ def spatial_model(model, spec, jacobians=None) -> dict:
     return out
 
 
+def stack_systems(datas, sizes=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """K, C, I of several models as (B, n, n) stacks: each model's matrices, ``sizes[i]`` of them
+    (a model built with swept leaves: its matrices (P, n, n), or one (n, n) for every point when
+    no swept leaf enters them), one each when ``sizes`` is None. The stacker of the analyze
+    path's systems (:func:`graspcli.analyzers.modal.analyze_stack`) and of the sweep's."""
+    sizes = [1] * len(datas) if sizes is None else sizes
+    out = []
+    for name in ("K", "C", "I"):
+        parts = [np.broadcast_to(d[name], (size,) + np.shape(d[name])[-2:]) for d, size in zip(datas, sizes)]
+        out.append(np.concatenate(parts))  # a fresh array, as np.stack made it
+    return tuple(out)
+
+
 def _padded(J_blocks, K_blocks) -> tuple[np.ndarray, np.ndarray]:
     """Per-contact Jacobians (k, 3, m) and joint stiffness (..., k, m, m), padded to a common m
     with zero Jacobian columns and unit stiffness (a padded joint then adds no compliance); the

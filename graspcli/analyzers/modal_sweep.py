@@ -1,11 +1,17 @@
 """``graspcli sweep`` of the ``modal`` analyzer: analyze()'s figures at P points as stacked arrays.
 
-The hook varies the leaf values that enter K, C and I — joint and contact stiffness and
-damping, link masses, joint-space inertia, the object's mass and inertia, and (source planar)
-the planar section's curvatures, contact forces and joint gains — with the geometry (W, J, G,
-the planar chains) fixed. The spec builder's checks on those leaves are repeated per point
-("invalid"), a breakdown per point is "failed". Any other field returns None and sweep.py
-evaluates point by point.
+Spatial sources (joints, contacts, series): the spec's own builder builds the swept model once
+with (P,) leaves (:func:`graspcli.spec.stack.build_stack`; the modal section is ``STACKABLE``):
+joint and contact stiffness and damping, link masses, joint-space inertia, the object's mass and
+inertia. Its checks give each point's rejection ("invalid", the builder's words), and K, C, I
+come from the stacked model through the analyze path's model code
+(:func:`~.modal_models.spatial_model`, :func:`~.modal_models.stack_systems`). The geometry (W,
+J, G) is one for every point; a swept field the builder or the model code cannot take stacked
+raises NotStackable and sweep.py evaluates point by point.
+
+Source planar: the planar section's curvatures, contact forces and joint gains through
+:func:`graspcli.analyzers.planar_sweep.batched_inputs`, the modal and planar checks restated per
+point, a breakdown per point "failed". Any other field returns None.
 """
 
 from __future__ import annotations
@@ -18,19 +24,22 @@ import numpy as np
 
 from graspcli import kinematics as kin
 from graspcli.analyzers import planar as pl
+from graspcli.analyzers import stacked_sweep
 from graspcli.analyzers.planar_sweep import batched_inputs
 from graspcli.figures import SweepFigures
 from graspcli.analyzers import planar_result as pr
 from graspcli.errors import NumericalError
 from graspcli.spec import modal as modal_spec
 from graspcli.spec import planar as planar_spec
+from graspcli.spec import sections
 from graspcli.spec.checks import Rejections, bound_message
 from graspcli.spec.load import parse_yaml
+from graspcli.spec.stack import NotStackable
 from graspcli.analyzers.modal_kernels import (
     DEFAULT_EIGEN_RTOL, DEFAULT_ROOT_RTOL, MARGIN_NAME, planar_damping, planar_link_inertia,
     planar_object_inertia, sweep_figures,
 )
-from graspcli.analyzers.modal_models import spatial_model
+from graspcli.analyzers.modal_models import spatial_model, stack_systems
 
 SECTION = "modal"
 
@@ -38,39 +47,83 @@ SECTION = "modal"
 def sweep(spec, options: dict, overrides: dict):
     """Vectorized figures over swept stiffness, damping, mass and inertia leaves (None:
     evaluate point by point). ``overrides`` maps concrete field paths to (P,) values."""
+    if spec.sections[SECTION].source == "planar":
+        return _planar_sweep(spec, options, overrides)
+    return _spatial_sweep(spec, options, overrides)
 
-    model = spec.sections[SECTION]
-    n_points = len(next(iter(overrides.values())))
-    overrides = {path: np.asarray(v, float) for path, v in overrides.items()}
-    if any(path.startswith("object.") for path in overrides) and not set(spec.sections) <= {SECTION, "planar"}:
-        return None  # the object fields are checked by the other sections' builders too
-    build = _planar_sweep_system if model.source == "planar" else _spatial_sweep_system
-    with np.errstate(all="ignore"):  # what invalid points compute is discarded
-        try:
-            system = build(spec, model, overrides, n_points)
-        except NumericalError:  # a breakdown the stacked kernels do not localise to points
-            return None
-        if system is None:
-            return None
-        I, C, K, checks = system
-        invalid = checks.messages != ""
-        failed = ~invalid & (checks.failures != "")
-        got = sweep_figures(I, C, K, ~invalid & ~failed, options.get("eigen_rtol", DEFAULT_EIGEN_RTOL),
-                            options.get("root_rtol", DEFAULT_ROOT_RTOL))
+
+def _spatial_figures(stack, options: dict) -> SweepFigures:
+    """The figures of the spatial sources at the P points of ``stack`` (the spec built with its
+    swept leaves stacked): I, C, K (P, 6, 6) of eqs. (27)–(37) by :func:`spatial_model`, the
+    roots of eq. (49) by :func:`sweep_figures`; the builder's rejections "invalid"."""
+    spec = stack.spec
+    _common_leaves_alone(spec)
+    try:
+        data = spatial_model(spec.sections[SECTION], spec)
+    except NumericalError as exc:  # a breakdown the stacked model code does not localise to points
+        raise NotStackable(str(exc)) from None
+    K, C, I = stack_systems([data], [stack.size])
+    got = _figures(I, C, K, stack.rejections.text(), np.full(stack.size, ""), options)
+    if got is None:
+        raise NotStackable("the stacked eigen solve broke down")
+    return got
+
+
+_spatial_sweep = stacked_sweep(_spatial_figures)
+
+
+def _common_leaves_alone(spec) -> None:
+    """The object and gravity are read by every section of the spec: swept, every other section
+    must have been built stacked too (its checks are the point's), else point by point."""
+    body = spec.object
+    swept = (np.ndim(body.mass) > 0 or np.ndim(body.inertia) > 2 or np.ndim(spec.gravity) > 1
+             or (body.com is not None and np.ndim(body.com) > 1))
+    if swept:
+        for section in sections.SECTIONS:
+            if section.KEY in spec.sections and section.KEY != SECTION and not getattr(section, "STACKABLE", False):
+                raise NotStackable(f"the {section.KEY} section reads the swept object or gravity one spec at a time")
+
+
+def _figures(I, C, K, messages: np.ndarray, failures: np.ndarray, options: dict) -> SweepFigures | None:
+    """SweepFigures of I q̈ + C q̇ + K q = 0 at P points: "invalid" where ``messages`` (the
+    builder's rejection, "<field path>: <message>") is not "", "failed" where ``failures`` is;
+    None when the stacked eigen solve breaks down."""
+    invalid = messages != ""
+    failed = ~invalid & (failures != "")
+    got = sweep_figures(I, C, K, ~invalid & ~failed, options.get("eigen_rtol", DEFAULT_EIGEN_RTOL),
+                        options.get("root_rtol", DEFAULT_ROOT_RTOL))
     if got is None:
         return None
     verdict, stable, margin, roots, why = got
     verdict = np.where(invalid, "invalid", np.where(failed, "failed", verdict)).astype(str)
-    why = np.where(invalid, checks.messages, np.where(failed, checks.failures, why)).astype(str)
+    why = np.where(invalid, messages, np.where(failed, failures, why)).astype(str)
     return SweepFigures(verdict=verdict, stable=stable & ~invalid & ~failed, margin=margin, eigenvalues=roots,
                         margin_name=MARGIN_NAME, margin_units="1/s", eigen_units="1/s",
                         messages=why)
 
 
+def _planar_sweep(spec, options: dict, overrides: dict):
+    """The planar source's figures (None: evaluate point by point)."""
+    model = spec.sections[SECTION]
+    n_points = len(next(iter(overrides.values())))
+    overrides = {path: np.asarray(v, float) for path, v in overrides.items()}
+    if any(path.startswith("object.") for path in overrides) and not set(spec.sections) <= {SECTION, "planar"}:
+        return None  # the object fields are checked by the other sections' builders too
+    with np.errstate(all="ignore"):  # what invalid points compute is discarded
+        try:
+            system = _planar_sweep_system(spec, model, overrides, n_points)
+        except NumericalError:  # a breakdown the stacked kernels do not localise to points
+            return None
+        if system is None:
+            return None
+        I, C, K, checks = system
+        return _figures(I, C, K, checks.messages, checks.failures, options)
+
+
 @functools.lru_cache(maxsize=8)
 def _written(text: str, source: str) -> dict:
-    """The spec data as written (before building): which form a matrix was given in and which
-    joints take joint_defaults decide what a swept leaf changes. Read-only."""
+    """The spec data as written (before building): which joints take joint_defaults decide
+    what a swept leaf changes. Read-only."""
 
     return parse_yaml(text, source).data
 
@@ -88,17 +141,11 @@ class _Leaves:
         self.arrays: dict = {}
         self.rej = Rejections(n_points)  # the spec's checks, in the builder's words
         self.failures = np.full(n_points, "", dtype=object)
-        self.whole: set = set()
-        self.entries: set = set()
-        self.definite: dict = {}  # key → (kind "pd" | "psd", field path): eigenvalue checks at the end
 
     @property
     def messages(self) -> np.ndarray:
         """(P,) str: the first check each point fails, "<field path>: <message>" ("" if none)."""
         return self.rej.text()
-
-    def reject(self, bad, why: str) -> None:
-        self.rej.check(~np.broadcast_to(bad, (self.n,)), "", why)
 
     def array(self, key, base) -> np.ndarray:
         if key not in self.arrays:
@@ -110,69 +157,15 @@ class _Leaves:
         self.rej.check((values > 0) if strict else (values >= 0), path,
                        bound_message(values, **({"gt": 0.0} if strict else {"ge": 0.0})))
 
-    def diagonal(self, key, base, j: int, values) -> bool:
-        """A per-joint value: diagonal entry j of the finger's (diagonal) matrix."""
-        if base is None or j >= np.shape(base)[-1] or key in self.whole:
-            return False
-        self.array(key, base)[:, j, j] = values
-        self.entries.add(key)
-        return True
 
-    def square(self, key, base, written, suffix: str, values, path: str, *, pd: bool = False,
-               psd: bool = False) -> bool:
-        """One swept entry of a "diagonal or full" matrix field (spec/modal.py square_matrix):
-        the whole field (a number: that times E), an entry of the diagonal list, or a diagonal
-        entry of the full matrix (then the builder's eigenvalue test). False for what the hook
-        does not vectorize: off-diagonal entries (the symmetry check), a change of form."""
-        if base is None or written is None:
-            return False
-        n = np.shape(base)[-1]
-        idx = [int(i) for i in _INDEX.findall(suffix)]
-        if not idx:
-            if key in self.whole or key in self.entries:
-                return False
-            self.array(key, base)[...] = values[:, None, None] * np.eye(n)
-            self.whole.add(key)
-            self.bound(values, pd, path)
-            return True
-        if key in self.whole or not isinstance(written, list) or any(i >= n for i in idx):
-            return False
-        rows = [isinstance(v, list) for v in written]
-        if len(idx) == 1 and not any(rows):
-            self.bound(values, pd, path)
-        elif len(idx) == 2 and all(rows) and idx[0] == idx[1]:
-            if pd or (psd and key not in self.definite):
-                self.definite[key] = ("pd" if pd else "psd", path[:len(path) - len(suffix)])
-        else:
-            return False
-        self.array(key, base)[:, idx[0], idx[0]] = values
-        self.entries.add(key)
-        return True
-
-    def check_definite(self) -> None:
-        """The builder's eigenvalue tests of the swept full matrices (spec/modal.py)."""
-        for key, (kind, path) in self.definite.items():
-            modal_spec.definiteness_checks(self.rej, path, self.arrays[key], key[-1].split("_")[-1],
-                                           pd=kind == "pd", psd=kind == "psd")
-
-
-_SPATIAL_FIELD = re.compile(
-    r"^modal\.(?:contacts\[(?P<c>\d+)\]\.(?:"
-    r"finger\.joints\[(?P<j>\d+)\]\.(?P<joint>stiffness|damping|mass)"
-    r"|finger\.joint_defaults\.(?P<default>stiffness|damping)"
-    r"|finger\.joint_(?P<fsq>stiffness|damping|inertia)(?P<fidx>(?:\[\d+\])*)"
-    r"|(?P<csq>stiffness|damping)(?P<cidx>(?:\[\d+\])*))"
-    r"|(?P<hsq>joint_stiffness|joint_damping|joint_inertia|contact_stiffness|contact_damping)"
-    r"(?P<hidx>(?:\[\d+\])*))$")
 _OBJECT_FIELD = re.compile(r"^object\.(?:(?P<mass>mass)|inertia(?P<idx>(?:\[\d+\])*))$")
 
 
 def _object_leaves(spec, leaves: _Leaves, path: str, values, planar: bool) -> bool:
-    """object.mass (> 0) and object.inertia: the number about z (planar, > 0) or a diagonal
-    entry of the 3 × 3 tensor (spatial; symmetric and positive definite, see
-    :func:`_swept_body`)."""
+    """object.mass (> 0) and object.inertia, the number about z (> 0), of the planar source
+    (the spatial sources' object is built by the section builder, stacked)."""
     m = _OBJECT_FIELD.match(path)
-    if m is None:
+    if m is None or not planar:
         return False
     body = spec.object
     if m["mass"]:
@@ -180,25 +173,17 @@ def _object_leaves(spec, leaves: _Leaves, path: str, values, planar: bool) -> bo
         modal_spec.object_mass_check(leaves.rej, values)
         return True
     idx = [int(i) for i in _INDEX.findall(m["idx"])]
-    if planar:
-        if idx or body.inertia is None or np.ndim(body.inertia) != 0:
-            return False
-        leaves.array("inertia", body.inertia)[:] = values
-        modal_spec.planar_inertia_check(leaves.rej, values)
-        return True
-    if len(idx) != 2 or idx[0] != idx[1] or idx[0] > 2 or np.shape(body.inertia) != (3, 3):
+    if idx or body.inertia is None or np.ndim(body.inertia) != 0:
         return False
-    leaves.array("inertia", body.inertia)[:, idx[0], idx[0]] = values
+    leaves.array("inertia", body.inertia)[:] = values
+    modal_spec.planar_inertia_check(leaves.rej, values)
     return True
 
 
 def _swept_body(spec, leaves: _Leaves):
-    """The object body with the swept mass and inertia (and the spatial builder's checks of
-    the inertia tensor: symmetric, positive definite)."""
+    """The object body with the swept mass and inertia."""
 
     body = spec.object
-    if "inertia" in leaves.arrays and np.ndim(body.inertia) == 2:
-        modal_spec.inertia_tensor_checks(leaves.rej, leaves.arrays["inertia"])
     return dataclasses.replace(body, mass=leaves.arrays.get("mass", body.mass),
                                inertia=leaves.arrays.get("inertia", body.inertia))
 
@@ -206,89 +191,6 @@ def _swept_body(spec, leaves: _Leaves):
 def _defaults_first(overrides: dict) -> list[str]:
     # a joint given its own value by another swept field keeps it over joint_defaults
     return sorted(overrides, key=lambda p: ".joint_defaults." not in p)
-
-
-def _spatial_sweep_system(spec, model, overrides: dict, n_points: int):
-    """I, C, K (P, 6, 6) of the spatial sources with the swept leaves, and the checks (_Leaves);
-    None when a field is not one the hook vectorizes."""
-
-    wm = _written(spec.text, spec.source).get(SECTION, {})
-    leaves = _Leaves(n_points)
-    series = model.source == "series"
-    contacts = model.contacts
-    for path in _defaults_first(overrides):
-        values = overrides[path]
-        if path.startswith("object."):
-            if not _object_leaves(spec, leaves, path, values, planar=False):
-                return None
-            continue
-        m = _SPATIAL_FIELD.match(path)
-        if m is None:
-            return None
-        if m["hsq"]:
-            key = m["hsq"]
-            if not leaves.square(("hand", key), getattr(model, key), wm.get(key), m["hidx"], values, path,
-                                 pd=series and key in ("joint_stiffness", "contact_stiffness"),
-                                 psd=key in ("joint_damping", "joint_inertia", "contact_damping")):
-                return None
-            continue
-        c = int(m["c"])
-        if c >= len(contacts):
-            return None
-        contact, wc = contacts[c], wm.get("contacts", [])[c]
-        if m["csq"]:
-            key = m["csq"]
-            if not leaves.square(("contact", c, key), getattr(contact, key), wc.get(key), m["cidx"], values, path,
-                                 pd=series and key == "stiffness", psd=key == "damping"):
-                return None
-            continue
-        finger, wf = contact.finger, wc.get("finger", {})
-        if finger is None:
-            return None
-        if m["fsq"]:
-            attr = m["fsq"]
-            if not leaves.square(("finger", c, attr), getattr(finger, attr), wf.get(f"joint_{attr}"), m["fidx"],
-                                 values, path, psd=attr != "stiffness"):
-                return None
-            continue
-        if finger.dh is None:
-            return None
-        attr = m["joint"] or m["default"]
-        leaves.bound(values, False, path)
-        if attr == "mass":
-            j = int(m["j"])
-            if finger.inertia is not None or j >= finger.n_joints:
-                return None  # joint_inertia given: link masses would be a second source of M_θ
-            leaves.array(("finger", c, "link_masses"), finger.link_masses)[:, j] = values
-            continue
-        if f"joint_{attr}" in wf:
-            return None  # per-joint values beside the finger's matrix: an input error
-        joints = [int(m["j"])] if m["joint"] else [j for j, jd in enumerate(wf.get("joints", [])) if attr not in jd]
-        for j in joints:
-            if not leaves.diagonal(("finger", c, attr), getattr(finger, attr), j, values):
-                return None
-    if series:  # the series model inverts K_c and K_q: both positive definite
-        for key in leaves.arrays:
-            if key[0] in ("finger", "contact") and key[2] == "stiffness":
-                where = f"{SECTION}.contacts[{key[1]}]" + (".finger" if key[0] == "finger" else ".stiffness")
-                leaves.definite[key] = ("pd", where)
-    leaves.check_definite()
-    body = _swept_body(spec, leaves)
-
-    swept: dict = {}
-    for key, A in leaves.arrays.items():
-        if key[0] in ("finger", "contact"):
-            swept.setdefault(key[:2], {})[key[2]] = A
-    new_contacts = []
-    for c, contact in enumerate(contacts):
-        changes = dict(swept.get(("contact", c), {}))
-        if ("finger", c) in swept:
-            changes["finger"] = dataclasses.replace(contact.finger, **swept[("finger", c)])
-        new_contacts.append(dataclasses.replace(contact, **changes) if changes else contact)
-    hand = {key[1]: A for key, A in leaves.arrays.items() if key[0] == "hand"}
-    data = spatial_model(dataclasses.replace(model, contacts=tuple(new_contacts), **hand),
-                         dataclasses.replace(spec, object=body))
-    return data["I"], data["C"], data["K"], leaves
 
 
 _PLANAR_FIELD = re.compile(r"^planar\.fingers\[(?P<i>\d+)\]\.(?:contact\.(?P<contact>kappa_object|kappa_finger|"

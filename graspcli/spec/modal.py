@@ -17,6 +17,15 @@ finger link inertia (eq. 37) from link masses/inertias or joint-space inertia ma
 Checks JSON Schema cannot express: shapes against the number of contacts and joints,
 symmetry, damping positive semidefinite, inertia positive definite, fingers reaching their
 contacts.
+
+The builder is also the sweep's stacked builder (``STACKABLE``, :mod:`graspcli.spec.stack`): the
+leaves that enter K, C and I — joint and contact stiffness and damping (per joint,
+``joint_defaults``, finger, hand and contact matrices), link masses, joint-space inertia and the
+object's mass and inertia — may be (P,) stacks of swept values, and every check on them is
+stated once with ``b.check`` (one spec: raised; a stack: each point's first failure). The
+geometry (positions, D–H tables, base frames, tips, Jacobians, W), link centroids and tensors,
+an off-diagonal matrix entry, the tolerances, the weights and the free response are taken as one
+value for every point: a swept one raises NotStackable (the sweep then goes point by point).
 """
 
 from __future__ import annotations
@@ -29,10 +38,10 @@ import numpy as np
 from graspcli.limits import MAX_JOINTS
 from graspcli.spec.fields import ANGLE, LENGTH, obj, quantity
 from graspcli.spatial import dh_frames
-from graspcli.spec.checks import Rejections
 from graspcli.spec.load import join_path
 
 KEY = "modal"
+STACKABLE = True  # the builder takes swept (P,) leaves, its checks stated with b.check
 SOURCES = ("joints", "contacts", "series", "planar")
 DEFAULT_REACH = 1e-6  # m
 DEFAULT_SAMPLES = 501
@@ -267,6 +276,7 @@ class _Modal:
         self.path = path
         self.error = b.error
         self.number = b.number
+        self.check = b.check
         self.hand = None  # the spec's hand (graspcli.spec.hand), for fingers that name it
 
     def p(self, *keys) -> str:
@@ -274,6 +284,21 @@ class _Modal:
         for k in keys:
             out = join_path(out, k)
         return out
+
+    def fixed(self, path: str) -> None:
+        """A field the stacked model holds as one value for every point (geometry, tolerances,
+        weights, the free response): swept at or below ``path``, the sweep goes point by point."""
+        swept = getattr(self.b, "overrides", None)  # a StackBuilder's swept field paths
+        if swept and any(q == path or q.startswith((path + "[", path + ".")) for q in swept):
+            from graspcli.spec.stack import NotStackable  # here: stack.py imports the sections
+
+            raise NotStackable(f"{path}: one value for every point in the stacked modal model")
+
+    def swept(self, path: str) -> bool:
+        """Whether the field at ``path`` is swept. A sweep sets its value into the spec point by
+        point, whatever was written there (a joint's own stiffness beside joint_defaults, a
+        number for a matrix written as its diagonal): the stacked build reads it in that form."""
+        return path in getattr(self.b, "overrides", ())
 
     # -- whole section ------------------------------------------------------------------
     def model(self, d: dict, common: dict) -> ModalModel:
@@ -287,7 +312,9 @@ class _Modal:
         n = 3 if planar else 6
         weights = np.ones(n)
         if "weights" in d:
+            self.fixed(self.p("weights"))
             weights = self.values(d["weights"], self.p("weights"), n, "one weight per root pair", ge=0.0)
+        self.fixed(self.p("response"))
         response = self.response(d["response"], n, planar) if "response" in d else None
         common_kw = dict(source=source, weights=weights, response=response,
                          finger_inertia=bool(d.get("finger_inertia", True)))
@@ -302,15 +329,16 @@ class _Modal:
         if "contact_model" not in d:
             raise self.error("source 'planar' needs contact_model: sliding or rolling (which H to use)", self.path)
         body = common["object"]
-        self._raise(object_mass_check(Rejections(1), body.mass,
-                                      "object.mass" if "mass" in self.b.doc.data.get("object", {}) else "object"))
+        written = self.b.doc.data.get("object", {})
+        object_mass_check(self.b, body.mass, "object.mass" if "mass" in written else "object")
         inertia = body.inertia
-        if inertia is None or np.ndim(inertia) != 0:
+        if inertia is None or isinstance(written.get("inertia"), list):  # the form, not a stack's shape
             raise self.error("source 'planar' needs object.inertia as a number, the moment of inertia about "
                              "the object's z axis (kg·m²)" + ("" if inertia is None else f", got shape "
                                                                f"{np.shape(inertia)}"),
                              "object.inertia" if inertia is not None else "object")
-        self._raise(planar_inertia_check(Rejections(1), float(inertia)))
+        planar_inertia_check(self.b, inertia)
+        self.fixed(self.p("equilibrium_rtol"))
         rtol = self.number(d.get("equilibrium_rtol", 1e-6), self.p("equilibrium_rtol"), gt=0.0)
         return ModalModel(contact_model=d["contact_model"], allow_unbalanced=bool(d.get("allow_unbalanced", False)),
                           equilibrium_rtol=rtol, **kw)
@@ -318,6 +346,8 @@ class _Modal:
     def spatial(self, d: dict, common: dict, kw: dict) -> ModalModel:
         source = kw["source"]
         self.object_inertia(common["object"])
+        for key in ("reach_tolerance", "grasp_matrix", "jacobian"):
+            self.fixed(self.p(key))
         reach = self.number(d.get("reach_tolerance", DEFAULT_REACH), self.p("reach_tolerance"), gt=0.0)
         contacts_d = d.get("contacts", [])
         W = None
@@ -429,15 +459,14 @@ class _Modal:
                                  self.p("joint_damping" if cd else "contact_damping"))
             if per_finger and "joint_stiffness" not in hand:
                 for i, f in enumerate(fingers):
-                    lam = np.linalg.eigvalsh(f.stiffness)
-                    if not lam.min() > 0:
-                        raise self.error("the series model needs joint stiffness > 0 (it inverts K_q), got a "
-                                         f"minimum eigenvalue {lam.min():g}", self.p("contacts", i, "finger"))
+                    lam = smallest_eigenvalue(f.stiffness)
+                    self.check(lam > 0, self.p("contacts", i, "finger"),
+                               lambda k, lam=lam: "the series model needs joint stiffness > 0 (it inverts K_q), "
+                                                  f"got a minimum eigenvalue {lam[k]:g}")
             if contacts and "contact_stiffness" not in hand:
                 for i, c in enumerate(contacts):
-                    if not np.linalg.eigvalsh(c.stiffness).min() > 0:
-                        raise self.error("the series model needs positive definite contact stiffness (it inverts "
-                                         "K_c)", self.p("contacts", i, "stiffness"))
+                    self.check(smallest_eigenvalue(c.stiffness) > 0, self.p("contacts", i, "stiffness"),
+                               "the series model needs positive definite contact stiffness (it inverts K_c)")
         grasp_map = d.get("grasp_map", "theory")
         extra = {}
         if self.hand is not None and any(c.finger is not None and c.finger.frames is not None for c in contacts):
@@ -499,12 +528,12 @@ class _Modal:
     # -- object ---------------------------------------------------------------------------
     def object_inertia(self, body) -> None:
         obj_d = self.b.doc.data.get("object", {})
-        self._raise(object_mass_check(Rejections(1), body.mass, "object.mass" if "mass" in obj_d else "object"))
+        object_mass_check(self.b, body.mass, "object.mass" if "mass" in obj_d else "object")
         J = body.inertia
-        if J is None or np.shape(J) != (3, 3):
+        if J is None or np.shape(J)[-2:] != (3, 3):  # (3, 3), or (P, 3, 3) with a swept entry
             raise self.error("a spatial modal analysis needs object.inertia as the 3 × 3 inertia tensor about the "
                              "centroid in the object frame (kg·m²)", "object.inertia" if J is not None else "object")
-        self._raise(inertia_tensor_checks(Rejections(1), np.asarray(J, float)[None]))
+        inertia_tensor_checks(self.b, J)
 
     # -- contacts and fingers ---------------------------------------------------------------
     def contact(self, c: dict, path: str, source: str, need_position: bool, reach: float, i: int) -> ModalContact:
@@ -514,6 +543,7 @@ class _Modal:
         if "hand" in c.get("finger", {}):
             hf = self.hand_finger(c["finger"], join_path(path, "finger"))
             if "position" in c:
+                self.fixed(join_path(path, "position"))
                 given = self.b.vector(c["position"], join_path(path, "position"), "length")
                 gap = float(np.linalg.norm(given - hf.frames[-1, :3, 3]))
                 if gap > reach:
@@ -526,6 +556,7 @@ class _Modal:
         if "position" in c:
             if not need_position:
                 raise self.error("give contact positions or modal.grasp_matrix, not both", join_path(path, "position"))
+            self.fixed(join_path(path, "position"))
             position = self.b.vector(c["position"], join_path(path, "position"), "length")
         elif need_position:
             raise self.error("missing required field 'position': the contact point P_i from the object centroid "
@@ -555,6 +586,7 @@ class _Modal:
                 if key in f:
                     raise self.error(f"{key!r} belongs to a D–H finger; a finger given by its jacobian has none",
                                      join_path(path, key))
+            self.fixed(join_path(path, "jacobian"))
             J = self.matrix(f["jacobian"], join_path(path, "jacobian"))
             if J.shape[0] != 3:
                 raise self.error(f"a contact Jacobian has 3 rows (the contact point velocity), got {J.shape[0]} × "
@@ -603,28 +635,32 @@ class _Modal:
         defaults = f.get("joint_defaults", {})
         dh = np.zeros((N, 4))
         kinds = []
-        masses, coms, inertias = np.zeros(N), np.zeros((N, 3)), np.zeros((N, 3, 3))
+        masses, coms, inertias = [], np.zeros((N, 3)), np.zeros((N, 3, 3))
         stiff, damp = [], []
         for j, jd in enumerate(joints):
             jp = join_path(join_path(path, "joints"), j)
             kinds.append(jd.get("type", "revolute"))
             for col, (key, kind) in enumerate((("a", "length"), ("alpha", "angle"), ("d", "length"),
                                                ("theta", "angle"))):
+                self.fixed(join_path(jp, key))
                 dh[j, col] = self.number(jd.get(key, 0.0), join_path(jp, key), kind)
             for key, out in (("stiffness", stiff), ("damping", damp)):
-                if key in jd:
-                    out.append((self.number(jd[key], join_path(jp, key), ge=0.0), join_path(jp, key)))
+                if key in jd or self.swept(join_path(jp, key)):
+                    out.append((self.number(jd.get(key), join_path(jp, key), ge=0.0), join_path(jp, key)))
                 elif key in defaults:
                     dp = join_path(join_path(path, "joint_defaults"), key)
                     out.append((self.number(defaults[key], dp, ge=0.0), dp))
                 else:
                     out.append(None)
-            masses[j] = self.number(jd.get("mass", 0.0), join_path(jp, "mass"), ge=0.0)
+            masses.append(self.number(jd.get("mass", 0.0), join_path(jp, "mass"), ge=0.0))
+            for key in ("com", "inertia"):  # spatial.joint_space_inertia takes one set for every point
+                self.fixed(join_path(jp, key))
             if "com" in jd:
                 coms[j] = self.b.vector(jd["com"], join_path(jp, "com"), "length")
             if "inertia" in jd:
                 inertias[j] = self.square_matrix(jd["inertia"], join_path(jp, "inertia"), 3, "3", psd=True,
                                                  quantity_name="inertia")
+        masses = stacked_last(masses)  # (N,), or (P, N) with a swept mass
         per = {}
         for key, vals in (("stiffness", stiff), ("damping", damp)):
             fk = f"joint_{key}"
@@ -639,15 +675,17 @@ class _Modal:
                     j = [v is None for v in vals].index(True)
                     raise self.error(f"missing {key} (or set joint_defaults.{key} for the finger)",
                                      join_path(join_path(path, "joints"), j))
-                per[key] = np.diag([v[0] for v in vals])
+                per[key] = diagonal([v[0] for v in vals])
             else:
                 per[key] = None
         inertia = None
         if "joint_inertia" in f:
-            if np.any(masses) or np.any(inertias):
-                raise self.error("give joint_inertia or link masses/inertias, not both", join_path(path, "joint_inertia"))
+            self.check(~(np.any(masses != 0, axis=-1) | np.any(inertias)), join_path(path, "joint_inertia"),
+                       "give joint_inertia or link masses/inertias, not both")
             inertia = self.square_matrix(f["joint_inertia"], join_path(path, "joint_inertia"), N,
                                          f"one per joint ({N} joints)", psd=True, quantity_name="inertia")
+        for key in ("tip", "base_orientation", "base_position"):
+            self.fixed(join_path(path, key))
         tip = self.b.vector(f["tip"], join_path(path, "tip"), "length") if "tip" in f else np.zeros(3)
         R = rotation(self.b, f.get("base_orientation", []), join_path(path, "base_orientation"))
         base = np.eye(4)
@@ -697,60 +735,80 @@ class _Modal:
             raise self.error(f"expected {n} values ({what}), got {len(vals)}", path)
         return np.array([self.number(v, join_path(path, i), ge=ge) for i, v in enumerate(vals)])
 
-    def matrix(self, rows: list, path: str) -> np.ndarray:
-        """A rectangular matrix (list of rows of quantities)."""
+    def matrix(self, rows: list, path: str, entries: bool = True) -> np.ndarray | None:
+        """A rectangular matrix (list of rows of quantities); ``entries=False``: its form checked only."""
         if not all(isinstance(r, list) for r in rows):
             raise self.error("expected a matrix as a list of rows", path)
         widths = {len(r) for r in rows}
         if len(widths) != 1:
             raise self.error(f"the rows have different lengths ({', '.join(map(str, sorted(widths)))})", path)
+        if not entries:
+            return None
         return np.array([[self.number(v, join_path(join_path(path, i), j)) for j, v in enumerate(r)]
                          for i, r in enumerate(rows)])
 
-    def _raise(self, rej: Rejections) -> None:
-        """Raise the first of a section check's rejections (building one spec: a stack of one)."""
-        if rej.first():
-            raise self.error(rej.first()[1], rej.first()[0])
-
     def square_matrix(self, value, path: str, n: int, what: str, *, psd: bool = False, pd: bool = False,
                       quantity_name: str = "value") -> np.ndarray:
-        """n × n from a number (× E), a list (the diagonal) or rows (full, symmetric).
+        """n × n from a number (× E), a list (the diagonal) or rows (full, symmetric); (P, n, n)
+        when an entry is swept (an off-diagonal one is built point by point).
 
         Diagonal entries must be >= 0 (> 0 with ``pd``); a full matrix must be symmetric, and
         positive semidefinite with ``psd`` (damping, inertia) or definite with ``pd``.
         """
         bound = dict(gt=0.0) if pd else dict(ge=0.0)
-        if not isinstance(value, list):
-            return self.number(value, path, **bound) * np.eye(n)
+        if not isinstance(value, list) or self.swept(path):
+            return np.asarray(self.number(value, path, **bound))[..., None, None] * np.eye(n)
         if all(not isinstance(v, list) for v in value):
             if len(value) != n:
                 raise self.error(f"expected {what}: {n} diagonal entries or an {n} × {n} matrix, got {len(value)} "
                                  "entries", path)
-            return np.diag([self.number(v, join_path(path, i), **bound) for i, v in enumerate(value)])
+            return diagonal([self.number(v, join_path(path, i), **bound) for i, v in enumerate(value)])
         if not all(isinstance(v, list) for v in value):
             raise self.error("expected a list of numbers (the diagonal) or a list of rows, not a mix", path)
-        M = self.matrix(value, path)
-        if M.shape != (n, n):
-            raise self.error(f"expected {what}: an {n} × {n} matrix, got {M.shape[0]} × {M.shape[1]}", path)
-        scale = float(np.abs(M).max())
-        if not np.allclose(M, M.T, rtol=0.0, atol=1e-9 * scale):
-            raise self.error(f"the {quantity_name} matrix must be symmetric", path)
-        M = 0.5 * (M + M.T)
+        for i, row in enumerate(value):  # the sweep kept off-diagonal entries point by point
+            for j in range(len(row)):
+                if j != i:
+                    self.fixed(join_path(join_path(path, i), j))
+        self.matrix(value, path, entries=False)  # the form: rows of one length
+        M = self.b.matrix(value, path)
+        if M.shape[-2:] != (n, n):
+            raise self.error(f"expected {what}: an {n} × {n} matrix, got {M.shape[-2]} × {M.shape[-1]}", path)
+        Mt = np.swapaxes(M, -1, -2)
+        scale = np.max(np.abs(M), axis=(-2, -1))
+        self.check(np.all(np.abs(M - Mt) <= (1e-9 * scale)[..., None, None], axis=(-2, -1)), path,
+                   f"the {quantity_name} matrix must be symmetric")
+        M = 0.5 * (M + Mt)
         if psd or pd:
-            rej = definiteness_checks(Rejections(1), path, M[None], quantity_name, pd=pd, psd=psd)
-            if rej.first():
-                raise self.error(rej.first()[1], path)
+            definiteness_checks(self.b, path, M, quantity_name, pd=pd, psd=psd)
         return M
 
 
-# --- the section's checks on stacks (the builder is a stack of one; the sweep hook uses them) ---
+def stacked_last(values: list) -> np.ndarray:
+    """Numbers as (n,), or (P, n) when one of them is a (P,) stack of swept values."""
+    if all(np.ndim(v) == 0 for v in values):
+        return np.array(values, dtype=float)
+    return np.stack(np.broadcast_arrays(*(np.asarray(v, float) for v in values)), axis=-1)
 
-def definiteness_checks(rej: Rejections, path: str, M: np.ndarray, quantity_name: str, *, pd: bool,
-                        psd: bool) -> Rejections:
-    """A full symmetric matrix (P, n, n): positive definite with ``pd``, positive semidefinite
-    (smallest eigenvalue ≥ −1e-12·max|M|) with ``psd`` or ``pd``."""
-    lam = np.linalg.eigvalsh(M)[..., 0]
-    scale = np.max(np.abs(M), axis=(-2, -1))
+
+def diagonal(values: list) -> np.ndarray:
+    """diag(values): (n, n), or (P, n, n) when a value is a (P,) stack of swept values."""
+    d = stacked_last(values)
+    return np.diag(d) if d.ndim == 1 else d[..., :, None] * np.eye(d.shape[-1])
+
+
+def smallest_eigenvalue(M) -> np.ndarray:
+    """λ_min of a symmetric matrix (n, n) or of a stack (P, n, n), as (1,) or (P,)."""
+    return np.linalg.eigvalsh(M)[..., 0].reshape(-1)
+
+
+# --- the section's checks on stacks (``rej``: the builder, or a Rejections; the planar-source sweep uses them) ---
+
+def definiteness_checks(rej, path: str, M: np.ndarray, quantity_name: str, *, pd: bool, psd: bool):
+    """A full symmetric matrix (n, n) or stack (P, n, n): positive definite with ``pd``, positive
+    semidefinite (smallest eigenvalue ≥ −1e-12·max|M|) with ``psd`` or ``pd``. ``rej``: a
+    builder (raises the first failure, or records it per point) or a Rejections."""
+    lam = smallest_eigenvalue(M)
+    scale = np.max(np.abs(M), axis=(-2, -1)).reshape(-1)
     if pd:
         rej.check(lam > 0, path, lambda i: f"the {quantity_name} matrix must be positive definite, its smallest "
                                            f"eigenvalue is {lam[i]:.4g}")
@@ -761,14 +819,14 @@ def definiteness_checks(rej: Rejections, path: str, M: np.ndarray, quantity_name
     return rej
 
 
-def object_mass_check(rej: Rejections, mass, path: str = "object.mass") -> Rejections:
+def object_mass_check(rej, mass, path: str = "object.mass"):
     """The object's mass (kg) must be > 0, else the inertia matrix I is singular."""
     rej.check(np.asarray(mass, float) > 0, path,
               "a modal analysis needs the object's mass > 0 (else the inertia matrix I is singular)")
     return rej
 
 
-def planar_inertia_check(rej: Rejections, inertia) -> Rejections:
+def planar_inertia_check(rej, inertia):
     """The planar object's moment of inertia about z (kg·m²) must be > 0."""
     v = np.atleast_1d(np.asarray(inertia, float))
     rej.check(v > 0, "object.inertia", lambda i: f"the object's moment of inertia must be > 0 (else I is singular), "
@@ -776,8 +834,9 @@ def planar_inertia_check(rej: Rejections, inertia) -> Rejections:
     return rej
 
 
-def inertia_tensor_checks(rej: Rejections, J: np.ndarray) -> Rejections:
-    """The object's inertia tensor (P, 3, 3) kg·m²: symmetric, positive definite."""
+def inertia_tensor_checks(rej, J: np.ndarray):
+    """The object's inertia tensor (3, 3) or stack (P, 3, 3) kg·m²: symmetric, positive definite."""
+    J = np.asarray(J, float).reshape((-1, 3, 3))
     scale = np.max(np.abs(J), axis=(-2, -1))
     symmetric = np.all(np.abs(J - np.swapaxes(J, -1, -2)) <= 1e-12 * scale[..., None, None], axis=(-2, -1))
     rej.check(symmetric, "object.inertia", "the inertia tensor must be symmetric")
