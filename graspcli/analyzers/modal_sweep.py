@@ -60,8 +60,8 @@ def _spatial_figures(stack, options: dict) -> SweepFigures:
     _common_leaves_alone(spec)
     try:
         data = spatial_model(spec.sections[SECTION], spec)
-    except NumericalError as exc:  # a breakdown the stacked model code does not localise to points
-        raise NotStackable(str(exc)) from None
+    except (NumericalError, np.linalg.LinAlgError) as exc:  # a breakdown (a singular K_q at a rejected
+        raise NotStackable(str(exc)) from None  # point) the stacked model code does not localise to points
     K, C, I = stack_systems([data], [stack.size])
     got = _figures(I, C, K, stack.rejections.text(), np.full(stack.size, ""), options)
     if got is None:
