@@ -57,6 +57,9 @@ def _spatial_figures(stack, options: dict) -> SweepFigures:
     swept leaves stacked): I, C, K (P, 6, 6) of eqs. (27)–(37) by :func:`spatial_model`, the
     roots of eq. (49) by :func:`sweep_figures`; the builder's rejections "invalid"."""
     spec = stack.spec
+    if any(np.ndim(v) for v in spec.analyses.get(SECTION, {}).values()):
+        # the hook is given the spec's options as one value each (a root_rtol the spec writes, swept)
+        raise NotStackable("a swept option of the modal analyzer")
     _common_leaves_alone(spec)
     try:
         data = spatial_model(spec.sections[SECTION], spec)

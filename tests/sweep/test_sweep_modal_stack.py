@@ -304,3 +304,46 @@ def test_a_singular_matrix_at_a_rejected_point_sends_the_sweep_point_by_point(mo
     assert slow.messages[1] == _analyze_message(text, fields)
     spec = load_spec("case.yaml", text)
     assert modal.sweep(spec, {}, {p: np.array(v) for p, v in fields.items()}) is None
+
+
+def test_the_planar_source_s_object_checks_are_stated_on_stacks_too():
+    # the modal section of a planar-source spec built by another analyzer's stacked build (the
+    # object swept): the mass and the moment of inertia checked per point, in analyze's words
+    from graspcli.spec import modal as modal_spec
+    from graspcli.spec.load import Document
+    from graspcli.spec.model import ObjectBody
+    from graspcli.spec.stack import StackBuilder
+
+    text = (SPECS / "modal_planar_example1.yaml").read_text()
+    spec = load_spec("case.yaml", text)
+    overrides = {"object.mass": np.array([0.05, 0.0, 0.1]), "object.inertia": np.array([2e-5, 1e-5, 0.0])}
+    b = StackBuilder(Document(data=spec.data, positions=dict(spec.positions)), spec.source, overrides)
+    b.section = modal_spec
+    body = ObjectBody(mass=overrides["object.mass"], inertia=overrides["object.inertia"], com=None)
+    model = modal_spec.build(b, spec.data["modal"], "modal", {"gravity": spec.gravity, "object": body, "hand": None})
+    assert model.source == "planar"
+    got = b.rejections.text().tolist()
+    want = [""]
+    for i in (1, 2):
+        doc = parse_yaml(text, "case.yaml")
+        for path, values in overrides.items():
+            sweep.set_value(doc.data, path, values[i])
+        with pytest.raises(SpecError) as exc:
+            spec_from_document(doc, "case.yaml", text)
+        want.append(f"{exc.value.path}: {exc.value.message}")
+    assert got == want and "mass > 0" in got[1] and "got 0 kg·m²" in got[2]
+
+
+def test_a_swept_analyzer_option_the_spec_writes_goes_point_by_point(monkeypatch):
+    # the stacked build reads it as (P,) values, the hook is handed the spec's one value
+    text = _cylinder().replace("modal: {}", "modal: {root_rtol: 1.0e-7}")
+    spec = load_spec("case.yaml", text)
+    assert spec.analyses["modal"] == {"root_rtol": 1e-7}
+    doc = parse_yaml(spec.text, spec.source)
+    axes = sweep.make_axes(spec, ("analyses.modal.root_rtol=1e-9:0.5:3",))
+    fast, was = sweep.evaluate(spec, doc, "modal", axes, axes[0].values[:, None])
+    assert not was
+    monkeypatch.delattr(modal, "sweep")
+    slow, _ = sweep.evaluate(spec, doc, "modal", axes, axes[0].values[:, None])
+    np.testing.assert_array_equal(fast.verdict, slow.verdict)
+    assert fast.verdict[0] == "asymptotically stable" and fast.verdict[2].startswith("marginally stable")
