@@ -69,7 +69,7 @@ def stacked_sweep(figures):
         with np.errstate(all="ignore"):
             try:
                 return figures(build_stack(spec, overrides), options)
-            except NotStackable:
+            except (NotStackable, np.linalg.LinAlgError):  # a breakdown the stack does not localise
                 return None
 
     sweep.__doc__ = figures.__doc__

@@ -31,7 +31,6 @@ from graspcli.analyzers import planar_result as pr
 from graspcli.errors import NumericalError
 from graspcli.spec import modal as modal_spec
 from graspcli.spec import planar as planar_spec
-from graspcli.spec import sections
 from graspcli.spec.checks import Rejections, bound_message
 from graspcli.spec.load import parse_yaml
 from graspcli.spec.stack import NotStackable
@@ -57,10 +56,6 @@ def _spatial_figures(stack, options: dict) -> SweepFigures:
     swept leaves stacked): I, C, K (P, 6, 6) of eqs. (27)–(37) by :func:`spatial_model`, the
     roots of eq. (49) by :func:`sweep_figures`; the builder's rejections "invalid"."""
     spec = stack.spec
-    if any(np.ndim(v) for v in spec.analyses.get(SECTION, {}).values()):
-        # the hook is given the spec's options as one value each (a root_rtol the spec writes, swept)
-        raise NotStackable("a swept option of the modal analyzer")
-    _common_leaves_alone(spec)
     try:
         data = spatial_model(spec.sections[SECTION], spec)
     except (NumericalError, np.linalg.LinAlgError) as exc:  # a breakdown (a singular K_q at a rejected
@@ -73,18 +68,6 @@ def _spatial_figures(stack, options: dict) -> SweepFigures:
 
 
 _spatial_sweep = stacked_sweep(_spatial_figures)
-
-
-def _common_leaves_alone(spec) -> None:
-    """The object and gravity are read by every section of the spec: swept, every other section
-    must have been built stacked too (its checks are the point's), else point by point."""
-    body = spec.object
-    swept = (np.ndim(body.mass) > 0 or np.ndim(body.inertia) > 2 or np.ndim(spec.gravity) > 1
-             or (body.com is not None and np.ndim(body.com) > 1))
-    if swept:
-        for section in sections.SECTIONS:
-            if section.KEY in spec.sections and section.KEY != SECTION and not getattr(section, "STACKABLE", False):
-                raise NotStackable(f"the {section.KEY} section reads the swept object or gravity one spec at a time")
 
 
 def _figures(I, C, K, messages: np.ndarray, failures: np.ndarray, options: dict) -> SweepFigures | None:

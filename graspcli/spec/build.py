@@ -114,6 +114,10 @@ class Builder:
         """The points that passed every check so far: one spec that got this far passed them."""
         return np.ones(1, dtype=bool)
 
+    def begin_section(self, section) -> None:
+        """Build ``section`` next (its module, :mod:`graspcli.spec.sections`)."""
+        self.section = section
+
     def check(self, ok, path: str, message: Message) -> None:
         """A semantic check stated on values that may be stacked (see :mod:`graspcli.spec.checks`):
         here, one spec, it raises SpecError at ``path`` with ``message`` (a string, or a function
@@ -194,7 +198,7 @@ class Builder:
         models = {}
         for section in sections.SECTIONS:
             if section.KEY in d:
-                self.section = section
+                self.begin_section(section)
                 models[section.KEY] = section.build(self, d[section.KEY], section.KEY, common)
         self.section = None
         self.require_model(models)

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from graspcli.limits import MAX_JOINTS
+from graspcli.spec.checks import NotStackable
 from graspcli.spec.fields import ANGLE, LENGTH, obj, quantity
 from graspcli.spatial import dh_frames
 from graspcli.spec.load import join_path
@@ -290,8 +291,6 @@ class _Modal:
         weights, the free response): swept at or below ``path``, the sweep goes point by point."""
         swept = getattr(self.b, "overrides", None)  # a StackBuilder's swept field paths
         if swept and any(q == path or q.startswith((path + "[", path + ".")) for q in swept):
-            from graspcli.spec.stack import NotStackable  # here: stack.py imports the sections
-
             raise NotStackable(f"{path}: one value for every point in the stacked modal model")
 
     def swept(self, path: str) -> bool:

@@ -61,11 +61,20 @@ class StackBuilder(Builder):
         self.overrides = {path: np.asarray(v, float) for path, v in overrides.items()}
         self.size = len(next(iter(self.overrides.values())))
         self.rejections = Rejections(self.size)
-        self.read: set[str] = set()
+        self.read: set[str] = set()  # the swept fields read so far
+        self.common: set[str] | None = None  # those of the common part, once a section begins
 
     @property
     def valid(self) -> np.ndarray:
         return self.rejections.valid
+
+    def begin_section(self, section) -> None:
+        if self.common is None:  # the common part (object, gravity) is built before every section
+            self.common = set(self.read)
+        if self.common and not getattr(section, "STACKABLE", False):
+            # the swept object or gravity would reach a builder that takes each as one number
+            raise NotStackable(f"the {section.KEY} section reads the swept {sorted(self.common)[0]} one spec at a time")
+        super().begin_section(section)
 
     def check(self, ok, path: str, message: Message) -> None:
         ok = np.asarray(ok, bool)
