@@ -18,19 +18,17 @@ import numpy as np
 
 from graspcli import kinematics as kin
 from graspcli.analyzers import planar as pl
-from graspcli.analyzers.planar_sweep import batched_inputs
 from graspcli.figures import SweepFigures
 from graspcli.analyzers import planar_result as pr
 from graspcli.errors import NumericalError
 from graspcli.spec import modal as modal_spec
-from graspcli.spec import planar as planar_spec
 from graspcli.spec.checks import Rejections, bound_message
 from graspcli.spec.load import parse_yaml
 from graspcli.analyzers.modal_kernels import (
     DEFAULT_EIGEN_RTOL, DEFAULT_ROOT_RTOL, MARGIN_NAME, planar_damping, planar_link_inertia,
     planar_object_inertia, sweep_figures,
 )
-from graspcli.analyzers.modal_models import spatial_model
+from graspcli.analyzers.modal_models import PLANAR_UNBALANCED, planar_options, spatial_model
 
 SECTION = "modal"
 
@@ -291,100 +289,51 @@ def _spatial_sweep_system(spec, model, overrides: dict, n_points: int):
     return data["I"], data["C"], data["K"], leaves
 
 
-_PLANAR_FIELD = re.compile(r"^planar\.fingers\[(?P<i>\d+)\]\.(?:contact\.(?P<contact>kappa_object|kappa_finger|"
-                           r"normal_force|tangential_force)|joints\[(?P<j>\d+)\]\.(?P<joint>stiffness|damping|mass)"
-                           r"|joint_defaults\.(?P<default>stiffness|damping|mass))$")
-
-
 def _planar_sweep_system(spec, model, overrides: dict, n_points: int):
     """I, C, K (P, 3, 3) of the planar source with the swept leaves, as :func:`planar_model`
-    assembles them, and the checks (_Leaves: the planar and modal builders', the equilibrium,
-    a singular internal stiffness U_tt); None when a field is not one the hook vectorizes."""
+    assembles them: the planar section rebuilt with its swept leaves as (P,) arrays
+    (:func:`graspcli.spec.stack.build_stack`, the planar builder's own checks), the object's swept
+    mass and inertia (the modal builder's checks, after the planar section's as a spec is built),
+    then the planar core :func:`planar_result.judge_stack` (contact model, reduction, equilibrium;
+    a singular internal stiffness U_tt in ``failures``). None for what the hook does not vectorize:
+    a swept frame, a link centre (the link inertia takes one point's), any other field."""
+    from graspcli.spec.stack import NotStackable, build_stack
 
-
-    grasp = spec.planar
-    written = _written(spec.text, spec.source).get("planar", {}).get("fingers", [])
-    leaves = _Leaves(n_points)
-    stacked = {}  # the fields planar_sweep.batched_inputs stacks: curvatures, forces, stiffness
-    gains = {}  # (finger, "damping" | "mass") → (P, N)
-    for path in _defaults_first(overrides):
-        values = overrides[path]
-        if path.startswith("object."):
-            if not _object_leaves(spec, leaves, path, values, planar=True):
-                return None
-            continue
-        m = _PLANAR_FIELD.match(path)
-        if m is None or int(m["i"]) >= len(grasp.fingers):
-            return None
-        i = int(m["i"])
-        finger = grasp.fingers[i]
-        if m["contact"]:
-            stacked[path] = values
-            continue
-        attr = m["joint"] or m["default"]
-        leaves.bound(values, attr == "stiffness", path)  # the schema's: stiffness > 0, damping, mass >= 0
-        joints = [int(m["j"])] if m["joint"] else [j for j, jd in enumerate(written[i].get("joints", []))
-                                                   if attr not in jd]
-        if any(j >= len(finger.joints) for j in joints):
-            return None
-        for j in joints:
-            if attr == "stiffness":
-                stacked[f"planar.fingers[{i}].joints[{j}].stiffness"] = values
-            else:
-                base = np.array([getattr(jt, attr) for jt in finger.joints])
-                gains.setdefault((i, attr), np.broadcast_to(base, (n_points, base.size)).copy())[:, j] = values
-    inputs = batched_inputs(spec, stacked)
-    if inputs is None:
+    planar = {path: v for path, v in overrides.items() if path.startswith("planar.")}
+    if any(".com[" in path for path in planar):
         return None
-    gravity = np.asarray(spec.gravity, float)[:2]
-    frames = [kin.chain_frames(f.base, [jt.fixed for jt in f.joints]) for f in grasp.fingers]
-    coms = [np.stack([jt.com for jt in f.joints]) for f in grasp.fingers]
-    for i, fi in enumerate(inputs):
-        if (i, "mass") in gains and np.any(gravity):
-            # the link weights' τ_g and S_g (Appendix B.1) are linear in the masses
-            masses = gains[(i, "mass")]
-            tau, S_g = 0.0, 0.0
-            for j, unit in enumerate(np.eye(fi.n_joints)):
-                t_j, s_j = pl.gravity_joint_terms(frames[i], unit, coms[i], gravity, fi.prismatic)
-                tau = tau + masses[:, j, None] * t_j
-                S_g = S_g + masses[:, j, None, None] * s_j
-            inputs[i] = dataclasses.replace(fi, tau_g=tau, S_g=S_g)
-    for f, fi in zip(grasp.fingers, inputs):  # the planar section's checks (spec/planar.py)
-        for j in range(fi.n_joints):
-            s_j = np.broadcast_to(fi.stiffness[..., j], (n_points,))
-            leaves.rej.check(s_j > 0, f"{f.path}.joints[{j}].stiffness", bound_message(s_j, gt=0))
-        planar_spec.contact_checks(leaves.rej, f.contact.path, np.broadcast_to(fi.kappa_o, (n_points,)),
-                                   np.broadcast_to(fi.kappa_f, (n_points,)))
-        f_n = np.broadcast_to(-fi.w[..., 0], (n_points,))
-        leaves.rej.check(f_n > 0, f"{f.contact.path}.normal_force", bound_message(f_n, gt=0))
+    leaves = _Leaves(n_points)
+    stacked = spec
+    if planar:
+        try:
+            built = build_stack(spec, planar)
+        except NotStackable:
+            return None
+        stacked, leaves.rej = built.spec, built.rejections
+    for path in overrides:
+        if path not in planar and not _object_leaves(spec, leaves, path, overrides[path], planar=True):
+            return None
     body = _swept_body(spec, leaves)
-    pr.contact_model_checks(leaves.rej, spec, inputs, model.contact_model)
-    # planar.full_hessian takes its batch shape from J, w and κ, not from the joint gains or S_g:
-    # κ_o with the sweep's shape lets swept joint gains alone stack too
+    grasp = stacked.planar
+    inputs, (_, pose, gravity, com) = pr.stack_inputs([stacked])
+    # the reductions take their stack shape from J and κ: κ_o with the sweep's shape gives every
+    # finger's reduction the P points, whichever leaves are swept
     inputs = [dataclasses.replace(fi, kappa_o=np.broadcast_to(fi.kappa_o, (n_points,))) for fi in inputs]
-    reds = [pl.reduce_finger(fi, model.contact_model, strict=False) for fi in inputs]
-    weight = np.asarray(body.mass, float)
-    K = pl.grasp_stiffness(weight[..., None, None] * pl.object_stiffness(1.0, grasp.object_pose, spec.gravity,
-                                                                         grasp.object_com), reds)
-    singular = ~np.all(np.isfinite(K), axis=(-2, -1))
-    for f, red in reversed(list(zip(grasp.fingers, reds))):  # the first singular finger, as analyze says
+    setup = pr.judge_stack(stacked, inputs, (np.asarray(body.mass, float), pose, gravity, com), planar_options(model),
+                           model.contact_model, leaves.rej, unbalanced_option=PLANAR_UNBALANCED, strict=False)
+    for f, red in reversed(list(zip(grasp.fingers, setup.reds))):  # the first singular finger, as analyze says
         bad = ~np.all(np.isfinite(red.H), axis=(-2, -1))
         leaves.failures[bad] = (f"finger {f.name!r}: the internal {model.contact_model} stiffness U_tt "
                                 "(eq. 33b / 45b) is singular")
-    # planar_model checks the equilibrium after the reduction: a breakdown there comes first
-    G_o = weight[..., None] * pl.object_wrench(1.0, grasp.object_pose, spec.gravity, grasp.object_com)
-    Gw = np.broadcast_to(pl.grasp_wrench(inputs, G_o), (n_points, 3))
-    pr.equilibrium_check(leaves.rej, spec, inputs, Gw, {"equilibrium_rtol": model.equilibrium_rtol,
-                                                         "allow_unbalanced": model.allow_unbalanced},
-                         model.contact_model, unbalanced_option=f"{SECTION}.allow_unbalanced",
-                         skip=singular | ~leaves.rej.valid)
     C = np.zeros((3, 3))
     I_f = np.zeros((3, 3))
-    for i, (finger, fi, red) in enumerate(zip(grasp.fingers, inputs, reds)):
+    for finger, fi, red in zip(grasp.fingers, setup.inputs, setup.reds):
         D = red.dx_de[..., 5:, :]
-        C = C + planar_damping(D, gains.get((i, "damping"), np.array([jt.damping for jt in finger.joints])))
-        masses = gains.get((i, "mass"), np.array([jt.mass for jt in finger.joints]))
+        C = C + planar_damping(D, pl.stack_leaf([[jt.damping for jt in finger.joints]], (fi.n_joints,)))
+        masses = pl.stack_leaf([[jt.mass for jt in finger.joints]], (fi.n_joints,))
         if model.finger_inertia and np.any(masses):
-            I_f = I_f + planar_link_inertia(frames[i], masses, coms[i], fi.prismatic, D)
+            frames = kin.chain_frames(finger.base, [jt.fixed for jt in finger.joints])
+            coms = np.stack([jt.com for jt in finger.joints])
+            I_f = I_f + planar_link_inertia(frames, masses, coms, fi.prismatic, D)
     I = planar_object_inertia(body.mass, body.inertia) + I_f
-    return I, C, K, leaves
+    return I, C, setup.H, leaves

@@ -67,9 +67,12 @@ STACKED_INPUTS = ("J", "B", "p_o", "kappa_o", "kappa_f", "w", "stiffness", "tau_
 
 
 def finger_inputs_stack(fingers: list[PlanarFinger], gravity: np.ndarray) -> FingerInputs:
-    """One finger of P grasps of one structure (same joint kinds) at its initial state, as one
-    stack (leading axis P); ``gravity`` (P, 2 or 3) m/s² in the base frame."""
-    P, N = len(fingers), len(fingers[0].joints)
+    """One finger of grasps of one structure (same joint kinds) at its initial state, as one stack:
+    K grasps of one point each (a batch: leading axis K), or one stacked grasp whose leaves — joint
+    gains, masses and link centres, curvatures, forces — are (P,) where swept (a sweep: leading axis
+    1 or P, see :func:`stack_leaf`; its frames are one point's). ``gravity`` (K or 1 or P, 2 or 3)
+    m/s² in the base frame."""
+    N = len(fingers[0].joints)
     fixed = [np.stack([f.joints[j].fixed for f in fingers]) for j in range(N)]
     frames = kin.chain_frames(np.stack([f.base for f in fingers]), fixed)
     tip_b = frames[..., -1, :, :] @ np.stack([f.tip for f in fingers])
@@ -77,23 +80,48 @@ def finger_inputs_stack(fingers: list[PlanarFinger], gravity: np.ndarray) -> Fin
     J = kin.finger_jacobian(frames, tip_b, prismatic)
     tip_o = np.stack([f.contact.fingertip_frame for f in fingers])
     obj_in_tip = kin.inverse(tip_o)  # A_o^Lf
-    masses = np.array([[j.mass for j in f.joints] for f in fingers], float).reshape(P, N)
-    coms = np.array([[j.com for j in f.joints] for f in fingers], float).reshape(P, N, 2)
+    masses = stack_leaf([[j.mass for j in f.joints] for f in fingers], (N,))
+    coms = stack_leaf([[j.com for j in f.joints] for f in fingers], (N, 2))
     tau_g, S_g = gravity_joint_terms(frames, masses, coms, np.asarray(gravity, float)[..., :2], prismatic)
     return FingerInputs(
         name=fingers[0].name,
         J=J,
         B=kin.twist_map(obj_in_tip),
         p_o=obj_in_tip[..., :2, 2],
-        kappa_o=np.array([f.contact.kappa_object for f in fingers], float),
-        kappa_f=np.array([f.contact.kappa_finger for f in fingers], float),
-        w=np.stack([f.contact.wrench for f in fingers]),
-        stiffness=np.array([[j.stiffness for j in f.joints] for f in fingers], float).reshape(P, N),
+        kappa_o=stack_leaf([f.contact.kappa_object for f in fingers]),
+        kappa_f=stack_leaf([f.contact.kappa_finger for f in fingers]),
+        w=stack_leaf([f.contact.wrench for f in fingers], (3,)),
+        stiffness=stack_leaf([[j.stiffness for j in f.joints] for f in fingers], (N,)),
         prismatic=prismatic,
         tau_g=tau_g,
         S_g=S_g,
         tip_in_object=tip_o,
     )
+
+
+def stack_leaf(values: list, shape: tuple = ()) -> np.ndarray:
+    """One model leaf of K grasps as one stack: (K, *shape) when each grasp gives one point's
+    value of ``shape`` (a batch); for one stacked grasp (K = 1) its value with a leading axis,
+    (1, *shape), or (P, *shape) where swept. A value may be a list of such leaves (one per joint),
+    stacked along the first axis of ``shape``.
+
+    >>> stack_leaf([[1.0, 2.0], [3.0, 4.0]], (2,)).shape, stack_leaf([[1.0, np.array([2.0, 5.0])]], (2,)).tolist()
+    ((2, 2), [[1.0, 2.0], [1.0, 5.0]])
+    """
+    try:
+        out = np.array(values, float)
+        if out.shape == (len(values),) + tuple(shape):
+            return out
+    except ValueError:  # a (P,) leaf beside one point's numbers
+        pass
+    if len(values) != 1:
+        raise ValueError("a stack of grasps takes one point from each, or one grasp with stacked leaves")
+    (value,) = values
+    if isinstance(value, (list, tuple)):  # one leaf per joint, (P,) where swept
+        parts = np.broadcast_arrays(*[np.asarray(v, float) for v in value])
+        value = np.stack(parts, axis=parts[0].ndim - len(shape) + 1)
+    value = np.asarray(value, float)
+    return value if value.ndim > len(shape) else value[None]
 
 
 def contact_matrix(kappa_o, kappa_f) -> np.ndarray:
@@ -158,8 +186,10 @@ def gravity_joint_terms(frames: np.ndarray, masses: np.ndarray, coms: np.ndarray
     com_h = np.concatenate([coms, np.ones(coms.shape[:-1] + (1,))], axis=-1)
     com_b = np.einsum("...nij,...nj->...ni", frames, com_h)[..., :2]  # link centres in base
     masses, g_base = np.asarray(masses, float), np.asarray(g_base, float)
-    tau = np.zeros(frames.shape[:-3] + (N,))
-    c = np.zeros(frames.shape[:-3] + (N,))
+    # a swept mass, link centre or gravity stacks one chain's frames
+    batch = np.broadcast_shapes(frames.shape[:-3], masses.shape[:-1], coms.shape[:-2], g_base.shape[:-1])
+    tau = np.zeros(batch + (N,))
+    c = np.zeros(batch + (N,))
     for k in range(N):
         Rk = frames[..., k, :2, :2]
         pk = frames[..., k, :2, 2]

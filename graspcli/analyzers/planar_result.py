@@ -16,6 +16,7 @@ import numpy as np
 from graspcli.analyzers import eigen
 from graspcli.analyzers import planar as pl
 from graspcli.analyzers import planar_stability as ps
+from graspcli.figures import SweepFigures
 from graspcli.spec.checks import Rejections
 from graspcli.results import POSE_LABELS, POSE_UNITS, WRENCH_UNITS, Group, stiffness_units
 from graspcli.verdict import Verdict
@@ -165,16 +166,11 @@ def setup_stack(specs, options: dict, contact: str,
     """
     from graspcli.errors import NumericalError, SpecError
 
-    gravity = np.stack([np.asarray(s.gravity, float) for s in specs])
     first = specs[0]
-    inputs = [pl.finger_inputs_stack([s.planar.fingers[i] for s in specs], gravity) for i in range(len(first.planar.fingers))]
+    inputs, weight = stack_inputs(specs)
     rej = Rejections(len(specs))
-    mass = np.array([s.object.mass for s in specs], float)
-    pose = np.stack([s.planar.object_pose for s in specs])
-    com = np.stack([np.zeros(2) if s.planar.object_com is None else np.asarray(s.planar.object_com, float)
-                    for s in specs])
     try:
-        setup = judge_stack(first, inputs, (mass, pose, gravity, com), options, contact, rej, unbalanced_option)
+        setup = judge_stack(first, inputs, weight, options, contact, rej, unbalanced_option)
     except NumericalError as exc:
         if len(specs) > 1:
             return None, None
@@ -184,6 +180,20 @@ def setup_stack(specs, options: dict, contact: str,
     for i in np.flatnonzero(~rej.valid):
         failures[i] = SpecError(str(rej.messages[i]), file=specs[i].source, path=str(rej.paths[i]))
     return setup, failures
+
+
+def stack_inputs(specs) -> tuple[list[pl.FingerInputs], tuple]:
+    """Each finger's stacked inputs and the object's weight terms (mass kg, pose, gravity m/s²,
+    centre of mass m) of the planar grasps of ``specs``: specs of one :func:`stack_key`, one point
+    each (a batch, leading axis P), or one stacked spec (a sweep,
+    :func:`graspcli.spec.stack.build_stack`: leading axis P on what is swept, 1 elsewhere)."""
+    gravity = pl.stack_leaf([s.gravity for s in specs], np.shape(specs[0].gravity)[-1:])
+    inputs = [pl.finger_inputs_stack([s.planar.fingers[i] for s in specs], gravity)
+              for i in range(len(specs[0].planar.fingers))]
+    mass = pl.stack_leaf([s.object.mass for s in specs])
+    pose = np.stack([s.planar.object_pose for s in specs])
+    com = pl.stack_leaf([np.zeros(2) if s.planar.object_com is None else s.planar.object_com for s in specs], (2,))
+    return inputs, (mass, pose, gravity, com)
 
 
 def judge_stack(spec, inputs: list[pl.FingerInputs], weight: tuple, options: dict, contact: str,
@@ -328,3 +338,47 @@ def grasp_result(spec, options: dict, contact: str, setup: PlanarSetup,
             margin_name=ps.MARGIN_NAME, margin_units=ps.MARGIN_UNITS,
             reason=ps.reason(gs, grasp["eigenvectors"].data, contact, rtol)).write(root)
     return root
+
+
+def stack_figures(stack, options: dict, contact: str) -> SweepFigures:
+    """The sweep of the sliding or rolling analyzer at the P points of a stacked spec
+    (:func:`graspcli.spec.stack.build_stack`; every leaf of the planar model may be swept, its
+    frames are built point by point): verdict, stability, margin (eqs. 34/46, 56), deciding
+    condition and the eigenvalues of H (N/m, N/rad, N·m/rad) at every point.
+
+    The checks are the ones a single spec meets, in its order: the section builder's (already in
+    ``stack.rejections``), the contact model, the reduction (a singular U_tt is "failed"), the
+    equilibrium — :func:`judge_stack`, the stacked core ``analyze`` runs too.
+    """
+    spec, n, rej = stack.spec, stack.size, stack.rejections
+    inputs, weight = stack_inputs([spec])
+    # the reductions take their stack shape from J and κ: κ_o with the sweep's shape gives every
+    # finger's reduction the P points, whichever leaves are swept
+    inputs = [dataclasses.replace(fi, kappa_o=np.broadcast_to(fi.kappa_o, (n,))) for fi in inputs]
+    setup = judge_stack(spec, inputs, weight, options, contact, rej, strict=False)
+    H, reds = setup.H, setup.reds
+    singular = ~np.all(np.isfinite(H), axis=(-1, -2))
+    valid = rej.valid
+    for f, red in zip(spec.planar.fingers, reds):  # the first singular finger names the failure, as analyze does
+        rej.check(~(valid & ~np.all(np.isfinite(red.H), axis=(-1, -2))), "",
+                  f"finger {f.name!r}: the internal {contact} stiffness U_tt (eq. 33b / 45b) is singular")
+    messages = rej.text()
+    ok = valid & ~singular
+    lam = np.full((n, 3), np.nan)
+    margin = np.full(n, np.nan)
+    deciding = np.full(n, "", dtype="U32")
+    verdict = np.where(valid, "failed", "invalid").astype("U14")
+    if np.any(ok):
+        lam[ok] = eigen.sorted_eigh(H[ok])[0]
+        every = bool(ok.all())  # then the reductions are used as they are, not copied
+        gs = ps.grasp_stability(H[ok], spec.planar.fingers, [r if every else _take(r, ok) for r in reds],
+                                options.get("eigen_rtol", 1e-9), lam_H=lam[ok])
+        verdict[ok], margin[ok], deciding[ok] = gs.verdict, gs.margin, gs.deciding
+    return SweepFigures(verdict=verdict, stable=verdict == "stable", margin=margin,
+                        eigenvalues=lam, margin_name=ps.MARGIN_NAME, margin_units=ps.MARGIN_UNITS,
+                        eigen_units="mixed (N/m, N/rad, N·m/rad)", messages=messages, deciding=deciding)
+
+
+def _take(red: pl.FingerReduction, mask: np.ndarray) -> pl.FingerReduction:
+    """The reduction at the masked points (what the stability conditions read: U, n_alpha, info)."""
+    return dataclasses.replace(red, U=red.U[mask])

@@ -13,7 +13,7 @@ import dataclasses
 
 import numpy as np
 
-from graspcli.analyzers import stack_of_one
+from graspcli.analyzers import stack_of_one, stacked_sweep
 from graspcli.analyzers import planar as pl
 from graspcli.analyzers import planar_result as pr
 from graspcli.analyzers import sliding
@@ -102,8 +102,11 @@ def _add_effects(roots: list, specs, setup: pr.PlanarSetup) -> None:
             root["grasp"].add("difference", H_fd_total[p], stiffness_units(), "Σ_i H_i^fd: rolling minus sliding stiffness")
 
 
-def sweep(spec, options: dict, overrides: dict):
-    """Vectorized figures over swept contact/joint parameters (None: evaluate point by point)."""
-    from graspcli.analyzers.planar_sweep import sweep_figures
+def _stack_figures(stack, options: dict):
+    """Vectorized figures over swept planar leaves — joint gains, masses and link centres,
+    curvatures, contact forces, the object's mass and centre of mass, gravity (a swept frame:
+    point by point), :func:`planar_result.stack_figures`."""
+    return pr.stack_figures(stack, options, CONTACT)
 
-    return sweep_figures(spec, options, CONTACT, overrides)
+
+sweep = stacked_sweep(_stack_figures)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from graspcli.analyzers import stack_of_one
+from graspcli.analyzers import stack_of_one, stacked_sweep
 from graspcli.analyzers import planar_result as pr
 from graspcli.results import Group
 
@@ -61,8 +61,11 @@ def _add_effects(roots: list, specs, setup: pr.PlanarSetup) -> None:
             eff.add("dH_dkappa_finger", dH_f[p], "N (per 1/m): as the stiffness entries × m", "f_x b_κf b_κfᵀ")
 
 
-def sweep(spec, options: dict, overrides: dict):
-    """Vectorized figures over swept contact/joint parameters (None: evaluate point by point)."""
-    from graspcli.analyzers.planar_sweep import sweep_figures
+def _stack_figures(stack, options: dict):
+    """Vectorized figures over swept planar leaves — joint gains, masses and link centres,
+    curvatures, contact forces, the object's mass and centre of mass, gravity (a swept frame:
+    point by point), :func:`planar_result.stack_figures`."""
+    return pr.stack_figures(stack, options, CONTACT)
 
-    return sweep_figures(spec, options, CONTACT, overrides)
+
+sweep = stacked_sweep(_stack_figures)

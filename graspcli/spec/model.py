@@ -4,6 +4,11 @@ Produced by :func:`graspcli.spec.load_spec` from a spec file; consumed by the an
 homogeneous transforms are ``[[R, p], [0, 0, 1]]`` with ``R`` a 2×2 rotation and ``p`` in m.
 Every field path noted below is where the value came from in the spec, so that an analyzer
 can name it in an error.
+
+A stacked model (:func:`graspcli.spec.stack.build_stack`, a sweep's P points) has the same
+dataclasses with a leading (P,) axis on the leaves that depend on a swept field — in the planar
+model the joint gains, masses and link centres, the contact curvatures and forces, the object's
+mass and centre of mass; frames (transforms) are never stacked.
 """
 
 from __future__ import annotations
@@ -51,8 +56,10 @@ class PlanarContact:
 
     @property
     def wrench(self) -> np.ndarray:
-        """w = (f_x, f_y, n) in Σ_Lf (N, N, N·m); f_x = −|f| for a pushing finger."""
-        return np.array([-self.normal_force, self.tangential_force, 0.0])
+        """w = (f_x, f_y, n) in Σ_Lf (N, N, N·m); f_x = −|f| for a pushing finger. (3,), or (P, 3)
+        in a stacked model (the forces' stack axis first)."""
+        fx, fy = np.broadcast_arrays(-np.asarray(self.normal_force, float), np.asarray(self.tangential_force, float))
+        return np.stack([fx, fy, np.zeros(fx.shape)], axis=-1)
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,11 @@
 Schema fragment, analyzer options (``sliding``, ``rolling``) and the builder of
 :class:`graspcli.spec.model.PlanarGrasp`, with the checks JSON Schema cannot express:
 κ_o + κ_f > 0, each finger chain meeting its contact frame, one way of giving a contact frame.
+
+The builder is stackable (:mod:`graspcli.spec.stack`): every value-dependent check is a
+``b.check`` and the leaves a sweep may stack — joint stiffness, damping, mass and link centre,
+curvatures, contact forces, the reach tolerances — are computed with numpy, so a swept leaf comes
+out as a (P,) array; frames stay one spec's (a swept transform step is built point by point).
 """
 
 from __future__ import annotations
@@ -13,12 +18,12 @@ import numpy as np
 
 from graspcli import kinematics as kin
 from graspcli.limits import MAX_FINGERS, MAX_JOINTS
-from graspcli.spec.checks import Rejections
 from graspcli.spec.fields import ANGLE, LENGTH, NAME, POINT2, TRANSFORM, obj, quantity
 from graspcli.spec.load import join_path
 from graspcli.spec.model import Joint, PlanarContact, PlanarFinger, PlanarGrasp
 
 KEY = "planar"
+STACKABLE = True  # the builder runs on swept (P,) leaves (graspcli.spec.stack)
 DEFAULT_REACH = {"position": 1e-6, "angle": 1e-6}
 
 JOINT = obj({
@@ -87,7 +92,7 @@ ANALYZER_OPTIONS = {"sliding": OPTIONS, "rolling": OPTIONS}
 def default_analyzers(grasp: PlanarGrasp) -> tuple[str, ...]:
     """Both contact models, but only rolling when a finger carries a tangential force (which
     frictionless sliding cannot)."""
-    if any(f.contact.tangential_force != 0.0 for f in grasp.fingers):
+    if any(np.any(np.asarray(f.contact.tangential_force) != 0.0) for f in grasp.fingers):
         return ("rolling",)
     return ("sliding", "rolling")
 
@@ -104,8 +109,9 @@ def build_options(b, name: str, opts: dict, path: str) -> dict:
     return opts
 
 
-def contact_checks(rej: Rejections, path: str, kappa_object, kappa_finger) -> None:
-    """κ_o + κ_f > 0 at a single-point contact (1/m), on stacks; ``path`` is the contact's."""
+def contact_checks(rej, path: str, kappa_object, kappa_finger) -> None:
+    """κ_o + κ_f > 0 at a single-point contact (1/m), on stacks; ``path`` is the contact's.
+    ``rej``: anything with ``check(ok, path, message)`` — a Builder, a StackBuilder, Rejections."""
     ko, kf = np.broadcast_arrays(np.atleast_1d(np.asarray(kappa_object, float)),
                                  np.atleast_1d(np.asarray(kappa_finger, float)))
     total = ko + kf
@@ -120,9 +126,9 @@ def build(b, p: dict, path: str, common: dict) -> PlanarGrasp:
     com = common["object"].com
     if com is None:
         return grasp
-    if com.shape != (2,):
+    if com.shape[-1:] != (2,):  # (2,), or (P, 2) when swept
         raise b.error(f"a planar grasp takes a 2-component centre of mass [x, y] (m, object frame), got "
-                      f"{com.size} components", "object.com")
+                      f"{com.shape[-1]} components", "object.com")
     return dataclasses.replace(grasp, object_com=com)
 
 
@@ -135,12 +141,16 @@ class _Planar:
         self.transform = b.transform
 
     def planar(self, p: dict, path: str, gravity: np.ndarray) -> PlanarGrasp:
-        if gravity.shape != (2,):
-            raise self.error(f"a planar grasp needs a 2-component gravity [g_x, g_y], got {gravity.size}", "gravity")
+        if gravity.shape[-1:] != (2,):  # (2,), or (P, 2) when swept
+            raise self.error(f"a planar grasp needs a 2-component gravity [g_x, g_y], got {gravity.shape[-1]}",
+                             "gravity")
         object_pose = self.transform(p.get("object_pose", []), join_path(path, "object_pose"))
         tol = dict(DEFAULT_REACH)
-        for key, value in p.get("reach_tolerance", {}).items():
-            tol[key] = self.number(value, join_path(join_path(path, "reach_tolerance"), key), gt=0.0)
+        given = p.get("reach_tolerance", {})
+        for key in DEFAULT_REACH:
+            tpath = join_path(join_path(path, "reach_tolerance"), key)
+            if _given(self.b, given, key, tpath):
+                tol[key] = self.number(given.get(key), tpath, gt=0.0)
         fingers = []
         names = set()
         for i, f in enumerate(p["fingers"]):
@@ -169,15 +179,12 @@ class _Planar:
         target = object_pose @ contact.fingertip_frame  # A_Lf^b required by the contact
         if "base" in f:
             base = self.transform(f["base"], join_path(path, "base"))
-            reached = base @ chain_tip_in_base_frame0
-            gap = np.linalg.norm(reached[:2, 2] - target[:2, 2])
-            turn = abs(kin.angle(kin.inverse(target) @ reached))
-            if gap > tol["position"] or turn > tol["angle"]:
-                raise self.error(
-                    f"the finger chain does not reach its contact frame: the fingertip frame is "
-                    f"{gap:.3g} m and {turn:.3g} rad away from the contact (tolerance "
-                    f"{tol['position']:g} m, {tol['angle']:g} rad; see planar.reach_tolerance, or omit "
-                    f"'base' to place the base so that the chain meets its contact)", join_path(path, "contact"))
+            gap, turn = _reach(base @ chain_tip_in_base_frame0, target)
+            self.reach_check(gap, turn, tol, join_path(path, "contact"), lambda i: (
+                f"the finger chain does not reach its contact frame: the fingertip frame is "
+                f"{gap:.3g} m and {turn:.3g} rad away from the contact (tolerance "
+                f"{_at(tol['position'], i):g} m, {_at(tol['angle'], i):g} rad; see planar.reach_tolerance, or "
+                f"omit 'base' to place the base so that the chain meets its contact)"))
         else:
             base = target @ kin.inverse(chain_tip_in_base_frame0)
         return PlanarFinger(name=str(f.get("name", default_name)), base=base, joints=tuple(joints), tip=tip,
@@ -206,8 +213,8 @@ class _Planar:
             if stiff is None:
                 raise self.error(f"no stiffness for joint {name!r} (set hand.joints.{name}.stiffness or "
                                  "hand.joint_defaults.stiffness)", hf.path)
-            if not stiff[0] > 0:
-                raise self.error(f"a planar joint's stiffness must be > 0, got {stiff[0]:g}", stiff[1])
+            self.b.check(np.asarray(stiff[0]) > 0, stiff[1],
+                         lambda i: f"a planar joint's stiffness must be > 0, got {_at(stiff[0], i):g}")
             joints.append(Joint(kind=hf.kinds[j], fixed=fixed[j], stiffness=stiff[0],
                                 damping=0.0 if damp is None else damp[0], path=stiff[1]))
         reached = base @ kin.chain_frames(np.eye(3), fixed)[-1] @ tip  # Σ_Lf in the base frame
@@ -219,27 +226,31 @@ class _Planar:
                                           @ np.diag([-1.0, -1.0, 1.0]))
         else:
             contact = self.contact(c, cpath)
-            target = object_pose @ contact.fingertip_frame
-            gap = np.linalg.norm(reached[:2, 2] - target[:2, 2])
-            turn = abs(kin.angle(kin.inverse(target) @ reached))
-            if gap > tol["position"] or turn > tol["angle"]:
-                raise self.error(f"the hand's finger {hf.name!r} does not reach its contact frame: its fingertip frame "
-                                 f"is {gap:.3g} m and {turn:.3g} rad away (tolerance {tol['position']:g} m, "
-                                 f"{tol['angle']:g} rad; see planar.reach_tolerance, or omit the contact frame to take "
-                                 "the fingertip's)", cpath)
+            gap, turn = _reach(reached, object_pose @ contact.fingertip_frame)
+            self.reach_check(gap, turn, tol, cpath, lambda i: (
+                f"the hand's finger {hf.name!r} does not reach its contact frame: its fingertip frame "
+                f"is {gap:.3g} m and {turn:.3g} rad away (tolerance {_at(tol['position'], i):g} m, "
+                f"{_at(tol['angle'], i):g} rad; see planar.reach_tolerance, or omit the contact frame to take "
+                "the fingertip's)"))
         return PlanarFinger(name=str(f.get("name", hf.name)), base=base, joints=tuple(joints), tip=tip,
                             contact=contact, path=path)
 
+    def reach_check(self, gap: float, turn: float, tol: dict, path: str, message) -> None:
+        """The fingertip frame within the reach tolerances (m, rad; swept tolerances are (P,))
+        of its contact frame."""
+        far = (gap > np.asarray(tol["position"])) | (turn > np.asarray(tol["angle"]))
+        self.b.check(np.logical_not(far), path, message)
+
     def joint(self, jd: dict, path: str, defaults: dict, dpath: str) -> Joint:
         def pick(key: str):
-            if key in jd:
-                return jd[key], join_path(path, key)
-            if key in defaults:
-                return defaults[key], join_path(dpath, key)
-            return None, join_path(path, key)
+            """The value and field path of ``key``: the joint's own, else the finger's default (None: neither)."""
+            for d, p in ((jd, join_path(path, key)), (defaults, join_path(dpath, key))):
+                if _given(self.b, d, key, p):
+                    return d.get(key), p
+            return None, None
 
         stiff, spath = pick("stiffness")
-        if stiff is None:
+        if spath is None:
             raise self.error("missing required field 'stiffness' (N·m/rad or N/m; or set "
                              "joint_defaults.stiffness for the finger)", path)
         damp, dp = pick("damping")
@@ -249,9 +260,9 @@ class _Planar:
             kind=jd["type"],
             fixed=self.transform(jd.get("transform", []), join_path(path, "transform")),
             stiffness=self.number(stiff, spath, gt=0.0),
-            damping=0.0 if damp is None else self.number(damp, dp, ge=0.0),
-            mass=0.0 if mass is None else self.number(mass, mp, ge=0.0),
-            com=np.array([self.number(c, join_path(join_path(path, "com"), k), "length") for k, c in enumerate(com)]),
+            damping=0.0 if dp is None else self.number(damp, dp, ge=0.0),
+            mass=0.0 if mp is None else self.number(mass, mp, ge=0.0),
+            com=self.b.vector(com, join_path(path, "com"), "length"),  # (2,), or (P, 2) when swept
             path=path,
         )
 
@@ -266,16 +277,30 @@ class _Planar:
             frame = self.transform(c["fingertip_frame"], join_path(path, "fingertip_frame")) @ np.diag([-1.0, -1.0, 1.0])
         ko = self.number(c["kappa_object"], join_path(path, "kappa_object"))
         kf = self.number(c["kappa_finger"], join_path(path, "kappa_finger"))
-        rej = Rejections(1)
-        contact_checks(rej, path, ko, kf)
-        if rej.first():
-            raise self.error(rej.first()[1], rej.first()[0])
+        contact_checks(self.b, path, ko, kf)
         return PlanarContact(
             object_frame=frame, kappa_object=ko, kappa_finger=kf,
             normal_force=self.number(c["normal_force"], join_path(path, "normal_force"), gt=0.0),
             tangential_force=self.number(c.get("tangential_force", 0.0), join_path(path, "tangential_force")),
             path=path,
         )
+
+
+def _reach(reached: np.ndarray, target: np.ndarray) -> tuple[float, float]:
+    """How far (m, rad) the fingertip frame the chain reaches is from the contact's (both in the base frame)."""
+    return float(np.linalg.norm(reached[:2, 2] - target[:2, 2])), abs(kin.angle(kin.inverse(target) @ reached))
+
+
+def _given(b, d: dict, key: str, path: str) -> bool:
+    """Whether field ``key`` of ``d`` (at ``path``) is given — or swept: a sweep may set a field the
+    spec leaves to joint_defaults or to its default, which the stacked build then reads as swept
+    (:class:`graspcli.spec.stack.StackBuilder` holds the swept paths, a spec's Builder none)."""
+    return key in d or path in getattr(b, "overrides", ())
+
+
+def _at(value, i: int) -> float:
+    """Point ``i``'s value of a leaf that may be stacked (P,) or one number."""
+    return float(value[i]) if np.ndim(value) else float(value)
 
 
 #: How far (in the rotation matrix's entries, or the axis's unit components) a frame or joint axis

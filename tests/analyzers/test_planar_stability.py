@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from graspcli import sweep
-from graspcli.analyzers import planar_sweep, rolling, sliding
+from graspcli.analyzers import rolling, sliding
 from graspcli.spec.build import load_spec
 
 from tests.analyzers import planar_cases as pc
@@ -168,5 +168,5 @@ def test_sweep_map_marks_points_with_positive_H_but_negative_schur_unstable():
 def test_vectorized_planar_sweep_names_the_deciding_condition():
     spec = reproducer(10.0)
     inputs_over = {"planar.fingers[0].joints[0].stiffness": np.array([0.001, 10.0])}
-    figs = planar_sweep.sweep_figures(spec, {}, "rolling", inputs_over)
+    figs = rolling.sweep(spec, {}, inputs_over)
     assert figs.deciding.tolist()[1] == "H"
