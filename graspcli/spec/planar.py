@@ -138,7 +138,21 @@ class _Planar:
         self.hand = hand
         self.error = b.error
         self.number = b.number
-        self.transform = b.transform
+
+    def transform(self, steps: list, path: str) -> np.ndarray:
+        """``b.transform``; in a stacked build memoised on the written steps when none is swept: a
+        sweep rebuilds its spec for every chunk and every step of a boundary search, with the same
+        frames (a swept step goes to ``b.transform``, which leaves it to the point-by-point path)."""
+        overrides = getattr(self.b, "overrides", None)
+        if not overrides or any(p.startswith(path + "[") for p in overrides):
+            return self.b.transform(steps, path)
+        key = tuple((k, tuple(v) if isinstance(v, list) else v) for step in steps for k, v in step.items())
+        frame = _FRAMES.get(key)
+        if frame is None:
+            if len(_FRAMES) >= 1024:  # the frames of a few specs' sweeps; dropped wholesale beyond
+                _FRAMES.clear()
+            frame = _FRAMES[key] = self.b.transform(steps, path)
+        return frame.copy()
 
     def planar(self, p: dict, path: str, gravity: np.ndarray) -> PlanarGrasp:
         if gravity.shape[-1:] != (2,):  # (2,), or (P, 2) when swept
@@ -289,6 +303,10 @@ class _Planar:
 def _reach(reached: np.ndarray, target: np.ndarray) -> tuple[float, float]:
     """How far (m, rad) the fingertip frame the chain reaches is from the contact's (both in the base frame)."""
     return float(np.linalg.norm(reached[:2, 2] - target[:2, 2])), abs(kin.angle(kin.inverse(target) @ reached))
+
+
+#: The frames of stacked builds, by their written steps (see _Planar.transform).
+_FRAMES: dict = {}
 
 
 def _given(b, d: dict, key: str, path: str) -> bool:
