@@ -412,7 +412,8 @@ def object_wrench(mass, object_pose: np.ndarray, gravity: np.ndarray, com=None) 
     m = np.asarray(mass, float)[..., None]
     f = -m * g_o
     moment = -m[..., 0] * kin.cross2(c, g_o)
-    return np.concatenate([f, moment[..., None]], axis=-1)
+    batch = np.broadcast_shapes(f.shape[:-1], moment.shape)  # a swept centre of mass stacks the moment only
+    return np.concatenate([np.broadcast_to(f, batch + (2,)), np.broadcast_to(moment, batch)[..., None]], axis=-1)
 
 
 def object_stiffness(mass, object_pose: np.ndarray, gravity: np.ndarray, com=None) -> np.ndarray:
