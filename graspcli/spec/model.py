@@ -58,7 +58,10 @@ class PlanarContact:
     def wrench(self) -> np.ndarray:
         """w = (f_x, f_y, n) in Σ_Lf (N, N, N·m); f_x = −|f| for a pushing finger. (3,), or (P, 3)
         in a stacked model (the forces' stack axis first)."""
-        fx, fy = np.broadcast_arrays(-np.asarray(self.normal_force, float), np.asarray(self.tangential_force, float))
+        fn, ft = self.normal_force, self.tangential_force
+        if isinstance(fn, (float, int)) and isinstance(ft, (float, int)):  # one spec's (a batch asks for many)
+            return np.array([-fn, ft, 0.0])
+        fx, fy = np.broadcast_arrays(-np.asarray(fn, float), np.asarray(ft, float))
         return np.stack([fx, fy, np.zeros(fx.shape)], axis=-1)
 
 
