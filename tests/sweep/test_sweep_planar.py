@@ -205,7 +205,7 @@ def test_the_batch_stacker_and_the_sweep_stack_the_same_inputs():
                                        rtol=1e-15, atol=0, err_msg=name)
 
 
-def test_the_hook_of_a_spec_copy_leaves_the_spec_alone():
+def test_the_stacked_build_of_a_sweep_leaves_the_specs_data_alone():
     spec = load_spec("example1.yaml", text=EXAMPLE1)
     data = copy.deepcopy(spec.data)
     rolling.sweep(spec, {}, {"planar.fingers[0].joints[2].stiffness": np.array([1.0, 2.0])})
