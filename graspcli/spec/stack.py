@@ -118,9 +118,21 @@ class StackBuilder(Builder):
         return np.diag(d) if d.ndim == 1 else d[..., :, None] * np.eye(d.shape[-1])
 
     def transform(self, steps: list, path: str) -> np.ndarray:
+        """The frame as one spec builds it; memoised on its written steps, since a sweep rebuilds
+        its spec for every chunk and every step of a boundary search with the same frames."""
         if any(p.startswith(path + "[") for p in self.overrides):
             raise NotStackable(f"{path}: a swept frame is built point by point")
-        return super().transform(steps, path)
+        key = repr(steps)
+        frame = _FRAMES.get(key)
+        if frame is None:
+            if len(_FRAMES) >= 1024:  # the frames of a few specs' sweeps; dropped wholesale beyond
+                _FRAMES.clear()
+            frame = _FRAMES[key] = super().transform(steps, path)
+        return frame.copy()
+
+
+#: The frames of stacked builds by their written steps (a transform's value depends on them alone).
+_FRAMES: dict = {}
 
 
 def _with_leaves(data, overrides: dict) -> dict:
