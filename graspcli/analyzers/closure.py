@@ -19,16 +19,17 @@ span less than the whole wrench space; < 0 when the origin lies outside their hu
 from __future__ import annotations
 
 import math
-import re
 
 import numpy as np
 
-from graspcli.analyzers import stack_of_one
+from graspcli.analyzers import stack_of_one, stacked_sweep
 from graspcli.analyzers import wrench_space as ws
 from graspcli.errors import NumericalError, SpecError
 from graspcli.figures import SweepFigures
 from graspcli.results import Group
 from graspcli.spec.closure import (DEFAULT_OPTIONS, KEY, SOURCES, ClosureContact, ContactSet, friction_of)
+from graspcli.spec.checks import NotStackable
+from graspcli.spec.leaves import full, number, stack_last
 from graspcli.spec.load import join_path
 
 NAME = "closure"
@@ -78,8 +79,8 @@ def contact_set(spec, options: dict) -> ContactSet:
                 else join_path(opath, "model")
             raise SpecError("a soft contact's torsional moment acts about the normal, which lies in the plane: "
                             "expected model point or frictionless for planar contacts", path=where)
-        mu, gamma = friction_of(cmodel, float(entry.get("mu", options.get("mu", 0.0))),
-                                float(entry.get("gamma", options.get("gamma", 0.0))))
+        mu, gamma = friction_of(cmodel, number(np.asarray(entry.get("mu", options.get("mu", 0.0)), float)),
+                                number(np.asarray(entry.get("gamma", options.get("gamma", 0.0)), float)))
         mu_paths.append(join_path(join_path(join_path(opath, "per_contact"), c.name), "mu") if "mu" in entry
                         else join_path(opath, "mu"))
         out.append(ClosureContact(name=c.name, position=c.position, normal=c.normal, model=cmodel, mu=mu,
@@ -93,8 +94,8 @@ def _planar_contact(finger) -> ClosureContact:
     object −(f_x, f_y) of w in Σ_Lf = (normal force, −tangential force) in Σ_Lf, turned to the object frame."""
     c = finger.contact
     frame = np.asarray(c.object_frame, float)
-    force_lf = np.array([c.normal_force, -c.tangential_force])
-    force = np.asarray(c.fingertip_frame, float)[:2, :2] @ force_lf
+    force_lf = stack_last([c.normal_force, -c.tangential_force])  # (2,), (P, 2) in a stacked build
+    force = (np.asarray(c.fingertip_frame, float)[:2, :2] @ force_lf[..., None])[..., 0]
     return ClosureContact(name=finger.name, position=frame[:2, 2].copy(), normal=-frame[:2, 0],
                           model="point", mu=0.0, force=force, path=c.path)
 
@@ -122,14 +123,17 @@ def closure_verdicts(margin, closure_lp=None, rtol: float = 1e-9) -> np.ndarray:
                     np.where(unstable, "unstable: not in force closure", "marginal: on the boundary of force closure"))
 
 
+#: Why the default torque length L cannot be used (at the path ``analyses.closure``).
+NO_TORQUE_LENGTH = ("every contact is at the centre of mass, so the default torque length (the largest distance "
+                    "from it to a contact) is 0: set analyses.closure.torque_length (m, > 0)")
+
+
 def _torque_length(cs: ContactSet, options: dict) -> tuple[float, str]:
     if options.get("torque_length") is not None:
         return float(options["torque_length"]), join_path(join_path("analyses", NAME), "torque_length")
     L = float(ws.default_torque_length(cs.positions, cs.center))
     if not L > 0:
-        raise SpecError("every contact is at the centre of mass, so the default torque length (the largest distance "
-                        "from it to a contact) is 0: set analyses.closure.torque_length (m, > 0)",
-                        path=join_path("analyses", NAME))
+        raise SpecError(NO_TORQUE_LENGTH, path=join_path("analyses", NAME))
     return L, "default: the largest distance from the centre of mass to a contact"
 
 
@@ -380,108 +384,44 @@ def _reason(verdict: str, eps: float, rank: int, D: int, closure_lp: bool, cs: C
 # --- sweeps --------------------------------------------------------------------------------------
 
 
-#: Planar fields that leave the contacts' geometry and friction alone: swept, they change no
-#: closure figure, only whether the spec builder accepts the point (the rules below).
-_PASSIVE = re.compile(r"^planar\.fingers\[(\d+)\]\.(?:contact\.(kappa_object|kappa_finger|normal_force|"
-                      r"tangential_force)|joints\[\d+\]\.(stiffness|damping|mass)|"
-                      r"joint_defaults\.(stiffness|damping|mass))$")
 
-
-def _passive_rejections(grasp, overrides: dict, message: np.ndarray) -> bool:
-    """Mark the points the planar builder would reject for swept passive fields (κ_o + κ_f > 0,
-    normal force > 0, stiffness > 0, damping and mass ≥ 0); False when a field is not passive."""
-    kappa: dict[int, dict[str, np.ndarray]] = {}
-    for path, values in overrides.items():
-        m = _PASSIVE.match(path)
-        if m is None:
-            return False
-        values = np.asarray(values, float)
-        key = next(k for k in m.groups()[1:] if k)
-        if key in ("kappa_object", "kappa_finger"):
-            kappa.setdefault(int(m.group(1)), {})[key] = values
-        elif key in ("normal_force", "stiffness"):
-            message[~(values > 0) & (message == "")] = f"{path}: must be > 0"
-        elif key in ("damping", "mass"):
-            message[~(values >= 0) & (message == "")] = f"{path}: must be >= 0"
-    for i, k in kappa.items():
-        c = grasp.fingers[i].contact
-        total = k.get("kappa_object", c.kappa_object) + k.get("kappa_finger", c.kappa_finger)
-        message[~(total > 0) & (message == "")] = f"planar.fingers[{i}].contact: kappa_object + kappa_finger must be > 0"
-    return True
-
-
-def _swept_arrays(cs: ContactSet, options: dict, overrides: dict, n_pts: int, grasp=None):
-    """μ (P, n), positions, normals (P, n, 2) and L (P,) at every point, or None when a field
-    outside μ, L, the contacts section's positions and the planar passive fields is varied; plus
-    the per-point rejection messages."""
-
-    n = len(cs.contacts)
-    mu = np.tile(cs.mu, (n_pts, 1))
-    pos, nrm = np.tile(cs.positions, (n_pts, 1, 1)), np.tile(cs.normals, (n_pts, 1, 1))
-    L = np.full(n_pts, np.nan) if options.get("torque_length") is None else np.full(n_pts, float(options["torque_length"]))
-    message = np.full(n_pts, "", dtype=object)
-    frictionless = np.array([ct.model == "frictionless" for ct in cs.contacts])
-    opath = join_path("analyses", NAME)
-    geometry = re.compile(r"^contacts\.points\[(\d+)\]\.position\[(\d)\]$")
-    passive = {}
-    # a contact's own μ, also where the spec leaves it to the default (the sweep creates the leaf)
-    own = {join_path(join_path(join_path(cs.path, "points"), i), "mu") if cs.source == KEY else
-           join_path(join_path(join_path(opath, "per_contact"), ct.name), "mu"): i for i, ct in enumerate(cs.contacts)}
-    for path, values in overrides.items():
-        values = np.asarray(values, float)
-        m = geometry.match(path)
-        if path in cs.mu_paths or path in own:
-            hit = (np.array([p == path for p in cs.mu_paths]) | (np.arange(n) == own.get(path, -1))) & ~frictionless
-            mu[:, hit] = values[:, None]
-            bad = ~(values >= 0)
-            message[bad & (message == "")] = f"{path}: must be >= 0"
-        elif path == join_path(opath, "torque_length"):
-            L = values.copy()
-            message[~(values > 0) & (message == "")] = f"{path}: must be > 0"
-        elif m and cs.source == KEY:
-            pos[:, int(m.group(1)), int(m.group(2))] = values
-        elif cs.source == "planar" and _PASSIVE.match(path):
-            passive[path] = values
-        else:
-            return None
-    if passive and not _passive_rejections(grasp, passive, message):
-        return None
-    if options.get("torque_length") is None and join_path(opath, "torque_length") not in overrides:
-        L = ws.default_torque_length(pos, cs.center)
-        message[~(L > 0) & (message == "")] = "every contact is at the centre of mass: set analyses.closure.torque_length"
-    return mu, pos, nrm, L, message
-
-
-def sweep(spec, options: dict, overrides: dict):
-    """Vectorized figures over swept μ (``contacts.mu``, ``contacts.points[i].mu``,
-    ``analyses.closure.mu``, ``analyses.closure.per_contact.NAME.mu``), the torque length, for
-    the contacts section contact positions, and for planar fingers the fields that leave the
-    contacts alone (curvatures, contact forces, joint stiffness, damping, masses: constant figures,
-    with the builder's rules on them) — planar contact sets only; None
-    otherwise (then point by point). The verdict is the hull test of :func:`closure_verdicts`
-    (closed-form planar hull, no Qhull and no LP per point), the margin ε_L1 as in ``analyze``.
+def _sweep_figures(stack, options: dict) -> SweepFigures:
+    """Vectorized figures of planar contact sets over what the spec builder builds as one stack
+    (:func:`graspcli.spec.stack.build_stack`): μ (``contacts.mu``, ``contacts.points[i].mu``,
+    ``analyses.closure.mu``, ``analyses.closure.per_contact.NAME.mu``), the torque length, the
+    contacts section's positions, and for planar fingers the fields that leave the contacts alone
+    (curvatures, contact forces, joint gains: constant figures, with the planar builder's checks
+    on them). A swept field the build does not stack, or a spatial set, evaluates point by point.
+    The verdict is the hull test of :func:`closure_verdicts` (closed-form planar hull, no Qhull and
+    no LP per point), the margin ε_L1 as in ``analyze``.
     """
-
-    if not overrides:
-        return None
-    opts = {**DEFAULT_OPTIONS, **options}
+    opts = {**DEFAULT_OPTIONS, **options, **stack.spec.analyses.get(NAME, {})}
+    if any(np.ndim(opts.get(key)) for key in ("closure_rtol", "edges")):
+        raise NotStackable("the closure tolerance is one per stack")
     try:
-        cs = contact_set(spec, opts)
-    except SpecError:
-        return None
+        cs = contact_set(stack.spec, opts)
+    except SpecError as exc:
+        raise NotStackable(str(exc)) from None
     if cs.dimension != 2:
-        return None
-    n_pts = len(next(iter(overrides.values())))
-    got = _swept_arrays(cs, opts, overrides, n_pts, spec.sections.get("planar"))
-    if got is None:
-        return None
-    mu, pos, nrm, L, message = got
+        raise NotStackable("spatial contact sets go point by point (no closed-form hull)")
+    P, n = stack.size, len(cs.contacts)
+    pos, nrm = full(cs.positions, P, (n, 2)), full(cs.normals, P, (n, 2))
+    mu, center = full(cs.mu, P, (n,)), full(cs.center, P, (2,))
+    rej = stack.rejections  # the builder's rejections, then the analyzer's own check
+    if opts.get("torque_length") is None:
+        L = ws.default_torque_length(pos, center)
+        rej.check(L > 0, join_path("analyses", NAME), NO_TORQUE_LENGTH)
+    else:
+        L = full(opts["torque_length"], P)
     rtol = float(opts["closure_rtol"])
-    ok = message == ""
-    eps = np.full(n_pts, np.nan)
-    with np.errstate(all="ignore"):
-        W = ws.primitive_wrenches(pos[ok], nrm[ok], mu[ok], np.broadcast_to(cs.center, (int(ok.sum()), 2)), L[ok])
-        eps[ok] = ws.planar_hull_quality(W.reshape(W.shape[0], -1, 3), rtol)[0]
+    ok = rej.valid
+    eps = np.full(P, np.nan)
+    W = ws.primitive_wrenches(pos[ok], nrm[ok], mu[ok], center[ok], L[ok])
+    eps[ok] = ws.planar_hull_quality(W.reshape(W.shape[0], -1, 3), rtol)[0]
     verdict = np.where(ok, closure_verdicts(eps, None, rtol), "invalid").astype(str)
     return SweepFigures(verdict=verdict, stable=np.char.startswith(verdict, "stable"), margin=eps,
-                        margin_name=MARGIN_NAME, margin_units=MARGIN_UNITS, messages=message.astype(str))
+                        margin_name=MARGIN_NAME, margin_units=MARGIN_UNITS, messages=rej.text())
+
+
+#: ``graspcli sweep``'s vectorized hook (None where the swept fields do not stack).
+sweep = stacked_sweep(_sweep_figures)

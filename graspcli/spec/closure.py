@@ -21,9 +21,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from graspcli.spec.fields import LENGTH, NAME, obj, quantity
+from graspcli.spec.leaves import stack_last, stack_rows
 from graspcli.spec.load import join_path
 
 KEY = "contacts"
+#: The builder states its checks with ``b.check`` and computes on leaves that may be (P,) arrays
+#: (:mod:`graspcli.spec.stack`), its options too: a sweep of μ, positions or the torque length
+#: builds the section once for all its points.
+STACKABLE = True
+STACKABLE_OPTIONS = True
 ANALYZER = "closure"
 MODELS = ("frictionless", "point", "soft")
 #: Cone edges of a spatial contact's linearised friction cone when not set.
@@ -98,10 +104,10 @@ class ClosureContact:
     """One contact of a :class:`ContactSet`, SI units."""
 
     name: str
-    position: np.ndarray  # (d,) m, object frame
+    position: np.ndarray  # (d,) m, object frame ((P, d) where a stacked build sweeps it)
     normal: np.ndarray  # (d,) unit inward normal
     model: str  # frictionless | point | soft
-    mu: float  # 1 (0 for frictionless)
+    mu: float  # 1 (0 for frictionless); (P,) where swept
     gamma: float = 0.0  # m (soft only)
     force: np.ndarray | None = None  # (d,) N, the finger's force on the object, object frame
     path: str = ""
@@ -121,19 +127,21 @@ class ContactSet:
 
     @property
     def positions(self) -> np.ndarray:
-        return np.array([c.position for c in self.contacts])
+        """(n, d) m, or (P, n, d) in a stacked build that sweeps a position."""
+        return stack_rows([c.position for c in self.contacts])
 
     @property
     def normals(self) -> np.ndarray:
-        return np.array([c.normal for c in self.contacts])
+        return stack_rows([c.normal for c in self.contacts])
 
     @property
     def mu(self) -> np.ndarray:
-        return np.array([c.mu for c in self.contacts])
+        """(n,), or (P, n) in a stacked build that sweeps a μ."""
+        return stack_last([c.mu for c in self.contacts])
 
     @property
     def gamma(self) -> np.ndarray:
-        return np.array([c.gamma if c.model == "soft" else 0.0 for c in self.contacts])
+        return stack_last([c.gamma if c.model == "soft" else 0.0 for c in self.contacts])
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -185,9 +193,9 @@ def build(b, data: dict, path: str, common: dict) -> ContactSet:
     mu0 = b.number(data.get("mu", 0.0), join_path(path, "mu"), ge=0.0)
     gamma0 = b.number(data.get("gamma", 0.0), join_path(path, "gamma"), "length", ge=0.0)
     com = common["object"].com
-    if com is not None and len(com) != d:
-        raise b.error(f"expected {d} components for a {data.get('dimension', 'planar')} contact set, got {len(com)}",
-                      "object.com")
+    if com is not None and np.shape(com)[-1] != d:
+        raise b.error(f"expected {d} components for a {data.get('dimension', 'planar')} contact set, got "
+                      f"{np.shape(com)[-1]}", "object.com")
     center = np.zeros(d) if com is None else np.asarray(com, float)
     ppath = join_path(path, "points")
     contacts, names, mu_paths = [], set(), []
@@ -211,10 +219,9 @@ def build(b, data: dict, path: str, common: dict) -> ContactSet:
                               f"{'spatial' if spatial else 'planar'} contact set (contacts.dimension), got "
                               f"{len(c[key])}", join_path(cpath, key))
             vec[key] = b.vector(c[key], join_path(cpath, key), "length" if key == "position" else None)
-        norm = float(np.linalg.norm(vec["normal"]))
-        if not norm > 0:
-            raise b.error("the normal must not be zero (expected the inward normal of the object)",
-                          join_path(cpath, "normal"))
+        norm = np.linalg.norm(vec["normal"], axis=-1, keepdims=True)
+        b.check(norm > 0, join_path(cpath, "normal"), "the normal must not be zero (expected the inward normal of "
+                "the object)")
         model = c.get("model", model0)
         if model == "soft" and not spatial:
             raise b.error("a soft contact's torsional moment acts about the normal, which lies in the plane: "

@@ -22,6 +22,17 @@ def stack_last(items: list) -> np.ndarray:
     return np.stack(np.broadcast_arrays(*[np.asarray(v, float) for v in items]), axis=-1)
 
 
+def stack_rows(items: list) -> np.ndarray:
+    """Vectors (d,) — or (P, d) where swept — as the rows of one matrix: (n, d), or (P, n, d).
+
+    >>> stack_rows([np.zeros(2), np.ones(2)]).shape, stack_rows([np.zeros(2), np.ones((3, 2))]).shape
+    ((2, 2), (3, 2, 2))
+    """
+    if all(np.ndim(v) <= 1 for v in items):
+        return np.array(items, dtype=float)
+    return np.stack(np.broadcast_arrays(*[np.asarray(v, float) for v in items]), axis=-2)
+
+
 def number(v):
     """A computed leaf as the model stores it: a float for one spec, the (P,) array when stacked.
 

@@ -77,9 +77,16 @@ def test_planar_spec_mu_option_sweep_is_vectorized_and_negative_mu_is_an_invalid
     np.testing.assert_array_equal(fast.stable, [False, False, True, True, True, True])
 
 
-def test_fields_the_hook_does_not_stack_fall_back_to_the_point_by_point_path():
+def test_swept_normals_are_built_as_one_stack_and_equal_the_point_by_point_path():
     spec = _spec(THREE)
     fast, vectorized, slow = _both(spec, ("contacts.points[0].normal[1]=0.2:0.8:3",))
+    assert vectorized
+    _assert_same(fast, slow)
+
+
+def test_fields_the_hook_does_not_stack_fall_back_to_the_point_by_point_path():
+    spec = _spec(THREE, THREE.read_text().replace("closure: {}", "closure: {closure_rtol: 1e-9}"))
+    fast, vectorized, slow = _both(spec, ("analyses.closure.closure_rtol=1e-9:1e-6:3",))
     assert not vectorized
     _assert_same(fast, slow)
 
