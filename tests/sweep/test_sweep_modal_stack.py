@@ -251,14 +251,15 @@ def test_a_swept_object_goes_point_by_point_when_another_section_is_built_one_sp
     from graspcli.spec import closure
 
     text = _with_closure()
-    assert not getattr(closure, "STACKABLE", False)
     spec = load_spec("case.yaml", text)
     assert set(spec.sections) == {"modal", "contacts"}
     doc = parse_yaml(spec.text, spec.source)
-    for field in ("object.mass=0.1,0.2,0.3", "gravity[2]=-9.81,0,9.81"):
-        axes = sweep.make_axes(spec, (), (field,))
-        fast, was = sweep.evaluate(spec, doc, "modal", axes, axes[0].values[:, None])
-        assert not was
+    for stackable in (False, True):  # every section is stackable today: a section that is not, made up
+        monkeypatch.setattr(closure, "STACKABLE", stackable)
+        for field in ("object.mass=0.1,0.2,0.3", "gravity[2]=-9.81,0,9.81"):
+            axes = sweep.make_axes(spec, (), (field,))
+            fast, was = sweep.evaluate(spec, doc, "modal", axes, axes[0].values[:, None])
+            assert was == stackable
     # without the other section the same fields are stacked
     alone = load_spec("case.yaml", _cylinder())
     for field in ("object.mass=0.1,0.2,0.3", "gravity[2]=-9.81,0,9.81"):
