@@ -71,3 +71,24 @@ def validate_text(tmp_path, text: str) -> tuple[int, str]:
     env = Environment(stdout=Console(file=io.StringIO(), width=300), stderr=Console(file=io.StringIO(), width=300))
     code = run(["validate", str(spec)], env)
     return code, env.stdout.file.getvalue() + env.stderr.file.getvalue()
+
+
+def analyze_message(text: str, values: dict, analyzer: str, source: str = "case.yaml") -> str:
+    """What ``graspcli analyze`` says of the spec ``text`` with the fields at concrete paths set to
+    ``values``: "<field path>: <message>" of the SpecError the build or the analyzer raises (the
+    referee of the sweeps' per-point messages)."""
+    from graspcli import sweep
+    from graspcli.analyzers import ANALYZERS
+    from graspcli.errors import SpecError
+    from graspcli.spec.build import spec_from_document
+    from graspcli.spec.load import parse_yaml
+
+    doc = parse_yaml(text, source)
+    for path, value in values.items():
+        sweep.set_value(doc.data, path, value)
+    try:
+        spec = spec_from_document(doc, source, text)
+        ANALYZERS[analyzer].analyze(spec, dict(spec.analyses.get(analyzer, {})))
+    except SpecError as exc:
+        return f"{exc.path}: {exc.message}"
+    raise AssertionError("the spec was accepted")

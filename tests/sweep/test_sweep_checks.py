@@ -9,10 +9,9 @@ import pytest
 
 from graspcli import sweep
 from graspcli.analyzers import rolling, sliding
-from graspcli.errors import SpecError
 from graspcli.spec import load_spec
 
-from tests.conftest import SPECS
+from tests.conftest import SPECS, analyze_message
 
 TEXT = (SPECS / "example1.yaml").read_text()
 CASES = {
@@ -38,17 +37,7 @@ def _figures(assignment: str, analyzer: str, vectorized: bool, monkeypatch):
 
 def _single_spec_message(path: str, value: float, analyzer: str) -> str:
     """What analyze says of a spec with that value: "<field path>: <message>"."""
-    from graspcli.spec.load import parse_yaml
-    from graspcli.spec.build import spec_from_document
-
-    doc = parse_yaml(TEXT, "example1.yaml")
-    sweep.set_value(doc.data, path, value)
-    try:
-        spec = spec_from_document(doc, "example1.yaml", TEXT)
-        {"sliding": sliding, "rolling": rolling}[analyzer].analyze(spec, dict(spec.analyses.get(analyzer, {})))
-    except SpecError as exc:
-        return f"{exc.path}: {exc.message}"
-    raise AssertionError("the spec was accepted")
+    return analyze_message(TEXT, {path: value}, analyzer, "example1.yaml")
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -170,20 +159,11 @@ def _cd_figures(text: str, fields: dict, vectorized: bool, monkeypatch, analyzer
 
 
 def _cd_single_spec_message(text: str, fields: dict, analyzer: str = "contact-dynamics") -> str:
-    """What analyze says of the spec with the broken values: "<field path>: <message>"."""
+    """What analyze says of the spec with the broken values (fields below the analyzer's section)."""
     from graspcli.analyzers import ANALYZERS
-    from graspcli.spec.build import spec_from_document
-    from graspcli.spec.load import parse_yaml
 
-    doc = parse_yaml(text, "case.yaml")
-    for field, (_, bad) in fields.items():
-        sweep.set_value(doc.data, f"{ANALYZERS[analyzer].SECTION}.{field}", bad)
-    try:
-        spec = spec_from_document(doc, "case.yaml", text)
-        ANALYZERS[analyzer].analyze(spec, dict(spec.analyses.get(analyzer, {})))
-    except SpecError as exc:
-        return f"{exc.path}: {exc.message}"
-    raise AssertionError("the spec was accepted")
+    section = ANALYZERS[analyzer].SECTION
+    return analyze_message(text, {f"{section}.{f}": bad for f, (_, bad) in fields.items()}, analyzer)
 
 
 @pytest.mark.parametrize("case", CD_CASES)

@@ -19,7 +19,7 @@ from graspcli.spec.build import spec_from_document
 from graspcli.spec.load import parse_yaml
 from graspcli.spec.stack import NotStackable, build_stack
 
-from tests.conftest import SPECS
+from tests.conftest import SPECS, analyze_message
 from tests.sweep import test_sweep_modal as sweep_modal  # its spec variants
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "analyzers"))
@@ -104,15 +104,7 @@ def _figures(text: str, fields: dict, vectorized: bool, monkeypatch):
 
 def _analyze_message(text: str, fields: dict) -> str:
     """What analyze says of the spec with the broken values: "<field path>: <message>"."""
-    doc = parse_yaml(text, "case.yaml")
-    for field, (_, bad) in fields.items():
-        sweep.set_value(doc.data, field, bad)
-    try:
-        spec = spec_from_document(doc, "case.yaml", text)
-        modal.analyze(spec, {})
-    except SpecError as exc:
-        return f"{exc.path}: {exc.message}"
-    raise AssertionError("the spec was accepted")
+    return analyze_message(text, {f: bad for f, (_, bad) in fields.items()}, "modal")
 
 
 @pytest.mark.parametrize("case", CASES)
