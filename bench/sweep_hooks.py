@@ -1,4 +1,4 @@
-"""Benchmark: the vectorized sweep hooks of gravity-spring, contact-dynamics and modal.
+"""Benchmark: the vectorized sweep hooks of gravity-spring, contact-dynamics, closure and modal.
 
 Each case sweeps N points (default 10⁵) of one example spec over leaves the hook stacks and
 prints the time and points per second of ``graspcli.sweep.evaluate`` (the hook path; the
@@ -29,6 +29,8 @@ CASES = [
      ("gravity_spring.fingers[*].stiffness[0]=300:900", "gravity_spring.cog.point[2]=0.01:0.1")),
     ("contact_dynamics_example5_ellipsoid.yaml", "contact-dynamics",
      ("contact_dynamics.contacts[*].normal_force=1:10", "contact_dynamics.contacts[0].rolling_resistance=0:0.01")),
+    ("closure_three_finger_frictional.yaml", "closure",
+     ("contacts.mu=0:1.5", "contacts.points[1].position[0]=-0.01:0.01")),
     ("modal_three_finger_cylinder.yaml", "modal",
      ("modal.contacts[*].finger.joint_defaults.stiffness=1:20", "object.mass=0.1:1")),
 ]
