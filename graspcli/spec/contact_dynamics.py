@@ -29,6 +29,7 @@ import numpy as np
 
 from graspcli.spec.checks import NotStackable, Rejections, bound_message
 from graspcli.spec.fields import ANGLE, LENGTH, matrix, obj, quantity, square_or_diagonal, vector
+from graspcli.spec.leaves import diagonal, stack_last
 from graspcli.spec.load import join_path
 
 KEY = "contact_dynamics"
@@ -242,12 +243,6 @@ def inertia_of_solid(kind: str, dims, mass) -> np.ndarray:
     return diagonal(np.asarray(mass, dtype=float)[..., None] * s / (5.0 if kind == "ellipsoid" else 12.0))
 
 
-def diagonal(d) -> np.ndarray:
-    """The diagonal matrix of d (n,), or of each row of d (..., n) (same entries as np.diag)."""
-    d = np.asarray(d, dtype=float)
-    return np.diag(d) if d.ndim == 1 else d[..., :, None] * np.eye(d.shape[-1])
-
-
 def rows(value, core: int) -> np.ndarray:
     """``value`` with a leading stack axis: a one-spec value (``core`` dimensions) as a stack of
     one, a stacked one as it is — the shape the section's checks take."""
@@ -258,14 +253,6 @@ def rows(value, core: int) -> np.ndarray:
 def one_or_rows(result: np.ndarray, value, core: int) -> np.ndarray:
     """A check's result back in the shape of its input (no stack axis for a one-spec value)."""
     return result[0] if np.ndim(value) == core else result
-
-
-def join_last(*parts) -> np.ndarray:
-    """Scalars or (P,) arrays as one vector (n,) or stack of vectors (P, n)."""
-    if all(np.ndim(v) == 0 for v in parts):
-        return np.array(parts, dtype=float)
-    shape = np.broadcast_shapes(*(np.shape(v) for v in parts))
-    return np.stack([np.broadcast_to(v, shape) for v in parts], -1)
 
 
 def one_spec_only(value, core: int, path: str, what: str) -> None:
@@ -450,7 +437,7 @@ class _Section:
             # the checks (position on the surface, normal its normal) name the contact's fields
             return self.curvature(spec, spath, position, frame, True, contact_path=cpath)
         if "box" in shape and "ellipsoid" not in shape:
-            sides = join_last(*[self.number(v, join_path(join_path(spath, "box"), i), "length", gt=0.0)
+            sides = stack_last([self.number(v, join_path(join_path(spath, "box"), i), "length", gt=0.0)
                                 for i, v in enumerate(shape["box"])])
             center = (self.b.vector(shape["center"], join_path(spath, "center"), "length") if "center" in shape
                       else np.zeros(3))
@@ -489,7 +476,7 @@ class _Section:
         positive_checks(self.b, join_path(path, "normal_force"), np.asarray(Fn, float).reshape(-1, 1), False)
         Ft = (self.b.vector(c["tangential_force"], join_path(path, "tangential_force"))
               if "tangential_force" in c else np.zeros(2))
-        return join_last(Ft[..., 0], Ft[..., 1], -np.asarray(Fn))
+        return stack_last([Ft[..., 0], Ft[..., 1], -np.asarray(Fn)])
 
 
 # --- the section's checks, stated once on stacks ------------------------------------------------

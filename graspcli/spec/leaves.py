@@ -33,6 +33,16 @@ def stack_rows(items: list) -> np.ndarray:
     return np.stack(np.broadcast_arrays(*[np.asarray(v, float) for v in items]), axis=-2)
 
 
+def diagonal(d) -> np.ndarray:
+    """diag(d): (n, n) for d (n,), or (P, n, n) for each row of d (P, n) (the entries np.diag gives).
+
+    >>> diagonal([1.0, 2.0]).tolist(), diagonal(np.ones((3, 2))).shape
+    ([[1.0, 0.0], [0.0, 2.0]], (3, 2, 2))
+    """
+    d = np.asarray(d, dtype=float)
+    return np.diag(d) if d.ndim == 1 else d[..., :, None] * np.eye(d.shape[-1])
+
+
 def number(v):
     """A computed leaf as the model stores it: a float for one spec, the (P,) array when stacked.
 

@@ -39,6 +39,7 @@ from graspcli.limits import MAX_JOINTS
 from graspcli.spec.checks import NotStackable
 from graspcli.spec.fields import ANGLE, LENGTH, obj, quantity
 from graspcli.spatial import dh_frames
+from graspcli.spec.leaves import diagonal, stack_last
 from graspcli.spec.load import join_path
 
 KEY = "modal"
@@ -659,7 +660,7 @@ class _Modal:
             if "inertia" in jd:
                 inertias[j] = self.square_matrix(jd["inertia"], join_path(jp, "inertia"), 3, "3", psd=True,
                                                  quantity_name="inertia")
-        masses = stacked_last(masses)  # (N,), or (P, N) with a swept mass
+        masses = stack_last(masses)  # (N,), or (P, N) with a swept mass
         per = {}
         for key, vals in (("stiffness", stiff), ("damping", damp)):
             fk = f"joint_{key}"
@@ -674,7 +675,7 @@ class _Modal:
                     j = [v is None for v in vals].index(True)
                     raise self.error(f"missing {key} (or set joint_defaults.{key} for the finger)",
                                      join_path(join_path(path, "joints"), j))
-                per[key] = diagonal([v[0] for v in vals])
+                per[key] = diagonal_of([v[0] for v in vals])
             else:
                 per[key] = None
         inertia = None
@@ -761,7 +762,7 @@ class _Modal:
             if len(value) != n:
                 raise self.error(f"expected {what}: {n} diagonal entries or an {n} × {n} matrix, got {len(value)} "
                                  "entries", path)
-            return diagonal([self.number(v, join_path(path, i), **bound) for i, v in enumerate(value)])
+            return diagonal_of([self.number(v, join_path(path, i), **bound) for i, v in enumerate(value)])
         if not all(isinstance(v, list) for v in value):
             raise self.error("expected a list of numbers (the diagonal) or a list of rows, not a mix", path)
         for i, row in enumerate(value):  # the sweep kept off-diagonal entries point by point
@@ -780,19 +781,6 @@ class _Modal:
         if psd or pd:
             definiteness_checks(self.b, path, M, quantity_name, pd=pd, psd=psd)
         return M
-
-
-def stacked_last(values: list) -> np.ndarray:
-    """Numbers as (n,), or (P, n) when one of them is a (P,) stack of swept values."""
-    if all(np.ndim(v) == 0 for v in values):
-        return np.array(values, dtype=float)
-    return np.stack(np.broadcast_arrays(*(np.asarray(v, float) for v in values)), axis=-1)
-
-
-def diagonal(values: list) -> np.ndarray:
-    """diag(values): (n, n), or (P, n, n) when a value is a (P,) stack of swept values."""
-    d = stacked_last(values)
-    return np.diag(d) if d.ndim == 1 else d[..., :, None] * np.eye(d.shape[-1])
 
 
 def smallest_eigenvalue(M) -> np.ndarray:
@@ -844,3 +832,8 @@ def inertia_tensor_checks(rej, J: np.ndarray):
               lambda i: f"the inertia tensor is singular or not positive definite (eigenvalues "
                         f"{', '.join(f'{v:.4g}' for v in lam[i])} kg·m²): the inertia matrix I would be singular")
     return rej
+
+
+def diagonal_of(values: list) -> np.ndarray:
+    """diag(values) of numbers read one by one: (n, n), or (P, n, n) when one is a (P,) stack."""
+    return diagonal(stack_last(values))

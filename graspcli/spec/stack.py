@@ -28,7 +28,7 @@ import numpy as np
 from graspcli.errors import SpecError
 from graspcli.spec.build import Builder
 from graspcli.spec.checks import Message, NotStackable, Rejections, bound_message
-from graspcli.spec.leaves import full, stack_last
+from graspcli.spec.leaves import diagonal, full, stack_last
 from graspcli.spec.load import Document
 from graspcli.spec.model import GraspSpec
 from graspcli.spec.paths import parse_path
@@ -114,8 +114,7 @@ class StackBuilder(Builder):
     def square_or_diagonal(self, value: list, path: str, kind: str | None = None) -> np.ndarray:
         if any(isinstance(v, list) for v in value):
             return super().square_or_diagonal(value, path, kind)
-        d = self.vector(value, path, kind)
-        return np.diag(d) if d.ndim == 1 else d[..., :, None] * np.eye(d.shape[-1])
+        return diagonal(self.vector(value, path, kind))
 
     def transform(self, steps: list, path: str) -> np.ndarray:
         """The frame as one spec builds it; memoised on its written steps, since a sweep rebuilds
