@@ -97,9 +97,6 @@ def available(section, models: dict) -> bool:
 class Builder:
     """Turns validated plain data into model values, raising SpecError with field paths."""
 
-    #: A stack of one: checks raise on the first failure (see :class:`graspcli.spec.stack.StackBuilder`).
-    stacked = False
-
     def __init__(self, doc: Document, file: str):
         self.doc = doc
         self.file = file

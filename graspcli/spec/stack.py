@@ -15,6 +15,11 @@ with ``b.check`` and computes with numpy on values that may be arrays. A swept f
 section not stackable reads, that no ``number`` reads (a field the builder reads otherwise) or
 that feeds a construction the stacked build cannot express raises :class:`NotStackable`: the
 sweep is then evaluated point by point, which is always right, only slower.
+
+>>> from graspcli.spec import load_spec
+>>> stack = build_stack(load_spec("specs/gravity_spring_cone.yaml"), {"object.mass": np.array([4.0, -1.0])})
+>>> stack.spec.sections["gravity_spring"].mass.tolist(), stack.rejections.text().tolist()
+([4.0, -1.0], ['', 'object.mass: must be >= 0, got -1'])
 """
 
 from __future__ import annotations
@@ -28,13 +33,13 @@ import numpy as np
 from graspcli.errors import SpecError
 from graspcli.spec.build import Builder
 from graspcli.spec.checks import Message, NotStackable, Rejections, bound_message
-from graspcli.spec.leaves import diagonal, full, stack_last
+from graspcli.spec.leaves import diagonal, stack_last
 from graspcli.spec.load import Document
 from graspcli.spec.model import GraspSpec
 from graspcli.spec.paths import parse_path
 
 
-__all__ = ["NotStackable", "StackBuilder", "StackedSpec", "build_stack", "full", "stack_last"]
+__all__ = ["NotStackable", "StackBuilder", "StackedSpec", "build_stack"]
 
 
 @dataclass(frozen=True)
@@ -53,8 +58,6 @@ class StackedSpec:
 
 class StackBuilder(Builder):
     """A :class:`Builder` whose swept fields read as (P,) arrays and whose checks record per point."""
-
-    stacked = True
 
     def __init__(self, doc: Document, file: str, overrides: dict[str, np.ndarray]):
         super().__init__(doc, file)

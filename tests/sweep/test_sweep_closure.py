@@ -10,7 +10,6 @@ import pytest
 import yaml
 
 from graspcli import sweep as sw
-from graspcli.analyzers import closure
 from graspcli.spec import load_spec
 from graspcli.spec.load import parse_yaml
 from conftest import SPECS

@@ -16,10 +16,11 @@ from graspcli.errors import SpecError
 from graspcli.spec import load_spec
 from graspcli.spec.build import spec_from_document
 from graspcli.spec.load import parse_yaml
-from graspcli.spec.stack import NotStackable, build_stack, full
+from graspcli.spec.leaves import full
+from graspcli.spec.stack import NotStackable, build_stack
 
 from test_sweep_checks import CD_CASES
-from test_sweep_contact_dynamics import CASES, EXAMPLE5, EXAMPLE6, assert_same_figures, axis, grid, shape_once
+from test_sweep_contact_dynamics import CASES, EXAMPLE5, EXAMPLE6, assert_same_figures, grid, shape_once
 
 NAME = "contact-dynamics"
 SECTION = "contact_dynamics"
