@@ -165,7 +165,11 @@ def parse_range(text: str, kind: str | None = None) -> np.ndarray:
         if start <= 0 or stop <= 0:
             raise SpecError(f"a log-spaced range needs START, STOP > 0, got {text!r}")
         return np.geomspace(start, stop, n)
-    return np.linspace(start, stop, n)
+    values = np.linspace(start, stop, n)
+    # the grid point the range crosses zero at is 0 as the user means it, not round-off beside it
+    # (−2.8e-17 at -0.2:1.5:18, which a field that must be >= 0 would refuse)
+    values[np.abs(values) < 1e-9 * abs(stop - start) / (n - 1)] = 0.0
+    return values
 
 
 def parse_values(text: str, kind: str | None = None) -> np.ndarray:

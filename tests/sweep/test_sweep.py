@@ -26,6 +26,9 @@ def test_ranges_linear_and_log():
     np.testing.assert_allclose(parse_range("0:1:5"), [0, 0.25, 0.5, 0.75, 1])
     np.testing.assert_allclose(parse_range("1:100:3log"), [1, 10, 100])
     np.testing.assert_allclose(parse_range("0:pi:3"), [0, np.pi / 2, np.pi])
+    # round-off does not move the point a range crosses zero at off zero
+    assert np.linspace(-0.2, 1.5, 18)[2] != 0.0 and parse_range("-0.2:1.5:18")[2] == 0.0
+    assert parse_range("-0.2:1.5:18")[3] == np.linspace(-0.2, 1.5, 18)[3]
     for bad in ("0:1", "0:1:1", "-1:10:3log", "a:1:3"):
         with pytest.raises(SpecError):
             parse_range(bad)
