@@ -7,8 +7,10 @@ For each spec in specs/*.yaml, a fixed-seed sample of its numeric leaves (at lea
 top-level section, plus the numeric options of the analyzers it runs) is swept over four values
 around the given value v — v, v/2, 3v/2 and −v (the sign flip usually breaks a check) — and a few
 pairs of leaves over a 3 × 3 grid, for every analyzer the spec runs. Verdicts, stable flags and
-messages must be equal exactly; margins to rtol 1e-9; eigenvalues to 1e-8 of each point's
-eigenvalue scale. The share of cases the hook vectorizes is pinned per analyzer.
+messages must be equal exactly (nan margins where nan); margins to rtol 1e-9 (+ 1e-12); eigenvalues,
+where both paths give them, to 1e-8 of each point's eigenvalue scale. The share of single-leaf cases the
+hook vectorizes is pinned per analyzer. Each disagreement found is shown by its smallest case as a
+strict xfail at the end, and its symptom (:func:`known_symptom`, narrow) is left out of the sample's test.
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ SEED = 20261224
 LEAVES = 20  # single leaves per spec (besides one per section and the analyzers' numeric options)
 PAIRS = 4  # pairs of leaves swept together per spec
 MARGIN_RTOL = 1e-9
-MARGIN_ATOL = 1e-12
+MARGIN_ATOL = 1e-12  # margins ~0 at marginal points (round-off of the two paths' sums)
 EIG_RTOL = 1e-8  # of each point's eigenvalue scale (the largest |eigenvalue| there)
 #: today's measured share of the single-leaf cases the hook vectorizes, per analyzer, as floors
 #: (the rest are swept frames, lengths of links, URDF joint values, tolerances: point by point by design)
@@ -213,7 +215,7 @@ def differences(case: Case, known: bool = True) -> list[str]:
             out.append(f"{at}: message {hm[i]!r} vectorized, {sm[i]!r} point by point")
         a, b = h.margin[i], s.margin[i]
         if np.isnan(a) != np.isnan(b) or (
-                not np.isnan(b) and not abs(a - b) <= MARGIN_RTOL * abs(b) + MARGIN_ATOL + EIG_RTOL * scale[i]):
+                not np.isnan(b) and not abs(a - b) <= MARGIN_RTOL * abs(b) + MARGIN_ATOL):
             out.append(f"{at}: margin {a!r} vectorized, {b!r} point by point")
     if h.eigenvalues is not None and s.eigenvalues is not None:
         lam, ref = h.eigenvalues, s.eigenvalues
