@@ -342,7 +342,7 @@ def evaluate(spec: GraspSpec, doc: Document, analyzer: str, axes: list[Axis], po
             if got is None:
                 parts = None
                 break
-            parts.append(_with_schema_bounds(got, overrides))
+            parts.append(_with_schema_bounds(got, overrides, spec))
         if parts is not None:
             return _concat(parts), True
     rows = [{t: float(points[i, k]) for k, axis in enumerate(axes) for t in axis.targets}
@@ -363,27 +363,61 @@ def evaluate(spec: GraspSpec, doc: Document, analyzer: str, axes: list[Axis], po
 _BOUNDS = {"exclusiveMinimum": ("gt", np.greater), "minimum": ("ge", np.greater_equal)}
 
 
-def schema_bounds(overrides: dict[str, np.ndarray]) -> Rejections:
+def schema_bounds(overrides: dict[str, np.ndarray], spec: GraspSpec | None = None) -> Rejections:
     """The JSON Schema's bounds on each swept field at every point, worded as validation words
     them: the point-by-point path validates the document before building it, so a value the
-    schema refuses is refused with the schema's message, whatever the section would say."""
+    schema refuses is refused with the schema's message, whatever the section would say. Where
+    a point breaks the bounds of several fields, the one named is the one validation names for
+    that point's document (``spec``: the spec swept; without it, the one highest up)."""
     from graspcli.spec.schema import field_schema
 
     n = len(next(iter(overrides.values())))
-    rej = Rejections(n)
-    # validation reports the violation highest up in the document first
-    for path, values in sorted(overrides.items(), key=lambda item: len(parse_path(item[0]))):
+    broken = {}  # path -> ((P,) bool broken, message)
+    for path, values in overrides.items():
         schema = field_schema(parse_path(path))
         v = np.asarray(values, float)
         for key, (word, op) in _BOUNDS.items():
             if isinstance(schema.get(key), (int, float)):
-                rej.check(op(v, schema[key]), path, bound_message(v, **{word: schema[key]}))
+                bad = ~op(v, schema[key])
+                if bad.any() and path not in broken:
+                    broken[path] = (bad, bound_message(v, **{word: schema[key]}))
+    rej = Rejections(n)
+    # validation reports the violation highest up in the document first
+    order = sorted(broken, key=lambda p: len(parse_path(p)))
+    if spec is not None and len(broken) > 1:
+        order = _validation_order(spec, overrides, broken, order)
+    for path in order:
+        rej.check(~broken[path][0], path, broken[path][1])
     return rej
 
 
-def _with_schema_bounds(figs: SweepFigures, overrides: dict[str, np.ndarray]) -> SweepFigures:
+def _validation_order(spec: GraspSpec, overrides: dict, broken: dict, order: list[str]) -> list[str]:
+    """``order`` with, first, the field validation names for each set of fields broken together
+    at some point (which of them it names depends on the fields and their schema rules alone,
+    so one validated document per set decides for all its points)."""
+    from graspcli.spec.schema import validate_document
+
+    paths = list(broken)
+    matrix = np.stack([broken[p][0] for p in paths], axis=-1)  # (P, k)
+    first: list[str] = []
+    for row in np.unique(matrix[matrix.sum(-1) > 1], axis=0):
+        i = int(np.flatnonzero((matrix == row).all(-1))[0])
+        data = copy.deepcopy(dict(spec.data))
+        for p, hit in zip(paths, row):
+            if hit:
+                set_value(data, p, float(overrides[p][i]))
+        try:
+            validate_document(Document(data=data, positions=dict(spec.positions)), spec.source)
+        except SpecError as exc:
+            if exc.path in broken and exc.path not in first:
+                first.append(exc.path)
+    return first + [p for p in order if p not in first]
+
+
+def _with_schema_bounds(figs: SweepFigures, overrides: dict[str, np.ndarray], spec: GraspSpec | None = None
+                        ) -> SweepFigures:
     """A hook's figures with the points the schema refuses marked invalid, the schema's message first."""
-    rej = schema_bounds(overrides)
+    rej = schema_bounds(overrides, spec)
     bad = ~rej.valid
     if not bad.any():
         return figs
@@ -621,5 +655,5 @@ def hook_figures(spec: GraspSpec, analyzer: str, axes: list[Axis], points: np.nd
         got = hook(spec, options, overrides)
         if got is None:
             return None
-        parts.append(_with_schema_bounds(got, overrides))
+        parts.append(_with_schema_bounds(got, overrides, spec))
     return _concat(parts)

@@ -104,7 +104,8 @@ def _dynamics_contact(c) -> ClosureContact:
     """A contact-dynamics contact: its position, inward normal −z_i and the given force (in C_i) in the object frame."""
     frame = np.asarray(c.frame, float)
     return ClosureContact(name=c.name, position=np.asarray(c.position, float), normal=-frame[:, 2],
-                          model="point", mu=0.0, force=frame @ np.asarray(c.force, float), path=c.path)
+                          model="point", mu=0.0, force=(frame @ np.asarray(c.force, float)[..., None])[..., 0],
+                          path=c.path)  # the force (3,), or (P, 3) in a stacked build
 
 
 # --- verdict ---------------------------------------------------------------------------------

@@ -241,18 +241,11 @@ def known_symptom(case: Case, i: int | None) -> str:
     point i, when it is one of those found; "" otherwise. Narrow on purpose: the symptom, not the spec."""
     h, s = case.hooked, case.single
     if i is None:
-        swept_force = any(re.fullmatch(r"contact_dynamics\.contacts\[\d+\]\.normal_force", p) for p in case.fields)
-        if (case.analyzer == "closure" and swept_force and case.error.startswith("ValueError: matmul")):
-            return "test_closure_sweep_of_a_contact_dynamics_force_evaluates_instead_of_raising"
         return ""
     if (case.analyzer == "closure" and {h.verdict[i], s.verdict[i]} == {
             "marginal: on the boundary of force closure", "unstable: not in force closure"}
             and abs(h.margin[i]) <= 1e-15 and abs(s.margin[i]) <= 1e-15):
         return "test_closure_verdict_with_the_origin_on_a_hull_facet_is_the_same_vectorized_and_point_by_point"
-    named = [_BOUND.match(str(m)) for m in (h.messages[i], s.messages[i])] if h.messages is not None else []
-    if (len(case.fields) == 2 and h.verdict[i] == s.verdict[i] == "invalid" and all(named)
-            and {m.group(1) for m in named} == set(case.fields)):
-        return "test_the_schema_bound_a_point_breaks_first_is_named_as_analyze_names_it_whatever_the_axis_order"
     return ""
 
 
@@ -312,12 +305,8 @@ def _both(name: str, analyzer: str, fields: dict):
     return Case(analyzer, fields, points, hooked, single, vectorized, "", name)
 
 
-@pytest.mark.xfail(strict=True, raises=ValueError, reason=(
-    "closure's stacked hook on a contact_dynamics spec with a swept contacts[i].normal_force raises "
-    "ValueError: matmul: Input operand 1 has a mismatch in its core dimension 0 ... (size 2 is different "
-    "from 3) in closure._dynamics_contact (frame @ force with force (P, 3)), instead of evaluating or "
-    "falling back (the contact set is spatial: point by point)"))
 def test_closure_sweep_of_a_contact_dynamics_force_evaluates_instead_of_raising():
+    # the contact set of a stacked contact_dynamics force was built with frame @ force of (P, 3)
     case = _both("contact_dynamics_example6_cube.yaml", "closure",
                  {"contact_dynamics.contacts[0].normal_force": [4.0, 2.0]})
     assert not differences(case)
@@ -336,12 +325,6 @@ def test_closure_verdict_with_the_origin_on_a_hull_facet_is_the_same_vectorized_
     assert not differences(case), differences(case)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "two swept fields of equal depth both out of their schema bounds at one point: the vectorized message names "
-    "the field of the first --vary axis (sweep.schema_bounds orders by depth only, then by axis), analyze (and the "
-    "point-by-point path) the one validation picks: 'gravity_spring.fingers[2].stiffness[2]: must be > 0, got -500' "
-    "vectorized, 'gravity_spring.fingers[2].stiffness[1]: must be > 0, got -500' point by point; likewise "
-    "object.inertia / object.mass"))
 def test_the_schema_bound_a_point_breaks_first_is_named_as_analyze_names_it_whatever_the_axis_order():
     name = "gravity_spring_always_stable.yaml"
     fields = {"gravity_spring.fingers[2].stiffness[2]": [-500.0], "gravity_spring.fingers[2].stiffness[1]": [-500.0]}
