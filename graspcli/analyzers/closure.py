@@ -111,12 +111,19 @@ def _dynamics_contact(c) -> ClosureContact:
 # --- verdict ---------------------------------------------------------------------------------
 
 
-def closure_verdicts(margin, closure_lp=None, rtol: float = 1e-9) -> np.ndarray:
+def closure_verdicts(margin, closure_lp=None, rtol: float = 1e-9, flat=False) -> np.ndarray:
     """Per grasp: "stable: in force closure" (ε_L1 > rtol, and the LP agrees where given),
-    "unstable: not in force closure" (ε_L1 < −rtol, or 0 exactly for a flat hull, and the LP
-    agrees), "marginal: on the boundary of force closure" otherwise. ``margin`` (...) signed ε_L1."""
+    "unstable: not in force closure" (ε_L1 < −rtol, or a flat hull — the wrenches span less than
+    R^D, ε_L1 0 by convention —, and the LP agrees), "marginal: on the boundary of force closure"
+    otherwise (the origin within rtol of a facet of a solid hull, whatever the sign round-off
+    gives ε_L1 there). ``margin`` (...) signed ε_L1; ``flat`` (...) bool.
+
+    >>> closure_verdicts([0.2, -0.2, 0.0, 0.0], flat=[False, False, False, True]).tolist()
+    ['stable: in force closure', 'unstable: not in force closure', 'marginal: on the boundary of force closure', \
+'unstable: not in force closure']
+    """
     m = np.asarray(margin, float)
-    stable, unstable = m > rtol, (m < -rtol) | (m == 0.0)
+    stable, unstable = m > rtol, (m < -rtol) | np.asarray(flat, bool)
     if closure_lp is not None:
         lp = np.asarray(closure_lp, bool)
         stable, unstable = stable & lp, unstable & ~lp
@@ -268,7 +275,7 @@ def _group(w: dict, span: tuple, form_span: tuple, opts: dict) -> Group:
         eps_inf = float(ws.hull_quality(ws.minkowski_points(W), rtol)[0]) if linf_done else math.nan
         if not linf_done and eps <= rtol:
             eps_inf = 0.0  # not in closure: the origin is on the L∞ set's boundary
-    verdict = str(closure_verdicts(eps, closure_lp, rtol)[()])
+    verdict = str(closure_verdicts(eps, closure_lp, rtol, flat=not np.all(np.isfinite(direction)))[()])
     stable = verdict.startswith("stable")
     fc = 1.0 if d == 2 else math.cos(math.pi / edges)
 
@@ -417,9 +424,11 @@ def _sweep_figures(stack, options: dict) -> SweepFigures:
     rtol = float(opts["closure_rtol"])
     ok = rej.valid
     eps = np.full(P, np.nan)
+    flat = np.zeros(P, bool)
     W = ws.primitive_wrenches(pos[ok], nrm[ok], mu[ok], center[ok], L[ok])
-    eps[ok] = ws.planar_hull_quality(W.reshape(W.shape[0], -1, 3), rtol)[0]
-    verdict = np.where(ok, closure_verdicts(eps, None, rtol), "invalid").astype(str)
+    eps[ok], direction = ws.planar_hull_quality(W.reshape(W.shape[0], -1, 3), rtol)[:2]
+    flat[ok] = ~np.all(np.isfinite(direction), axis=-1)
+    verdict = np.where(ok, closure_verdicts(eps, None, rtol, flat), "invalid").astype(str)
     return SweepFigures(verdict=verdict, stable=np.char.startswith(verdict, "stable"), margin=eps,
                         margin_name=MARGIN_NAME, margin_units=MARGIN_UNITS, messages=rej.text())
 

@@ -9,8 +9,8 @@ around the given value v — v, v/2, 3v/2 and −v (the sign flip usually breaks
 pairs of leaves over a 3 × 3 grid, for every analyzer the spec runs. Verdicts, stable flags and
 messages must be equal exactly (nan margins where nan); margins to rtol 1e-9 (+ 1e-12); eigenvalues,
 where both paths give them, to 1e-8 of each point's eigenvalue scale. The share of single-leaf cases the
-hook vectorizes is pinned per analyzer. Each disagreement found is shown by its smallest case as a
-strict xfail at the end, and its symptom (:func:`known_symptom`, narrow) is left out of the sample's test.
+hook vectorizes is pinned per analyzer. The disagreements this referee found (now fixed) stay as
+their smallest cases at the end.
 """
 
 from __future__ import annotations
@@ -18,7 +18,6 @@ from __future__ import annotations
 import functools
 import math
 import random
-import re
 import zlib
 from dataclasses import dataclass
 
@@ -186,12 +185,11 @@ def cases(name: str) -> tuple[Case, ...]:
     return tuple(out)
 
 
-def differences(case: Case, known: bool = True) -> list[str]:
-    """Where the two paths differ, point by point, in words (empty: they agree); without
-    ``known``, leaving out the differences of a symptom :func:`known_symptom` names."""
+def differences(case: Case) -> list[str]:
+    """Where the two paths differ, point by point, in words (empty: they agree)."""
     h, s = case.hooked, case.single
     if h is None:
-        return [] if not known and known_symptom(case, None) else [f"the vectorized path raised {case.error}"]
+        return [f"the vectorized path raised {case.error}"]
     out = []
     n = len(s.verdict)
     if len(h.verdict) != n:
@@ -203,8 +201,6 @@ def differences(case: Case, known: bool = True) -> list[str]:
         finite = np.where(np.isfinite(s.eigenvalues), np.abs(s.eigenvalues), 0.0)
         scale = finite.max(axis=-1, initial=0.0)
     for i in range(n):
-        if not known and known_symptom(case, i):
-            continue
         at = f"point {i} {dict(zip(case.fields, case.points[i]))}"
         if h.verdict[i] != s.verdict[i]:
             out.append(f"{at}: verdict {h.verdict[i]!r} vectorized, {s.verdict[i]!r} point by point"
@@ -224,29 +220,13 @@ def differences(case: Case, known: bool = True) -> list[str]:
         else:
             for i in range(n):
                 both = ~np.isnan(lam[i]) & ~np.isnan(ref[i])
-                if s.verdict[i] in ("invalid", "failed") or (not known and known_symptom(case, i)):
+                if s.verdict[i] in ("invalid", "failed"):
                     continue
                 if not np.array_equal(np.isnan(lam[i]), np.isnan(ref[i])) or np.any(
                         np.abs(lam[i][both] - ref[i][both]) > EIG_RTOL * scale[i]):
                     out.append(f"point {i} {dict(zip(case.fields, case.points[i]))}: eigenvalues "
                                f"{lam[i]} vectorized, {ref[i]} point by point")
     return out
-
-
-_BOUND = re.compile(r"^(\S+): must be >=? \S+, got ")
-
-
-def known_symptom(case: Case, i: int | None) -> str:
-    """The xfail test below that shows the disagreement of this case (``i`` None) or of its
-    point i, when it is one of those found; "" otherwise. Narrow on purpose: the symptom, not the spec."""
-    h, s = case.hooked, case.single
-    if i is None:
-        return ""
-    if (case.analyzer == "closure" and {h.verdict[i], s.verdict[i]} == {
-            "marginal: on the boundary of force closure", "unstable: not in force closure"}
-            and abs(h.margin[i]) <= 1e-15 and abs(s.margin[i]) <= 1e-15):
-        return "test_closure_verdict_with_the_origin_on_a_hull_facet_is_the_same_vectorized_and_point_by_point"
-    return ""
 
 
 # --- tests --------------------------------------------------------------------------------
@@ -263,7 +243,7 @@ def test_every_example_has_numeric_leaves_in_each_section_it_has(name):
 def test_vectorized_and_point_by_point_sweeps_agree_on_randomly_chosen_leaves(name):
     found = []
     for case in cases(name):
-        found.extend(f"{name}: {case}: {d}" for d in differences(case, known=False))
+        found.extend(f"{name}: {case}: {d}" for d in differences(case))
     assert not found, "\n".join(found)
 
 
@@ -281,7 +261,7 @@ def test_the_hook_vectorizes_at_least_todays_share_of_single_leaf_sweeps_per_ana
     fast: dict[str, int] = {}
     for name in SPEC_FILES:
         for c in cases(name):
-            if len(c.fields) == 1 and not known_symptom(c, None):
+            if len(c.fields) == 1:
                 total[c.analyzer] = total.get(c.analyzer, 0) + 1
                 fast[c.analyzer] = fast.get(c.analyzer, 0) + c.vectorized
     share = {a: fast[a] / total[a] for a in total}
@@ -290,7 +270,7 @@ def test_the_hook_vectorizes_at_least_todays_share_of_single_leaf_sweeps_per_ana
     assert not low, f"fewer cases vectorized than the floor {VECTORIZED_FLOOR}: {low}"
 
 
-# --- disagreements found, each as its smallest case -----------------------------------------
+# --- disagreements this referee found (fixed), each as its smallest case ----------------------
 
 def _both(name: str, analyzer: str, fields: dict):
     """(vectorized figures and flag, point-by-point figures) of ``analyzer`` over the grid of ``fields``."""
@@ -312,12 +292,9 @@ def test_closure_sweep_of_a_contact_dynamics_force_evaluates_instead_of_raising(
     assert not differences(case)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "contacts 0 and 2 at one point (15√3 mm, −15 mm), contact 1 at x = 0.1 m: the origin lies on a facet "
-    "of the (solid) wrench hull; the vectorized closed-form hull gives ε_L1 = −1.1e-16 → 'marginal: on the "
-    "boundary of force closure', analyze (Qhull) gives ε_L1 = 0.0 exactly → closure_verdicts' `m == 0.0` "
-    "rule (meant for a flat hull) with the LP's 'no closure' → 'unstable: not in force closure'"))
 def test_closure_verdict_with_the_origin_on_a_hull_facet_is_the_same_vectorized_and_point_by_point():
+    # contacts 0 and 2 at one point: the origin on a facet of a solid hull, ε_L1 = ±0 by round-off
+    # (Qhull 0.0, the closed-form hull −1.1e-16): marginal both ways (a flat hull alone is unstable)
     x = parse_quantity("15*sqrt(3) mm", "length")
     case = _both("closure_three_finger_frictional.yaml", "closure",
                  {"contacts.points[1].position[0]": [0.1], "contacts.points[0].position[0]": [x]})
