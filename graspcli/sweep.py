@@ -382,26 +382,27 @@ def schema_bounds(overrides: dict[str, np.ndarray], spec: GraspSpec | None = Non
                 if bad.any() and path not in broken:
                     broken[path] = (bad, bound_message(v, **{word: schema[key]}))
     rej = Rejections(n)
-    # validation reports the violation highest up in the document first
-    order = sorted(broken, key=lambda p: len(parse_path(p)))
     if spec is not None and len(broken) > 1:
-        order = _validation_order(spec, overrides, broken, order)
-    for path in order:
+        for path, where in _named_by_validation(spec, overrides, broken):
+            rej.check(~where, path, broken[path][1])
+    # validation reports the violation highest up in the document first
+    for path in sorted(broken, key=lambda p: len(parse_path(p))):
         rej.check(~broken[path][0], path, broken[path][1])
     return rej
 
 
-def _validation_order(spec: GraspSpec, overrides: dict, broken: dict, order: list[str]) -> list[str]:
-    """``order`` with, first, the field validation names for each set of fields broken together
-    at some point (which of them it names depends on the fields and their schema rules alone,
-    so one validated document per set decides for all its points)."""
+def _named_by_validation(spec: GraspSpec, overrides: dict, broken: dict) -> list[tuple[str, np.ndarray]]:
+    """For each set of fields broken together at some points: the field validation names there,
+    and those points. Which one it names depends on the fields and their schema rules alone, so
+    one validated document per set decides for all its points."""
     from graspcli.spec.schema import validate_document
 
     paths = list(broken)
     matrix = np.stack([broken[p][0] for p in paths], axis=-1)  # (P, k)
-    first: list[str] = []
+    out = []
     for row in np.unique(matrix[matrix.sum(-1) > 1], axis=0):
-        i = int(np.flatnonzero((matrix == row).all(-1))[0])
+        where = (matrix == row).all(-1)
+        i = int(np.flatnonzero(where)[0])
         data = copy.deepcopy(dict(spec.data))
         for p, hit in zip(paths, row):
             if hit:
@@ -409,9 +410,9 @@ def _validation_order(spec: GraspSpec, overrides: dict, broken: dict, order: lis
         try:
             validate_document(Document(data=data, positions=dict(spec.positions)), spec.source)
         except SpecError as exc:
-            if exc.path in broken and exc.path not in first:
-                first.append(exc.path)
-    return first + [p for p in order if p not in first]
+            if exc.path in broken:
+                out.append((exc.path, where))
+    return out
 
 
 def _with_schema_bounds(figs: SweepFigures, overrides: dict[str, np.ndarray], spec: GraspSpec | None = None
