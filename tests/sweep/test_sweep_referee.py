@@ -23,7 +23,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-import yaml
 
 from graspcli import sweep as sw
 from graspcli.analyzers import ANALYZERS
@@ -33,6 +32,7 @@ from graspcli.spec.load import join_path, parse_yaml
 from graspcli.spec.paths import parse_path
 from graspcli.spec.schema import field_schema
 from tests.conftest import SPECS, analyze_message
+from tests.sweep.test_sweep_gravity_spring import _axes, _grid  # axes with exact values, their grid
 
 SPEC_FILES = sorted(p.name for p in SPECS.glob("*.yaml"))
 SEED = 20261224
@@ -144,18 +144,6 @@ class Case:
     def __str__(self):
         fields = ", ".join(f"{p}={list(v)}" for p, v in self.fields.items())
         return f"{self.analyzer} over {fields}"
-
-
-def _axes(spec, fields: dict) -> list:
-    """Axes with exact values (no text round trip): {path: values}."""
-    data = yaml.safe_load(spec.text)
-    return [sw.Axis(path=p, targets=sw.resolve(data, p), values=np.asarray(v, float), units="")
-            for p, v in fields.items()]
-
-
-def _grid(axes) -> np.ndarray:
-    mesh = np.meshgrid(*[a.values for a in axes], indexing="ij")
-    return np.stack([m.ravel() for m in mesh], axis=-1)
 
 
 @functools.lru_cache(maxsize=None)
