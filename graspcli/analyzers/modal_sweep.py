@@ -17,7 +17,6 @@ point "failed".
 
 from __future__ import annotations
 
-import dataclasses
 
 import numpy as np
 
@@ -85,14 +84,8 @@ def _planar_figures(stack, options: dict) -> SweepFigures:
         raise NotStackable("a swept link centre: the planar link inertia takes one point's centres")
     rej = stack.rejections
     failures = np.full(n_points, "", dtype=object)
-    inputs, (_, pose, gravity, com) = pr.stack_inputs([spec])
-    # the reductions take their stack shape from J and κ: κ_o with the sweep's shape gives every
-    # finger's reduction the P points, whichever leaves are swept
-    inputs = [dataclasses.replace(fi, kappa_o=np.broadcast_to(fi.kappa_o, (n_points,))) for fi in inputs]
     try:
-        setup = pr.judge_stack(spec, inputs, (np.asarray(body.mass, float), pose, gravity, com),
-                               planar_options(model), model.contact_model, rej, unbalanced_option=PLANAR_UNBALANCED,
-                               strict=False)
+        setup = pr.judge_stacked_spec(stack, planar_options(model), model.contact_model, PLANAR_UNBALANCED)
     except NumericalError as exc:  # a breakdown the stacked kernels do not localise to points
         raise NotStackable(str(exc)) from None
     for f, red in reversed(list(zip(grasp.fingers, setup.reds))):  # the first singular finger, as analyze says

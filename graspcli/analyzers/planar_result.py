@@ -340,6 +340,17 @@ def grasp_result(spec, options: dict, contact: str, setup: PlanarSetup,
     return root
 
 
+def judge_stacked_spec(stack, options: dict, contact: str, unbalanced_option: str | None = None) -> PlanarSetup:
+    """:func:`judge_stack` at the P points of a sweep's stacked spec
+    (:func:`graspcli.spec.stack.build_stack`), its checks recorded in ``stack.rejections`` after
+    the builder's."""
+    inputs, weight = stack_inputs([stack.spec])
+    # the reductions take their stack shape from J and κ: κ_o with the sweep's shape gives every
+    # finger's reduction the P points, whichever leaves are swept
+    inputs = [dataclasses.replace(fi, kappa_o=np.broadcast_to(fi.kappa_o, (stack.size,))) for fi in inputs]
+    return judge_stack(stack.spec, inputs, weight, options, contact, stack.rejections, unbalanced_option, strict=False)
+
+
 def stack_figures(stack, options: dict, contact: str) -> SweepFigures:
     """The sweep of the sliding or rolling analyzer at the P points of a stacked spec
     (:func:`graspcli.spec.stack.build_stack`; every leaf of the planar model may be swept, its
@@ -351,11 +362,7 @@ def stack_figures(stack, options: dict, contact: str) -> SweepFigures:
     equilibrium — :func:`judge_stack`, the stacked core ``analyze`` runs too.
     """
     spec, n, rej = stack.spec, stack.size, stack.rejections
-    inputs, weight = stack_inputs([spec])
-    # the reductions take their stack shape from J and κ: κ_o with the sweep's shape gives every
-    # finger's reduction the P points, whichever leaves are swept
-    inputs = [dataclasses.replace(fi, kappa_o=np.broadcast_to(fi.kappa_o, (n,))) for fi in inputs]
-    setup = judge_stack(spec, inputs, weight, options, contact, rej, strict=False)
+    setup = judge_stacked_spec(stack, options, contact)
     H, reds = setup.H, setup.reds
     singular = ~np.all(np.isfinite(H), axis=(-1, -2))
     valid = rej.valid
