@@ -57,10 +57,12 @@ def stacked_sweep(figures):
     -> SweepFigures``, where ``stack`` is the spec rebuilt with the swept fields as (P,) arrays
     (:func:`graspcli.spec.stack.build_stack`: the section builders' own checks give each point's
     rejection). ``figures`` raises :class:`~graspcli.spec.stack.NotStackable` for swept leaves
-    its stacked core does not take; the hook then returns None (the sweep goes point by point)."""
+    its stacked core does not take, and a breakdown of the stacked core as a whole (NumericalError,
+    LinAlgError) is not localised to points: the hook then returns None (the sweep goes point by point)."""
     def sweep(spec, options: dict, overrides: dict):
         import numpy as np
 
+        from graspcli.errors import NumericalError
         from graspcli.spec.stack import NotStackable, build_stack
 
         if not overrides:
@@ -69,8 +71,8 @@ def stacked_sweep(figures):
         with np.errstate(all="ignore"):
             try:
                 return figures(build_stack(spec, overrides), options)
-            except (NotStackable, np.linalg.LinAlgError):  # a breakdown the stack does not localise
-                return None
+            except (NotStackable, NumericalError, np.linalg.LinAlgError):  # a breakdown the stack does not
+                return None  # localise to points: each point on its own, which is always right
 
     sweep.__doc__ = figures.__doc__
     return sweep

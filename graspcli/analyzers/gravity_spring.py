@@ -28,7 +28,7 @@ from graspcli.analyzers import each_alone, outcomes, stack_of_one, stacked_sweep
 from graspcli.analyzers import tolerance as tol
 from graspcli.analyzers.eigen import definiteness_tolerance, definiteness_verdicts, sorted_eigh
 from graspcli.figures import SweepFigures
-from graspcli.spec.checks import NotStackable, Rejections
+from graspcli.spec.checks import Rejections
 from graspcli.spec.leaves import full
 from graspcli.results import Group, stiffness_units
 from graspcli.verdict import Verdict, signed_margin
@@ -895,10 +895,7 @@ def _sweep_figures(stack, options: dict) -> SweepFigures:
     lam = np.full((len(message), 6), np.nan)
     idx = np.flatnonzero(valid)
     if idx.size:
-        try:
-            ev = evaluate(sg.take(idx), grasp.solve_delta_z, {**DEFAULT_OPTIONS, **options})
-        except np.linalg.LinAlgError:
-            raise NotStackable("a singular system in the stack") from None
+        ev = evaluate(sg.take(idx), grasp.solve_delta_z, {**DEFAULT_OPTIONS, **options})
         verdict[idx], lam[idx], message[idx] = ev.verdict, ev.lam, ev.messages()
     verdict = verdict.astype(str)
     return SweepFigures(verdict=verdict, stable=verdict == "stable", eigenvalues=lam,

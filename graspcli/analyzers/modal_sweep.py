@@ -25,7 +25,6 @@ from graspcli.analyzers import planar as pl
 from graspcli.analyzers import stacked_sweep
 from graspcli.figures import SweepFigures
 from graspcli.analyzers import planar_result as pr
-from graspcli.errors import NumericalError
 from graspcli.spec.stack import NotStackable
 from graspcli.analyzers.modal_kernels import (
     DEFAULT_EIGEN_RTOL, DEFAULT_ROOT_RTOL, MARGIN_NAME, planar_damping, planar_link_inertia,
@@ -41,10 +40,7 @@ def _spatial_figures(stack, options: dict) -> SweepFigures:
     swept leaves stacked): I, C, K (P, 6, 6) of eqs. (27)–(37) by :func:`spatial_model`, the
     roots of eq. (49) by :func:`sweep_figures`; the builder's rejections "invalid"."""
     spec = stack.spec
-    try:
-        data = spatial_model(spec.sections[SECTION], spec)
-    except (NumericalError, np.linalg.LinAlgError) as exc:  # a breakdown (a singular K_q at a rejected
-        raise NotStackable(str(exc)) from None  # point) the stacked model code does not localise to points
+    data = spatial_model(spec.sections[SECTION], spec)  # a singular K_q at a rejected point: point by point
     K, C, I = stack_systems([data], [stack.size])
     got = _figures(I, C, K, stack.rejections.text(), np.full(stack.size, ""), options)
     if got is None:
@@ -84,10 +80,7 @@ def _planar_figures(stack, options: dict) -> SweepFigures:
         raise NotStackable("a swept link centre: the planar link inertia takes one point's centres")
     rej = stack.rejections
     failures = np.full(n_points, "", dtype=object)
-    try:
-        setup = pr.judge_stacked_spec(stack, planar_options(model), model.contact_model, PLANAR_UNBALANCED)
-    except NumericalError as exc:  # a breakdown the stacked kernels do not localise to points
-        raise NotStackable(str(exc)) from None
+    setup = pr.judge_stacked_spec(stack, planar_options(model), model.contact_model, PLANAR_UNBALANCED)
     for f, red in reversed(list(zip(grasp.fingers, setup.reds))):  # the first singular finger, as analyze says
         bad = ~np.all(np.isfinite(red.H), axis=(-2, -1))
         failures[bad] = (f"finger {f.name!r}: the internal {model.contact_model} stiffness U_tt "

@@ -115,6 +115,11 @@ class Builder:
         """Build ``section`` next (its module, :mod:`graspcli.spec.sections`)."""
         self.section = section
 
+    def one_value(self, path: str) -> None:
+        """The field at ``path`` (and below) enters a construction that takes one value for every
+        point of a stack (geometry, a tolerance): a stacked build raises NotStackable if it is
+        swept; one spec has one value anyway."""
+
     def check(self, ok, path: str, message: Message) -> None:
         """A semantic check stated on values that may be stacked (see :mod:`graspcli.spec.checks`):
         here, one spec, it raises SpecError at ``path`` with ``message`` (a string, or a function

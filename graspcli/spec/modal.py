@@ -36,7 +36,6 @@ from typing import Any
 import numpy as np
 
 from graspcli.limits import MAX_JOINTS
-from graspcli.spec.checks import NotStackable
 from graspcli.spec.fields import ANGLE, LENGTH, obj, quantity
 from graspcli.spatial import dh_frames
 from graspcli.spec.leaves import diagonal, stack_last
@@ -287,19 +286,6 @@ class _Modal:
             out = join_path(out, k)
         return out
 
-    def fixed(self, path: str) -> None:
-        """A field the stacked model holds as one value for every point (geometry, tolerances,
-        weights, the free response): swept at or below ``path``, the sweep goes point by point."""
-        swept = getattr(self.b, "overrides", None)  # a StackBuilder's swept field paths
-        if swept and any(q == path or q.startswith((path + "[", path + ".")) for q in swept):
-            raise NotStackable(f"{path}: one value for every point in the stacked modal model")
-
-    def swept(self, path: str) -> bool:
-        """Whether the field at ``path`` is swept. A sweep sets its value into the spec point by
-        point, whatever was written there (a joint's own stiffness beside joint_defaults, a
-        number for a matrix written as its diagonal): the stacked build reads it in that form."""
-        return path in getattr(self.b, "overrides", ())
-
     # -- whole section ------------------------------------------------------------------
     def model(self, d: dict, common: dict) -> ModalModel:
         source = d["source"]
@@ -312,9 +298,9 @@ class _Modal:
         n = 3 if planar else 6
         weights = np.ones(n)
         if "weights" in d:
-            self.fixed(self.p("weights"))
+            self.b.one_value(self.p("weights"))
             weights = self.values(d["weights"], self.p("weights"), n, "one weight per root pair", ge=0.0)
-        self.fixed(self.p("response"))
+        self.b.one_value(self.p("response"))
         response = self.response(d["response"], n, planar) if "response" in d else None
         common_kw = dict(source=source, weights=weights, response=response,
                          finger_inertia=bool(d.get("finger_inertia", True)))
@@ -338,7 +324,7 @@ class _Modal:
                                                                f"{np.shape(inertia)}"),
                              "object.inertia" if inertia is not None else "object")
         planar_inertia_check(self.b, inertia)
-        self.fixed(self.p("equilibrium_rtol"))
+        self.b.one_value(self.p("equilibrium_rtol"))
         rtol = self.number(d.get("equilibrium_rtol", 1e-6), self.p("equilibrium_rtol"), gt=0.0)
         return ModalModel(contact_model=d["contact_model"], allow_unbalanced=bool(d.get("allow_unbalanced", False)),
                           equilibrium_rtol=rtol, **kw)
@@ -347,7 +333,7 @@ class _Modal:
         source = kw["source"]
         self.object_inertia(common["object"])
         for key in ("reach_tolerance", "grasp_matrix", "jacobian"):
-            self.fixed(self.p(key))
+            self.b.one_value(self.p(key))
         reach = self.number(d.get("reach_tolerance", DEFAULT_REACH), self.p("reach_tolerance"), gt=0.0)
         contacts_d = d.get("contacts", [])
         W = None
@@ -543,7 +529,7 @@ class _Modal:
         if "hand" in c.get("finger", {}):
             hf = self.hand_finger(c["finger"], join_path(path, "finger"))
             if "position" in c:
-                self.fixed(join_path(path, "position"))
+                self.b.one_value(join_path(path, "position"))
                 given = self.b.vector(c["position"], join_path(path, "position"), "length")
                 gap = float(np.linalg.norm(given - hf.frames[-1, :3, 3]))
                 if gap > reach:
@@ -556,7 +542,7 @@ class _Modal:
         if "position" in c:
             if not need_position:
                 raise self.error("give contact positions or modal.grasp_matrix, not both", join_path(path, "position"))
-            self.fixed(join_path(path, "position"))
+            self.b.one_value(join_path(path, "position"))
             position = self.b.vector(c["position"], join_path(path, "position"), "length")
         elif need_position:
             raise self.error("missing required field 'position': the contact point P_i from the object centroid "
@@ -586,7 +572,7 @@ class _Modal:
                 if key in f:
                     raise self.error(f"{key!r} belongs to a D–H finger; a finger given by its jacobian has none",
                                      join_path(path, key))
-            self.fixed(join_path(path, "jacobian"))
+            self.b.one_value(join_path(path, "jacobian"))
             J = self.matrix(f["jacobian"], join_path(path, "jacobian"))
             if J.shape[0] != 3:
                 raise self.error(f"a contact Jacobian has 3 rows (the contact point velocity), got {J.shape[0]} × "
@@ -642,10 +628,10 @@ class _Modal:
             kinds.append(jd.get("type", "revolute"))
             for col, (key, kind) in enumerate((("a", "length"), ("alpha", "angle"), ("d", "length"),
                                                ("theta", "angle"))):
-                self.fixed(join_path(jp, key))
+                self.b.one_value(join_path(jp, key))
                 dh[j, col] = self.number(jd.get(key, 0.0), join_path(jp, key), kind)
             for key, out in (("stiffness", stiff), ("damping", damp)):
-                if key in jd or self.swept(join_path(jp, key)):
+                if key in jd:
                     out.append((self.number(jd.get(key), join_path(jp, key), ge=0.0), join_path(jp, key)))
                 elif key in defaults:
                     dp = join_path(join_path(path, "joint_defaults"), key)
@@ -654,7 +640,7 @@ class _Modal:
                     out.append(None)
             masses.append(self.number(jd.get("mass", 0.0), join_path(jp, "mass"), ge=0.0))
             for key in ("com", "inertia"):  # spatial.joint_space_inertia takes one set for every point
-                self.fixed(join_path(jp, key))
+                self.b.one_value(join_path(jp, key))
             if "com" in jd:
                 coms[j] = self.b.vector(jd["com"], join_path(jp, "com"), "length")
             if "inertia" in jd:
@@ -685,7 +671,7 @@ class _Modal:
             inertia = self.square_matrix(f["joint_inertia"], join_path(path, "joint_inertia"), N,
                                          f"one per joint ({N} joints)", psd=True, quantity_name="inertia")
         for key in ("tip", "base_orientation", "base_position"):
-            self.fixed(join_path(path, key))
+            self.b.one_value(join_path(path, key))
         tip = self.b.vector(f["tip"], join_path(path, "tip"), "length") if "tip" in f else np.zeros(3)
         R = rotation(self.b, f.get("base_orientation", []), join_path(path, "base_orientation"))
         base = np.eye(4)
@@ -735,17 +721,19 @@ class _Modal:
             raise self.error(f"expected {n} values ({what}), got {len(vals)}", path)
         return np.array([self.number(v, join_path(path, i), ge=ge) for i, v in enumerate(vals)])
 
-    def matrix(self, rows: list, path: str, entries: bool = True) -> np.ndarray | None:
-        """A rectangular matrix (list of rows of quantities); ``entries=False``: its form checked only."""
+    def matrix(self, rows: list, path: str) -> np.ndarray:
+        """A rectangular matrix (list of rows of quantities)."""
+        self.matrix_form(rows, path)
+        return np.array([[self.number(v, join_path(join_path(path, i), j)) for j, v in enumerate(r)]
+                         for i, r in enumerate(rows)])
+
+    def matrix_form(self, rows: list, path: str) -> None:
+        """A matrix written as a list of rows of one length."""
         if not all(isinstance(r, list) for r in rows):
             raise self.error("expected a matrix as a list of rows", path)
         widths = {len(r) for r in rows}
         if len(widths) != 1:
             raise self.error(f"the rows have different lengths ({', '.join(map(str, sorted(widths)))})", path)
-        if not entries:
-            return None
-        return np.array([[self.number(v, join_path(join_path(path, i), j)) for j, v in enumerate(r)]
-                         for i, r in enumerate(rows)])
 
     def square_matrix(self, value, path: str, n: int, what: str, *, psd: bool = False, pd: bool = False,
                       quantity_name: str = "value") -> np.ndarray:
@@ -756,7 +744,7 @@ class _Modal:
         positive semidefinite with ``psd`` (damping, inertia) or definite with ``pd``.
         """
         bound = dict(gt=0.0) if pd else dict(ge=0.0)
-        if not isinstance(value, list) or self.swept(path):
+        if not isinstance(value, list):
             return np.asarray(self.number(value, path, **bound))[..., None, None] * np.eye(n)
         if all(not isinstance(v, list) for v in value):
             if len(value) != n:
@@ -768,8 +756,8 @@ class _Modal:
         for i, row in enumerate(value):  # the sweep kept off-diagonal entries point by point
             for j in range(len(row)):
                 if j != i:
-                    self.fixed(join_path(join_path(path, i), j))
-        self.matrix(value, path, entries=False)  # the form: rows of one length
+                    self.b.one_value(join_path(join_path(path, i), j))
+        self.matrix_form(value, path)
         M = self.b.matrix(value, path)
         if M.shape[-2:] != (n, n):
             raise self.error(f"expected {what}: an {n} × {n} matrix, got {M.shape[-2]} × {M.shape[-1]}", path)

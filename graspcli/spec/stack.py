@@ -119,6 +119,10 @@ class StackBuilder(Builder):
             return super().square_or_diagonal(value, path, kind)
         return diagonal(self.vector(value, path, kind))
 
+    def one_value(self, path: str) -> None:
+        if any(q == path or q.startswith((path + "[", path + ".")) for q in self.overrides):
+            raise NotStackable(f"{path}: one value for every point in the stacked model")
+
     def transform(self, steps: list, path: str) -> np.ndarray:
         """The frame as one spec builds it; memoised on its written steps, since a sweep rebuilds
         its spec for every chunk and every step of a boundary search with the same frames."""
@@ -138,31 +142,39 @@ _FRAMES: dict = {}
 
 
 def _with_leaves(data, overrides: dict) -> dict:
-    """``data`` with the swept leaves it lacks created (as the sweep's point-by-point path creates
-    them: a contact's own μ where the spec leaves it to the default); their values are read from
-    ``overrides``, so the placeholder is the first point's."""
-    missing = []
-    for path in overrides:
-        node = data
-        for part in parse_path(path):
-            try:
-                node = node[part]
-            except (KeyError, IndexError, TypeError):
-                missing.append(path)
-                break
-    if not missing:
+    """``data`` with a number at every swept path, as the sweep's point-by-point path sets one
+    into each point's document: a leaf the spec leaves to a default is created (a contact's own
+    μ, a joint's own stiffness beside joint_defaults), a list the sweep sets as one number (a
+    matrix written as its diagonal) becomes that number. The builder reads the values from
+    ``overrides``; the placeholder is the first point's."""
+    unset = [path for path in overrides if not _is_number(_at(data, parse_path(path)))]
+    if not unset:
         return data
     data = copy.deepcopy(data)
-    for path in missing:
+    for path in unset:
         *parents, leaf = parse_path(path)
-        node = data
+        node = _at(data, parents)
         try:
-            for part in parents:
-                node = node[part]
             node[leaf] = float(overrides[path][0])
         except (KeyError, IndexError, TypeError):
             raise NotStackable(f"{path}: no such field to sweep") from None
     return data
+
+
+def _at(data, parts: list):
+    """The node at ``parts`` of plain data, None where there is none."""
+    node = data
+    for part in parts:
+        try:
+            node = node[part]
+        except (KeyError, IndexError, TypeError):
+            return None
+    return node
+
+
+def _is_number(node) -> bool:
+    """A field a builder reads as one quantity (a number, or an expression string)."""
+    return isinstance(node, (int, float, str)) and not isinstance(node, bool)
 
 
 def build_stack(spec: GraspSpec, overrides: dict[str, np.ndarray]) -> StackedSpec:
